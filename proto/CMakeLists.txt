@@ -1,0 +1,34 @@
+# SPDX-License-Identifier: Apache-2.0
+# gkplan_proto: generated messages and gRPC stubs of proto/gkplan/v1.
+# gkplan_convert: the one place where protobuf and core types meet.
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+
+set(GKPLAN_PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/gkplan.proto)
+set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(GEN_SRCS
+  ${GEN_DIR}/gkplan/v1/gkplan.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.pb.h
+  ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.h)
+file(MAKE_DIRECTORY ${GEN_DIR})
+add_custom_command(
+  OUTPUT ${GEN_SRCS}
+  COMMAND protobuf::protoc
+    --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
+    --cpp_out=${GEN_DIR}
+    --grpc_out=${GEN_DIR}
+    --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
+    ${GKPLAN_PROTO_SRC}
+  DEPENDS ${GKPLAN_PROTO_SRC}
+  COMMENT "protoc gkplan/v1/gkplan.proto")
+
+add_library(gkplan_proto STATIC ${GEN_SRCS})
+target_include_directories(gkplan_proto SYSTEM PUBLIC ${GEN_DIR})
+target_link_libraries(gkplan_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+set_target_properties(gkplan_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/convert/convert.cc)
+  add_library(gkplan_convert STATIC convert/convert.cc)
+  target_link_libraries(gkplan_convert PUBLIC gkplan_core gkplan_proto PRIVATE gkplan_warnings)
+  target_include_directories(gkplan_convert PUBLIC ${CMAKE_SOURCE_DIR})
+endif()

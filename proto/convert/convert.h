@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: Apache-2.0
+// The one boundary between gkplan.v1 protobuf messages and core types, and the
+// request handlers that the server and the in-process CLI share, so that both
+// answer a request identically.
+#pragma once
+
+#include <grpcpp/support/status.h>
+
+#include <string>
+
+#include "core/planner.h"
+#include "core/scenarios/scenarios.h"
+#include "gkplan/v1/gkplan.grpc.pb.h"
+
+namespace gkplan::convert {
+
+/// proto -> core. Validates everything protobuf-specific (all-zero quaternion,
+/// unspecified joint type, both sphere_samples and forces set, ...) and then
+/// runs ValidateProblem.
+/// @param path prefix for error paths, e.g. "problem" gives
+///   "problem.candidates[2].edges[0].modes[0].joint.axis: ...".
+/// @throws InvalidArgument with that path, the value and what was expected.
+Problem FromProto(const v1::PlanningProblem& msg, const std::string& path = "problem");
+
+/// core -> proto (used by `gkplan scenario` and by perception).
+v1::PlanningProblem ToProto(const Problem& problem);
+v1::PlanResponse ToProto(const PlanResult& result, const std::string& request_id);
+
+Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path);
+v1::Pose PoseToProto(const Eigen::Isometry3d& X);
+
+/// Handlers shared by gkplan-server and the in-process CLI. Errors come back
+/// as INVALID_ARGUMENT with the field path; planning outcomes (budget,
+/// infeasible) as OK with the status in the response; a set cancel flag as
+/// CANCELLED.
+grpc::Status HandlePlan(const v1::PlanRequest& request, const Termination& termination,
+                        v1::PlanResponse* response);
+grpc::Status HandleUpdateBelief(const v1::UpdateBeliefRequest& request,
+                                v1::UpdateBeliefResponse* response);
+grpc::Status HandleSimulate(const v1::SimulateRequest& request, v1::SimulateResponse* response);
+
+/// JSON (protobuf's JsonStringToMessage / MessageToJsonString, lowerCamelCase).
+/// @throws InvalidArgument naming `what` (e.g. the file name) and the parser's message.
+void ParseJson(const std::string& json, google::protobuf::Message* msg, const std::string& what);
+std::string ToJson(const google::protobuf::Message& msg);
+
+}  // namespace gkplan::convert
