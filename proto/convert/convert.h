@@ -7,6 +7,7 @@
 #include <grpcpp/support/status.h>
 
 #include <string>
+#include <vector>
 
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
@@ -22,17 +23,28 @@ namespace gkplan::convert {
 /// @throws InvalidArgument with that path, the value and what was expected.
 Problem FromProto(const v1::PlanningProblem& msg, const std::string& path = "problem");
 
-/// core -> proto (used by `gkplan scenario` and by perception).
+/// core -> proto (used by `gkplan scenario` and by perception). Every optional
+/// field is written explicitly, so FromProto(ToProto(p)) == p.
 v1::PlanningProblem ToProto(const Problem& problem);
-v1::PlanResponse ToProto(const PlanResult& result, const std::string& request_id);
+/// core -> proto for a solve. `vertices` (the problem's) name the vertices of
+/// each policy node's predicted state; without them the ids stay empty. A
+/// kCancelled result (which HandlePlan never sends) maps to BUDGET_EXHAUSTED.
+v1::PlanResponse ToProto(const PlanResult& result, const std::string& request_id,
+                         const std::vector<Vertex>& vertices = {});
 
+/// X_WV from a Pose: absent orientation = identity; a quaternion whose norm is
+/// within 1e-3 of 1 is normalised.
+/// @throws InvalidArgument (`path.orientation` / `path.position`) for an
+///   all-zero, non-unit or non-finite quaternion, or a non-finite position.
 Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path);
 v1::Pose PoseToProto(const Eigen::Isometry3d& X);
 
 /// Handlers shared by gkplan-server and the in-process CLI. Errors come back
 /// as INVALID_ARGUMENT with the field path; planning outcomes (budget,
 /// infeasible) as OK with the status in the response; a set cancel flag as
-/// CANCELLED.
+/// CANCELLED; any other exception as INTERNAL. They never throw.
+/// UpdateBelief and Simulate need `action` or `force` (else INVALID_ARGUMENT
+/// `act: set action or force`); observed vertices are paths `observed[k]`.
 grpc::Status HandlePlan(const v1::PlanRequest& request, const Termination& termination,
                         v1::PlanResponse* response);
 grpc::Status HandleUpdateBelief(const v1::UpdateBeliefRequest& request,

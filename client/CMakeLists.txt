@@ -1,0 +1,24 @@
+# SPDX-License-Identifier: Apache-2.0
+# gkplan_client: planner backends (in-process or remote) and the CLI commands.
+# gkplan: the command-line tool (main.cc only registers the commands).
+find_package(CLI11 CONFIG REQUIRED)
+
+set(GKPLAN_CLIENT_SRCS
+  backend.cc
+  cli.cc
+  plan_commands.cc
+  scenario_commands.cc
+  show_commands.cc)
+# The remote (gRPC) backend is the server engineer's; it joins when it exists.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/remote.cc)
+  list(APPEND GKPLAN_CLIENT_SRCS remote.cc)
+endif()
+
+add_library(gkplan_client STATIC ${GKPLAN_CLIENT_SRCS})
+target_include_directories(gkplan_client PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(gkplan_client
+  PUBLIC gkplan_convert gkplan_proto CLI11::CLI11
+  PRIVATE gkplan_warnings)
+
+add_executable(gkplan main.cc)
+target_link_libraries(gkplan PRIVATE gkplan_client gkplan_warnings)

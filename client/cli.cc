@@ -1,0 +1,149 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "client/cli.h"
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+
+namespace gkplan::client {
+namespace {
+
+/// The flag SIGINT sets; lock-free, so a signal handler may store to it.
+std::atomic<bool>* g_cancel = nullptr;
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void OnSigint(int /*signal*/) {
+  if (g_cancel != nullptr) g_cancel->store(true);
+  // A second Ctrl-C ends the process the ordinary way.
+  std::signal(SIGINT, SIG_DFL);
+}
+
+/// `message` on one line: newlines become spaces.
+std::string OneLine(std::string message) {
+  for (char& c : message) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  return message;
+}
+
+std::string DisplayName(const std::string& file) { return file == "-" ? "<stdin>" : file; }
+
+}  // namespace
+
+void AddBackendOptions(CLI::App* command, CliContext& ctx) {
+  command->add_option("--server", ctx.backend.servers,
+                      "gkplan-server address host:port (repeatable); none = plan in-process");
+  command->add_option("--timeout", ctx.backend.timeout_s, "Per-request deadline [s]; 0 = none")
+      ->check(CLI::NonNegativeNumber);
+  command->add_option("--tls-ca", ctx.backend.tls_ca, "PEM file of the server's CA (enables TLS)");
+  command->add_option("--tls-cert", ctx.backend.tls_cert, "PEM client certificate (mutual TLS)");
+  command->add_option("--tls-key", ctx.backend.tls_key, "PEM client key (mutual TLS)");
+  command->add_option("--token-file", ctx.backend.token_file, "File holding a bearer token");
+}
+
+std::string ReadInput(const std::string& file) {
+  if (file == "-") {
+    std::string text{std::istreambuf_iterator<char>(std::cin), std::istreambuf_iterator<char>()};
+    if (std::cin.bad()) throw CliError(kExitBadInput, "<stdin>: cannot read");
+    return text;
+  }
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) {
+    throw CliError(kExitBadInput, file + ": cannot read (is a directory)");
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw CliError(kExitBadInput, file + ": cannot read (" + std::strerror(errno) + ")");
+  }
+  std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (in.bad()) throw CliError(kExitBadInput, file + ": cannot read (I/O error)");
+  return text;
+}
+
+void WriteOutput(const std::string& file, const std::string& text) {
+  if (file.empty() || file == "-") {
+    std::cout << text;
+    if (!text.empty() && text.back() != '\n') std::cout << '\n';
+    std::cout.flush();
+    if (!std::cout) throw CliError(kExitBadInput, "<stdout>: cannot write");
+    return;
+  }
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  if (!out) {
+    throw CliError(kExitBadInput, file + ": cannot write (" + std::strerror(errno) + ")");
+  }
+  out << text;
+  if (!text.empty() && text.back() != '\n') out << '\n';
+  out.close();
+  if (!out) throw CliError(kExitBadInput, file + ": cannot write (I/O error)");
+}
+
+void ReadMessage(const std::string& file, google::protobuf::Message* msg) {
+  const std::string text = ReadInput(file);
+  try {
+    convert::ParseJson(text, msg, DisplayName(file));
+  } catch (const InvalidArgument& e) {
+    throw CliError(kExitBadInput, e.what());
+  }
+}
+
+const char* StatusCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED: return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL: return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
+    default: return "UNKNOWN";
+  }
+}
+
+void CheckStatus(const grpc::Status& status, const std::string& file) {
+  if (status.ok()) return;
+  if (status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
+    throw CliError(kExitBadInput, DisplayName(file) + ": " + status.error_message());
+  }
+  throw CliError(kExitBackendError,
+                 std::string(StatusCodeName(status.error_code())) + ": " + status.error_message());
+}
+
+int RunCli(CLI::App& app, CliContext& ctx, int argc, char** argv) {
+  app.require_subcommand(1);
+  ctx.backend.cancel = &ctx.cancel;
+  g_cancel = &ctx.cancel;
+  std::signal(SIGINT, OnSigint);
+  try {
+    app.parse(argc, argv);
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitBadInput;
+  } catch (const CliError& e) {
+    std::cerr << OneLine(e.what()) << '\n';
+    return e.exit_code();
+  } catch (const InvalidArgument& e) {
+    std::cerr << OneLine(e.what()) << '\n';
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "INTERNAL: " << OneLine(e.what()) << '\n';
+    return kExitBackendError;
+  }
+}
+
+}  // namespace gkplan::client

@@ -1,0 +1,14 @@
+// SPDX-License-Identifier: Apache-2.0
+// gkplan: plan, simulate and update beliefs in-process or against
+// gkplan-server, write bundled scenarios, render policies.
+#include "client/cli.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"gkplan: task-oriented planning for articulated mechanisms"};
+  gkplan::client::CliContext ctx;
+  // One line per command family; each lives in its own client/*_commands.cc.
+  gkplan::client::RegisterPlanCommands(app, ctx);
+  gkplan::client::RegisterScenarioCommands(app, ctx);
+  gkplan::client::RegisterShowCommands(app, ctx);
+  return gkplan::client::RunCli(app, ctx, argc, argv);
+}

@@ -1,0 +1,85 @@
+// SPDX-License-Identifier: Apache-2.0
+// `gkplan scenario NAME`: a bundled object as a PlanRequest JSON.
+#include <algorithm>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "client/cli.h"
+
+namespace gkplan::client {
+namespace {
+
+struct ScenarioArgs {
+  std::string name;
+  std::uint64_t seed = 0;
+  bool truth = false;
+  bool list = false;
+  std::string out;
+};
+
+std::string KnownNames() {
+  std::string names;
+  for (const std::string& name : ScenarioNames()) names += (names.empty() ? "" : ", ") + name;
+  return names;
+}
+
+std::string ListScenarios() {
+  std::size_t width = 0;
+  for (const std::string& name : ScenarioNames()) width = std::max(width, name.size());
+  std::ostringstream out;
+  for (const std::string& name : ScenarioNames()) {
+    out << name << std::string(width + 2 - name.size(), ' ') << MakeScenario(name).description
+        << '\n';
+  }
+  return out.str();
+}
+
+void WriteScenario(const ScenarioArgs& args) {
+  Scenario scenario = MakeScenario(args.name, args.seed);
+  if (scenario.truth >= scenario.problem.candidates.size()) {
+    throw std::logic_error("scenario " + args.name + ": truth index out of range");
+  }
+  const std::string truth_name = scenario.problem.candidates[scenario.truth].name;
+  if (args.truth) {
+    Mechanism truth = scenario.problem.candidates[scenario.truth];
+    scenario.problem.candidates = {std::move(truth)};
+    scenario.problem.belief = {1.0};
+  }
+  v1::PlanRequest request;
+  *request.mutable_problem() = convert::ToProto(scenario.problem);
+  request.set_request_id(args.name + "-seed" + std::to_string(args.seed) +
+                         (args.truth ? "-truth" : ""));
+  WriteOutput(args.out, convert::ToJson(request));
+  std::cerr << "scenario " << args.name << " (seed " << args.seed << "): true candidate "
+            << scenario.truth << " '" << truth_name << "'"
+            << (args.truth ? ", the only candidate written" : "") << '\n';
+}
+
+}  // namespace
+
+void RegisterScenarioCommands(CLI::App& app, CliContext& ctx) {
+  auto args = std::make_shared<ScenarioArgs>();
+  CLI::App* command =
+      app.add_subcommand("scenario", "Write the PlanRequest JSON of a bundled scenario");
+  command->add_option("name", args->name, "Scenario name (see --list)");
+  command->add_option("--seed", args->seed, "Seed for marker placement and the true mechanism");
+  command->add_flag("--truth", args->truth,
+                    "Keep only the true mechanism as the single candidate (belief [1])");
+  command->add_flag("--list", args->list, "List the scenarios with their descriptions");
+  command->add_option("--out", args->out, "Write the JSON here instead of stdout");
+  AddBackendOptions(command, ctx);
+  command->callback([args] {
+    if (args->list) {
+      WriteOutput("", ListScenarios());
+      return;
+    }
+    if (args->name.empty()) {
+      throw CliError(kExitBadInput,
+                     "scenario: give a scenario NAME or --list (known: " + KnownNames() + ")");
+    }
+    WriteScenario(*args);
+  });
+}
+
+}  // namespace gkplan::client
