@@ -1,0 +1,261 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "perception/candidates.h"
+
+#include <algorithm>
+#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/boykov_kolmogorov_max_flow.hpp>
+#include <boost/pending/disjoint_sets.hpp>
+#include <cmath>
+#include <numeric>
+#include <set>
+
+namespace gkplan::perception {
+namespace {
+
+using Traits = boost::adjacency_list_traits<boost::vecS, boost::vecS, boost::directedS>;
+using FlowGraph = boost::adjacency_list<
+    boost::vecS, boost::vecS, boost::directedS,
+    boost::property<boost::vertex_index_t, long,
+                    boost::property<boost::vertex_color_t, boost::default_color_type,
+                                    boost::property<boost::vertex_distance_t, long,
+                                                    boost::property<boost::vertex_predecessor_t,
+                                                                    Traits::edge_descriptor>>>>,
+    boost::property<boost::edge_capacity_t, double,
+                    boost::property<boost::edge_residual_capacity_t, double,
+                                    boost::property<boost::edge_reverse_t, Traits::edge_descriptor>>>>;
+
+struct Pair {
+  int i = 0, j = 0;
+  double distance = 0.0;  ///< [m]
+};
+
+/// Edges within the radius, plus the shortest links that make the graph
+/// connected (Kruskal over all pairs), so no vertex is left without a body.
+std::vector<Pair> ConnectVertices(const std::vector<Vertex>& v, double radius) {
+  std::vector<Pair> all;
+  for (int i = 0; i < static_cast<int>(v.size()); ++i) {
+    for (int j = i + 1; j < static_cast<int>(v.size()); ++j) {
+      all.push_back({i, j, (v[i].pose.translation() - v[j].pose.translation()).norm()});
+    }
+  }
+  std::sort(all.begin(), all.end(), [](const Pair& a, const Pair& b) { return a.distance < b.distance; });
+  std::vector<int> parent(v.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::vector<Pair> kept;
+  for (const Pair& p : all) {
+    const int a = find(p.i), b = find(p.j);
+    if (p.distance < radius || a != b) kept.push_back(p);
+    if (a != b) parent[a] = b;
+  }
+  std::sort(kept.begin(), kept.end(), [](const Pair& a, const Pair& b) {
+    return a.i != b.i ? a.i < b.i : a.j < b.j;
+  });
+  return kept;
+}
+
+double Weight(const Eigen::Vector3d& xi, const Eigen::Vector3d& xj, const Axis& axis, const CandidateOptions& o) {
+  const double d = (xi - xj).norm();
+  double kinematic = 0.0;
+  if (axis.type == JointType::kPrismatic) {
+    kinematic = d > 1e-9 ? std::abs((xi - xj).dot(axis.direction)) / d : 0.0;
+  } else {
+    auto lever = [&](const Eigen::Vector3d& x) {
+      const Eigen::Vector3d r = x - axis.point;
+      return Eigen::Vector3d(r - r.dot(axis.direction) * axis.direction);
+    };
+    const Eigen::Vector3d ri = lever(xi), rj = lever(xj);
+    const double n = ri.norm() * rj.norm();
+    kinematic = n > 1e-12 ? std::min(1.0, ri.cross(rj).norm() / n) : 0.0;
+  }
+  return std::exp(-(o.alpha * d + o.beta * kinematic));
+}
+
+/// Minimum s–t cut: true for the vertices that end on the sink (moving) side.
+std::vector<bool> MinCut(int n, const std::vector<Pair>& pairs, const std::vector<double>& weight,
+                         const std::vector<bool>& source, const std::vector<bool>& sink) {
+  FlowGraph g(static_cast<std::size_t>(n + 2));
+  const auto s = static_cast<Traits::vertex_descriptor>(n);
+  const auto t = static_cast<Traits::vertex_descriptor>(n + 1);
+  auto capacity = boost::get(boost::edge_capacity, g);
+  auto reverse = boost::get(boost::edge_reverse, g);
+  auto add = [&](Traits::vertex_descriptor a, Traits::vertex_descriptor b, double forward, double backward) {
+    const auto e1 = boost::add_edge(a, b, g).first;
+    const auto e2 = boost::add_edge(b, a, g).first;
+    capacity[e1] = forward;
+    capacity[e2] = backward;
+    reverse[e1] = e2;
+    reverse[e2] = e1;
+  };
+  // Terminal links outweigh every possible cut of real edges (each w ≤ 1).
+  const double infinite = 1.0 + static_cast<double>(pairs.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    add(static_cast<Traits::vertex_descriptor>(pairs[k].i), static_cast<Traits::vertex_descriptor>(pairs[k].j),
+        weight[k], weight[k]);
+  }
+  for (int i = 0; i < n; ++i) {
+    if (source[i]) add(s, static_cast<Traits::vertex_descriptor>(i), infinite, 0.0);
+    if (sink[i]) add(static_cast<Traits::vertex_descriptor>(i), t, infinite, 0.0);
+  }
+  boost::boykov_kolmogorov_max_flow(g, s, t);
+  auto color = boost::get(boost::vertex_color, g);
+  std::vector<bool> moving(static_cast<std::size_t>(n));
+  // Black: reachable from the source in the residual graph, i.e. the source side.
+  for (int i = 0; i < n; ++i) moving[i] = boost::get(color, static_cast<Traits::vertex_descriptor>(i)) != boost::black_color;
+  return moving;
+}
+
+Joint JointIn(const Vertex& from, const Axis& axis) {
+  Joint j;
+  j.type = axis.type;
+  const Eigen::Isometry3d X_VC = from.pose.inverse();
+  j.axis = (X_VC.linear() * axis.direction).normalized();
+  j.point = axis.type == JointType::kRevolute ? Eigen::Vector3d(X_VC * axis.point) : Eigen::Vector3d::Zero();
+  j.lower = axis.lower;
+  j.upper = axis.upper;
+  return j;
+}
+
+EdgeMode Always(const Joint& joint) {
+  EdgeMode m;
+  m.joint = joint;
+  return m;
+}
+
+}  // namespace
+
+std::vector<Axis> ProposeAxes(const Rectangle& rect, int index, const AxisOptions& options) {
+  std::vector<Axis> axes;
+  const auto corners = rect.Corners();
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector3d a = corners[k], b = corners[(k + 1) % 4];
+    Axis axis;
+    axis.type = JointType::kRevolute;
+    axis.point = 0.5 * (a + b);
+    axis.direction = (b - a).normalized();
+    // Opening toward the camera: rotating the rectangle's centre about the
+    // axis by a positive angle must move it along +normal.
+    if (axis.direction.cross(rect.center - axis.point).dot(rect.normal) < 0.0) axis.direction = -axis.direction;
+    axis.lower = 0.0;
+    axis.upper = options.revolute_upper;
+    axis.rectangle = index;
+    axis.name = "rect" + std::to_string(index) + "-hinge-" + std::to_string(k);
+    axes.push_back(axis);
+  }
+  Axis slide;
+  slide.type = JointType::kPrismatic;
+  slide.direction = rect.normal;
+  slide.point = rect.center;
+  slide.lower = 0.0;
+  slide.upper = options.prismatic_travel;
+  slide.rectangle = index;
+  slide.name = "rect" + std::to_string(index) + "-slide";
+  axes.push_back(slide);
+  return axes;
+}
+
+CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vector<Rectangle>& rects,
+                             const std::vector<Axis>& axes, const Eigen::Vector3d& grasp,
+                             const CandidateOptions& options) {
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < markers.size(); ++i) {
+    if (markers[i].id == "grasp" || !ids.insert(markers[i].id).second) {
+      throw InvalidArgument("markers[" + std::to_string(i) + "].id: \"" + markers[i].id +
+                            "\" repeats or is reserved, expected unique ids other than \"grasp\"");
+    }
+  }
+  CandidateSet out;
+  out.vertices = markers;
+  const int n = static_cast<int>(markers.size());
+  Vertex g;
+  g.id = "grasp";
+  g.pose = Eigen::Isometry3d::Identity();
+  g.pose.translation() = grasp;
+  if (n == 0) {
+    out.vertices.push_back(g);
+    return out;
+  }
+
+  // Fixed: on no rectangle (DESIGN.md §7 step 5).
+  std::vector<bool> fixed(n, true);
+  for (int i = 0; i < n; ++i) {
+    for (const auto& r : rects) {
+      if (r.Contains(markers[i].pose.translation(), options.plane_tolerance, options.margin)) fixed[i] = false;
+    }
+    out.vertices[i].fixed = fixed[i];
+  }
+  int nearest = 0;
+  for (int i = 1; i < n; ++i) {
+    if ((markers[i].pose.translation() - grasp).norm() < (markers[nearest].pose.translation() - grasp).norm()) {
+      nearest = i;
+    }
+  }
+  out.vertices.push_back(g);
+  const bool any_fixed = std::find(fixed.begin(), fixed.end(), true) != fixed.end();
+  if (!any_fixed) return out;
+
+  const std::vector<Pair> pairs = ConnectVertices(markers, options.radius);
+  struct Kept {
+    std::vector<bool> moving;
+    const Axis* axis;
+  };
+  std::vector<Kept> kept;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    const Axis& axis = axes[a];
+    if (axis.rectangle < 0 || axis.rectangle >= static_cast<int>(rects.size())) continue;
+    const Rectangle& rect = rects[static_cast<std::size_t>(axis.rectangle)];
+    std::vector<bool> sink(n, false);
+    bool any_sink = false;
+    for (int i = 0; i < n; ++i) {
+      sink[i] = !fixed[i] && rect.Contains(markers[i].pose.translation(), options.plane_tolerance, options.margin);
+      any_sink = any_sink || sink[i];
+    }
+    if (!any_sink) continue;
+    std::vector<double> w;
+    for (const Pair& p : pairs) w.push_back(Weight(markers[p.i].pose.translation(), markers[p.j].pose.translation(), axis, options));
+    const std::vector<bool> moving = MinCut(n, pairs, w, fixed, sink);
+    if (!moving[nearest]) continue;  // the grasp would hang on the fixed side
+
+    bool duplicate = false;
+    for (const Kept& k : kept) {
+      if (k.moving != moving || k.axis->type != axis.type) continue;
+      const double angle = std::acos(std::min(1.0, std::abs(k.axis->direction.dot(axis.direction))));
+      const Eigen::Vector3d off = axis.point - k.axis->point;
+      const double line = (off - off.dot(k.axis->direction) * k.axis->direction).norm();
+      if (angle < options.duplicate_angle && (axis.type == JointType::kPrismatic || line < 0.02)) duplicate = true;
+    }
+    if (duplicate) continue;
+    kept.push_back({moving, &axis});
+
+    Mechanism m;
+    m.name = axis.name;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      Edge e;
+      e.id = "e" + std::to_string(k);
+      int from = pairs[k].i, to = pairs[k].j;
+      Joint joint;  // rigid
+      if (moving[from] != moving[to]) {
+        if (moving[from]) std::swap(from, to);
+        joint = JointIn(markers[from], axis);
+      }
+      e.from = markers[from].id;
+      e.to = markers[to].id;
+      e.modes.push_back(Always(joint));
+      m.edges.push_back(std::move(e));
+    }
+    Edge ge;
+    ge.id = "e-grasp";
+    ge.from = markers[nearest].id;
+    ge.to = g.id;
+    ge.modes.push_back(Always(Joint{}));
+    m.edges.push_back(std::move(ge));
+    out.candidates.push_back(std::move(m));
+    out.axis_of.push_back(static_cast<int>(a));
+  }
+  return out;
+}
+
+}  // namespace gkplan::perception

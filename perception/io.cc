@@ -1,0 +1,179 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "perception/io.h"
+
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+
+#include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <sstream>
+
+#include "core/gkgraph/types.h"
+
+namespace gkplan::perception {
+namespace {
+
+std::string TypeName(int type) {
+  const int depth = CV_MAT_DEPTH(type);
+  const char* names[] = {"8U", "8S", "16U", "16S", "32S", "32F", "64F", "16F"};
+  std::ostringstream os;
+  os << names[depth & 7] << "C" << CV_MAT_CN(type);
+  return os.str();
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument(path + ": cannot open file");
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+cv::Mat Decode(const std::string& path, int flags) {
+  // Read the bytes ourselves so that a missing file and an undecodable one get
+  // different messages (imread returns an empty Mat for both).
+  const std::string bytes = ReadFile(path);
+  if (bytes.empty()) throw InvalidArgument(path + ": empty file, expected a PNG, JPEG or TIFF image");
+  cv::Mat image;
+  try {
+    image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1,
+                                 const_cast<char*>(bytes.data())),
+                         flags);
+  } catch (const cv::Exception& e) {
+    throw InvalidArgument(path + ": not a decodable image (" + e.what() + ")");
+  }
+  if (image.empty()) throw InvalidArgument(path + ": not a decodable image, expected PNG, JPEG or TIFF");
+  return image;
+}
+
+double Positive(double value, const std::string& where) {
+  if (!std::isfinite(value) || value <= 0.0) {
+    std::ostringstream os;
+    os << where << ": " << value << ", expected a positive number";
+    throw InvalidArgument(os.str());
+  }
+  return value;
+}
+
+Intrinsics FromJson(const std::string& text, const std::string& path) {
+  google::protobuf::Struct root;
+  const auto status = google::protobuf::util::JsonStringToMessage(text, &root);
+  if (!status.ok()) throw InvalidArgument(path + ": not a JSON object (" + std::string(status.message()) + ")");
+  const auto& f = root.fields();
+  auto number = [&](const std::string& name, const std::string& alt, std::optional<double> fallback) {
+    auto it = f.find(name);
+    if (it == f.end() && !alt.empty()) it = f.find(alt);
+    if (it == f.end()) {
+      if (fallback) return *fallback;
+      throw InvalidArgument(path + ": missing field \"" + name + "\" (expected fx, fy, cx, cy [px], optional depthScale [m/unit], width, height [px])");
+    }
+    if (it->second.kind_case() != google::protobuf::Value::kNumberValue) {
+      throw InvalidArgument(path + ": field \"" + name + "\" is not a number");
+    }
+    return it->second.number_value();
+  };
+  Intrinsics K;
+  K.fx = Positive(number("fx", "", std::nullopt), path + ": fx");
+  K.fy = Positive(number("fy", "", std::nullopt), path + ": fy");
+  K.cx = number("cx", "", std::nullopt);
+  K.cy = number("cy", "", std::nullopt);
+  K.depth_scale = Positive(number("depthScale", "depth_scale", 0.001), path + ": depthScale");
+  K.width = static_cast<int>(Positive(number("width", "", 640.0), path + ": width"));
+  K.height = static_cast<int>(Positive(number("height", "", 480.0), path + ": height"));
+  return K;
+}
+
+// PCL's grabber writes a fixed, flat layout; a full XML parser would buy
+// nothing here, so pick the few tags out of the relevant block.
+Intrinsics FromPclXml(const std::string& text, const std::string& path) {
+  std::smatch block;
+  std::string body;
+  if (std::regex_search(text, block, std::regex("<depth>([\\s\\S]*?)</depth>"))) {
+    body = block[1];
+  } else if (std::regex_search(text, block, std::regex("<rgb>([\\s\\S]*?)</rgb>"))) {
+    body = block[1];
+  } else {
+    throw InvalidArgument(path + ": XML without a <depth> or <rgb> block (expected PCL grabber intrinsics)");
+  }
+  auto number = [&](const std::string& tag, std::optional<double> fallback) {
+    std::smatch m;
+    if (!std::regex_search(body, m, std::regex("<" + tag + ">\\s*([^<]*?)\\s*</" + tag + ">"))) {
+      if (fallback) return *fallback;
+      throw InvalidArgument(path + ": missing <" + tag + ">");
+    }
+    try {
+      std::size_t used = 0;
+      const std::string s = m[1];
+      const double v = std::stod(s, &used);
+      if (used != s.size()) throw std::invalid_argument(s);
+      return v;
+    } catch (const std::exception&) {
+      throw InvalidArgument(path + ": <" + tag + "> is not a number (\"" + std::string(m[1]) + "\")");
+    }
+  };
+  Intrinsics K;
+  K.fx = Positive(number("focal_length_x", std::nullopt), path + ": focal_length_x");
+  K.fy = Positive(number("focal_length_y", std::nullopt), path + ": focal_length_y");
+  K.cx = number("principal_point_x", std::nullopt);
+  K.cy = number("principal_point_y", std::nullopt);
+  K.depth_scale = Positive(number("z_multiplication_factor", 0.001), path + ": z_multiplication_factor");
+  return K;
+}
+
+}  // namespace
+
+cv::Mat LoadColor(const std::string& path) {
+  cv::Mat image = Decode(path, cv::IMREAD_COLOR);
+  if (image.type() != CV_8UC3) {
+    throw InvalidArgument(path + ": colour image of type " + TypeName(image.type()) + ", expected 8-bit");
+  }
+  return image;
+}
+
+cv::Mat LoadDepth(const std::string& path) {
+  cv::Mat image = Decode(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  if (image.type() != CV_16UC1) {
+    throw InvalidArgument(path + ": depth image of type " + TypeName(image.type()) +
+                          ", expected 16UC1 (16-bit single channel, depth units, 0 = no reading)");
+  }
+  return image;
+}
+
+Intrinsics LoadIntrinsics(const std::string& path) {
+  const std::string text = ReadFile(path);
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) throw InvalidArgument(path + ": empty intrinsics file");
+  if (text[first] == '<') return FromPclXml(text, path);
+  if (text[first] == '{') return FromJson(text, path);
+  throw InvalidArgument(path + ": neither JSON ({\"fx\": ...}) nor PCL grabber XML (<depth>...)");
+}
+
+void CheckFrame(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K) {
+  auto size = [](const cv::Mat& m) {
+    std::ostringstream os;
+    os << m.cols << "x" << m.rows;
+    return os.str();
+  };
+  std::ostringstream expected;
+  expected << K.width << "x" << K.height;
+  if (color.empty()) throw InvalidArgument("color: empty image");
+  if (color.type() != CV_8UC3 && color.type() != CV_8UC1) {
+    throw InvalidArgument("color: type " + TypeName(color.type()) + ", expected 8UC3 or 8UC1");
+  }
+  if (depth.empty()) throw InvalidArgument("depth: empty image");
+  if (depth.type() != CV_16UC1) {
+    throw InvalidArgument("depth: type " + TypeName(depth.type()) + ", expected 16UC1");
+  }
+  if (color.size() != depth.size()) {
+    throw InvalidArgument("depth: size " + size(depth) + " differs from color " + size(color) +
+                          ", expected a registered frame of the same size");
+  }
+  if (color.cols != K.width || color.rows != K.height) {
+    throw InvalidArgument("color: size " + size(color) + ", expected " + expected.str() +
+                          " as the intrinsics say");
+  }
+}
+
+}  // namespace gkplan::perception

@@ -1,0 +1,203 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "perception/markers.h"
+
+#include <apriltag.h>
+#include <apriltag_pose.h>
+#include <common/matd.h>
+#include <tag16h5.h>
+#include <tag25h9.h>
+#include <tag36h11.h>
+#include <tagCircle21h7.h>
+#include <tagStandard41h12.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cstdlib>
+#include <functional>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "core/gkgraph/types.h"
+
+namespace gkplan::perception {
+namespace {
+
+struct FamilyEntry {
+  const char* name;
+  apriltag_family_t* (*create)();
+  void (*destroy)(apriltag_family_t*);
+};
+
+constexpr FamilyEntry kFamilies[] = {
+    {"tag36h11", tag36h11_create, tag36h11_destroy},
+    {"tag25h9", tag25h9_create, tag25h9_destroy},
+    {"tag16h5", tag16h5_create, tag16h5_destroy},
+    {"tagCircle21h7", tagCircle21h7_create, tagCircle21h7_destroy},
+    {"tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
+};
+
+const FamilyEntry& FindFamily(const std::string& name) {
+  for (const auto& f : kFamilies) {
+    if (name == f.name) return f;
+  }
+  std::ostringstream os;
+  os << "family: unknown tag family \"" << name << "\", expected one of";
+  for (const auto& f : kFamilies) os << " " << f.name;
+  throw InvalidArgument(os.str());
+}
+
+// Rotation taking libapriltag's tag frame (z into the tag, y down) to ours
+// (z out of the tag toward the camera, y up): Rx(π).
+const Eigen::Matrix3d kFlip = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+
+/// Replaces position and normal of X_CM with a plane fitted to the depth
+/// inside the tag's quad; keeps the image's in-plane direction. Returns false
+/// (pose untouched) when there is too little valid depth.
+bool RefineWithDepth(const MarkerDetection& det, const cv::Mat& depth, const Intrinsics& K,
+                     const MarkerOptions& options, Eigen::Isometry3d* X_CM) {
+  std::vector<cv::Point> quad;
+  for (const auto& c : det.corners) {
+    // Shrink toward the centre so edge pixels, which may see the background, stay out.
+    const Eigen::Vector2d p = det.center + 0.8 * (c - det.center);
+    quad.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+  }
+  const cv::Rect box = cv::boundingRect(quad) & cv::Rect(0, 0, depth.cols, depth.rows);
+  if (box.empty()) return false;
+  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8UC1);
+  std::vector<cv::Point> local;
+  for (const auto& p : quad) local.emplace_back(p.x - box.x, p.y - box.y);
+  cv::fillConvexPoly(mask, local, cv::Scalar(255));
+
+  std::vector<Eigen::Vector3d> pts;
+  for (int v = 0; v < box.height; ++v) {
+    for (int u = 0; u < box.width; ++u) {
+      if (!mask.at<uint8_t>(v, u)) continue;
+      const uint16_t d = depth.at<uint16_t>(v + box.y, u + box.x);
+      if (d == 0) continue;
+      pts.push_back(K.Unproject(u + box.x, v + box.y, d * K.depth_scale));
+    }
+  }
+  auto fit = [](const std::vector<Eigen::Vector3d>& p, Eigen::Vector3d* centroid, Eigen::Vector3d* normal) {
+    *centroid = Eigen::Vector3d::Zero();
+    for (const auto& q : p) *centroid += q;
+    *centroid /= static_cast<double>(p.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& q : p) cov += (q - *centroid) * (q - *centroid).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    *normal = es.eigenvectors().col(0);
+  };
+  if (static_cast<int>(pts.size()) < options.min_depth_points) return false;
+  Eigen::Vector3d centroid, normal;
+  fit(pts, &centroid, &normal);
+  // One round of outlier rejection: flying pixels at the tag's rim and
+  // dropouts' neighbours.
+  std::vector<Eigen::Vector3d> inliers;
+  for (const auto& q : pts) {
+    if (std::abs(normal.dot(q - centroid)) < options.depth_inlier) inliers.push_back(q);
+  }
+  if (static_cast<int>(inliers.size()) < options.min_depth_points) return false;
+  fit(inliers, &centroid, &normal);
+  if (normal.dot(centroid) > 0.0) normal = -normal;  // toward the camera
+
+  // The tag centre: its pixel ray meets the plane.
+  const Eigen::Vector3d ray = K.Ray(det.center.x(), det.center.y());
+  const double denom = normal.dot(ray);
+  if (std::abs(denom) < 1e-3) return false;
+  const Eigen::Vector3d p_C = ray * (normal.dot(centroid) / denom);
+
+  // In-plane direction: the image's x axis re-orthogonalised against the
+  // depth normal.
+  const Eigen::Matrix3d R_img = X_CM->linear();
+  Eigen::Vector3d x = R_img.col(0) - normal.dot(R_img.col(0)) * normal;
+  if (x.norm() < 1e-6) return false;
+  x.normalize();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(2) = normal;
+  R.col(1) = normal.cross(x);
+  X_CM->linear() = R;
+  X_CM->translation() = p_C;
+  return true;
+}
+
+}  // namespace
+
+std::vector<std::string> MarkerFamilies() {
+  std::vector<std::string> names;
+  for (const auto& f : kFamilies) names.emplace_back(f.name);
+  return names;
+}
+
+std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOptions& options,
+                                           const Intrinsics* K, const cv::Mat* depth) {
+  if (image.empty()) throw InvalidArgument("image: empty, expected an 8-bit grey or colour image");
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
+    throw InvalidArgument("image: expected 8-bit with 1, 3 or 4 channels");
+  }
+  if (!(options.tag_size > 0.0)) {
+    std::ostringstream os;
+    os << "tag_size: " << options.tag_size << " m, expected > 0";
+    throw InvalidArgument(os.str());
+  }
+  if (depth && !depth->empty() && (depth->size() != image.size() || depth->type() != CV_16UC1)) {
+    throw InvalidArgument("depth: expected 16UC1 of the colour image's size");
+  }
+  const FamilyEntry& entry = FindFamily(options.family);
+
+  cv::Mat gray;
+  if (image.channels() == 1) {
+    gray = image.isContinuous() ? image : image.clone();
+  } else {
+    cv::cvtColor(image, gray, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+  }
+
+  std::unique_ptr<apriltag_family_t, void (*)(apriltag_family_t*)> family(entry.create(), entry.destroy);
+  std::unique_ptr<apriltag_detector_t, void (*)(apriltag_detector_t*)> detector(
+      apriltag_detector_create(), apriltag_detector_destroy);
+  apriltag_detector_add_family_bits(detector.get(), family.get(), std::max(options.max_hamming, 0));
+  detector->quad_decimate = static_cast<float>(options.quad_decimate);
+  detector->refine_edges = options.refine_edges;
+  detector->nthreads = 1;
+
+  image_u8_t im{gray.cols, gray.rows, static_cast<int32_t>(gray.step[0]), gray.data};
+  std::unique_ptr<zarray_t, void (*)(zarray_t*)> found(apriltag_detector_detect(detector.get(), &im),
+                                                       apriltag_detections_destroy);
+
+  std::vector<MarkerDetection> out;
+  for (int i = 0; i < zarray_size(found.get()); ++i) {
+    apriltag_detection_t* det = nullptr;
+    zarray_get(found.get(), i, &det);
+    if (det->hamming > options.max_hamming) continue;
+    MarkerDetection m;
+    m.id = det->id;
+    m.hamming = det->hamming;
+    m.decision_margin = det->decision_margin;
+    m.center = {det->c[0], det->c[1]};
+    for (int k = 0; k < 4; ++k) m.corners[k] = {det->p[k][0], det->p[k][1]};
+    if (K) {
+      apriltag_detection_info_t info{det, options.tag_size, K->fx, K->fy, K->cx, K->cy};
+      apriltag_pose_t pose{nullptr, nullptr};
+      estimate_tag_pose(&info, &pose);
+      Eigen::Matrix3d R;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) R(r, c) = MATD_EL(pose.R, r, c);
+      }
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = R * kFlip;
+      X.translation() = Eigen::Vector3d(MATD_EL(pose.t, 0, 0), MATD_EL(pose.t, 1, 0), MATD_EL(pose.t, 2, 0));
+      // libapriltag 3.3 does not export matd_destroy; a matd_t is one calloc'd block.
+      std::free(pose.R);
+      std::free(pose.t);
+      if (depth && !depth->empty()) m.depth_refined = RefineWithDepth(m, *depth, *K, options, &X);
+      m.X_CM = X;
+    }
+    out.push_back(std::move(m));
+  }
+  std::sort(out.begin(), out.end(), [](const MarkerDetection& a, const MarkerDetection& b) {
+    return a.id != b.id ? a.id < b.id : a.center.x() < b.center.x();
+  });
+  return out;
+}
+
+}  // namespace gkplan::perception

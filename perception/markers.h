@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: Apache-2.0
+// AprilTag markers (libapriltag) as GK-Graph vertices (DESIGN.md §7 step 1).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "perception/intrinsics.h"
+
+namespace gkplan::perception {
+
+struct MarkerOptions {
+  std::string family = "tag36h11";  ///< tag36h11, tag25h9, tag16h5, tagCircle21h7, tagStandard41h12 ...
+  double tag_size = 0.05;  ///< [m] edge of the black square (libapriltag's convention)
+  double quad_decimate = 1.0;  ///< 1 = full resolution: small tags at 2 m need every pixel
+  bool refine_edges = false;  ///< on, libapriltag loses one of the 25 tags of the real photo
+  int max_hamming = 2;  ///< bit errors corrected (libapriltag supports up to 2; the real photo needs 2)
+  /// [m] depth points farther than this from the first plane fit are ignored
+  /// when the pose is refined with depth.
+  double depth_inlier = 0.01;
+  int min_depth_points = 12;  ///< fewer valid depth pixels in a tag: keep the image-only pose
+};
+
+/// One detected marker.
+///
+/// Marker frame M: origin at the tag centre, x along the tag's image-right
+/// edge (from corner 0 toward corner 1 as libapriltag orders them), y along
+/// its image-up edge, +z out of the tag's face toward the camera — the outward
+/// surface normal, as the scenarios' vertices use it. (libapriltag's own pose
+/// has z into the tag and y down; X_CM = X_C,apriltag · Rx(π).)
+struct MarkerDetection {
+  int id = 0;
+  std::array<Eigen::Vector2d, 4> corners;  ///< [px] libapriltag's det->p[0..3] order
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();  ///< [px]
+  int hamming = 0;
+  double decision_margin = 0.0;
+  std::optional<Eigen::Isometry3d> X_CM;  ///< set when intrinsics were given
+  bool depth_refined = false;  ///< X_CM was refined with the depth image
+};
+
+/// Detects markers in `image` (8UC1 or 8UC3/8UC4). With `K`, estimates each
+/// pose with libapriltag's estimate_tag_pose; with `depth` (16UC1, registered
+/// to the colour image) too, replaces the position and the normal with a
+/// plane fitted to the depth inside the tag, which is far more accurate for
+/// small tags at 1–2 m, and keeps the image for the in-plane rotation.
+/// Results are sorted by id, then by centre x.
+/// @throws InvalidArgument for an empty image or wrong type, an unknown
+///   family (listing the known ones), a non-positive tag size, or a depth
+///   image whose size differs from the colour image.
+std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOptions& options,
+                                           const Intrinsics* K = nullptr,
+                                           const cv::Mat* depth = nullptr);
+
+/// The tag families DetectMarkers accepts.
+std::vector<std::string> MarkerFamilies();
+
+}  // namespace gkplan::perception

@@ -1,0 +1,28 @@
+// SPDX-License-Identifier: Apache-2.0
+// One of the two translation units that include PCL (see CMakeLists.txt).
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "core/gkgraph/types.h"
+#include "perception/planes.h"
+
+namespace gkplan::perception {
+
+std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
+  if (!std::ifstream(path)) throw InvalidArgument(path + ": cannot open file");
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::PCDReader reader;
+  // PCL prints its own complaint to stderr as well; the exception is what callers see.
+  if (reader.read(path, cloud) < 0) throw InvalidArgument(path + ": not a readable PCD file with x, y, z fields");
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(cloud.size());
+  for (const auto& p : cloud) {
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) points.emplace_back(p.x, p.y, p.z);
+  }
+  return points;
+}
+
+}  // namespace gkplan::perception

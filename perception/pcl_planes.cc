@@ -1,0 +1,181 @@
+// SPDX-License-Identifier: Apache-2.0
+// One of the two translation units that include PCL (see CMakeLists.txt):
+// RANSAC plane segmentation with pcl::SACSegmentation.
+#include <pcl/ModelCoefficients.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
+
+#include "core/gkgraph/types.h"
+#include "perception/planes.h"
+
+namespace gkplan::perception {
+namespace {
+
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+/// RANSAC over `indices` of `cloud`; coefficients normalised so |n| = 1, d ≥ 0.
+bool Ransac(const Cloud::ConstPtr& cloud, const pcl::IndicesPtr& indices, double distance,
+            int max_iterations, Eigen::Vector4d* coefficients, std::vector<int>* inliers) {
+  pcl::SACSegmentation<pcl::PointXYZ> seg;
+  seg.setOptimizeCoefficients(true);
+  seg.setModelType(pcl::SACMODEL_PLANE);
+  seg.setMethodType(pcl::SAC_RANSAC);
+  seg.setDistanceThreshold(distance);
+  seg.setMaxIterations(max_iterations);
+  seg.setInputCloud(cloud);
+  if (indices) seg.setIndices(indices);
+  pcl::PointIndices found;
+  pcl::ModelCoefficients model;
+  seg.segment(found, model);
+  if (found.indices.empty() || model.values.size() != 4) return false;
+  Eigen::Vector4d c(model.values[0], model.values[1], model.values[2], model.values[3]);
+  const double n = c.head<3>().norm();
+  if (!(n > 0.0)) return false;
+  c /= n;
+  if (c[3] < 0.0) c = -c;
+  *coefficients = c;
+  inliers->assign(found.indices.begin(), found.indices.end());
+  return true;
+}
+
+/// Least-squares plane of the unprojected pixels of `mask`, facing the camera.
+Eigen::Vector4d RefitPlane(const cv::Mat& mask, const cv::Mat& depth, const Intrinsics& K,
+                           const Eigen::Vector4d& fallback) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  double count = 0.0;
+  for (int v = 0; v < mask.rows; v += 2) {
+    const uint8_t* m = mask.ptr<uint8_t>(v);
+    const uint16_t* d = depth.ptr<uint16_t>(v);
+    for (int u = 0; u < mask.cols; u += 2) {
+      if (!m[u] || !d[u]) continue;
+      const Eigen::Vector3d p = K.Unproject(u, v, d[u] * K.depth_scale);
+      sum += p;
+      outer += p * p.transpose();
+      count += 1.0;
+    }
+  }
+  if (count < 10.0) return fallback;
+  const Eigen::Vector3d mean = sum / count;
+  const Eigen::Matrix3d cov = outer / count - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  Eigen::Vector3d n = es.eigenvectors().col(0);
+  double d = -n.dot(mean);
+  if (d < 0.0) {
+    n = -n;
+    d = -d;
+  }
+  return {n.x(), n.y(), n.z(), d};
+}
+
+}  // namespace
+
+PlaneFit FitPlane(const std::vector<Eigen::Vector3f>& points, double distance, int max_iterations) {
+  PlaneFit fit;
+  if (points.size() < 3) return fit;
+  auto cloud = std::make_shared<Cloud>();
+  cloud->reserve(points.size());
+  for (const auto& p : points) cloud->emplace_back(p.x(), p.y(), p.z());
+  Ransac(cloud, nullptr, distance, max_iterations, &fit.coefficients, &fit.inliers);
+  return fit;
+}
+
+std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& K,
+                                        const PlaneOptions& options) {
+  if (depth.empty() || depth.type() != CV_16UC1 || depth.cols != K.width || depth.rows != K.height) {
+    throw InvalidArgument("depth: expected a 16UC1 image of the intrinsics' size");
+  }
+  const int stride = std::max(options.stride, 1);
+  auto cloud = std::make_shared<Cloud>();
+  std::vector<cv::Point> pixel_of;
+  for (int v = 0; v < depth.rows; v += stride) {
+    const uint16_t* row = depth.ptr<uint16_t>(v);
+    for (int u = 0; u < depth.cols; u += stride) {
+      const double z = row[u] * K.depth_scale;
+      if (row[u] == 0 || z > options.max_depth) continue;
+      const Eigen::Vector3d p = K.Unproject(u, v, z);
+      cloud->emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+      pixel_of.emplace_back(u, v);
+    }
+  }
+  std::vector<PlaneSegment> segments;
+  if (static_cast<int>(cloud->size()) < options.min_inliers) return segments;
+
+  // Depth steps: pixels whose right or lower neighbour differs by more than
+  // depth_step belong to no segment, so coplanar surfaces at different
+  // distances, or separated by a gap, fall apart.
+  cv::Mat taken = cv::Mat::zeros(depth.size(), CV_8UC1);
+  const double step_units = options.depth_step / K.depth_scale;
+  for (int v = 0; v + 1 < depth.rows; ++v) {
+    const uint16_t* a = depth.ptr<uint16_t>(v);
+    const uint16_t* b = depth.ptr<uint16_t>(v + 1);
+    uint8_t* t = taken.ptr<uint8_t>(v);
+    for (int u = 0; u + 1 < depth.cols; ++u) {
+      if (std::abs(static_cast<double>(a[u]) - a[u + 1]) > step_units ||
+          std::abs(static_cast<double>(a[u]) - b[u]) > step_units) {
+        t[u] = 1;
+      }
+    }
+  }
+
+  auto remaining = std::make_shared<pcl::Indices>(cloud->size());
+  for (std::size_t i = 0; i < cloud->size(); ++i) (*remaining)[i] = static_cast<pcl::index_t>(i);
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+  for (int round = 0; round < options.max_planes; ++round) {
+    if (static_cast<int>(remaining->size()) < options.min_inliers) break;
+    Eigen::Vector4d c;
+    std::vector<int> inliers;
+    if (!Ransac(cloud, remaining, options.distance, options.max_iterations, &c, &inliers)) break;
+    if (static_cast<int>(inliers.size()) < options.min_inliers) break;
+
+    // Label the plane at full resolution, not only at the sampled pixels.
+    cv::Mat mask = cv::Mat::zeros(depth.size(), CV_8UC1);
+    for (int v = 0; v < depth.rows; ++v) {
+      const uint16_t* row = depth.ptr<uint16_t>(v);
+      uint8_t* m = mask.ptr<uint8_t>(v);
+      uint8_t* t = taken.ptr<uint8_t>(v);
+      for (int u = 0; u < depth.cols; ++u) {
+        if (row[u] == 0 || t[u]) continue;
+        const Eigen::Vector3d p = K.Unproject(u, v, row[u] * K.depth_scale);
+        if (std::abs(c.head<3>().dot(p) + c[3]) < options.distance) m[u] = 255;
+      }
+    }
+    cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel);
+    for (int v = 0; v < depth.rows; ++v) {
+      const uint8_t* m = mask.ptr<uint8_t>(v);
+      uint8_t* t = taken.ptr<uint8_t>(v);
+      for (int u = 0; u < depth.cols; ++u) t[u] |= m[u] ? 1 : 0;
+    }
+    std::vector<char> used(cloud->size(), 0);
+    for (int i : inliers) used[i] = 1;
+    auto next = std::make_shared<pcl::Indices>();
+    for (auto i : *remaining) {
+      const cv::Point& px = pixel_of[i];
+      if (!used[i] && !taken.at<uint8_t>(px)) next->push_back(i);
+    }
+    remaining = next;
+
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    for (int label = 1; label < n; ++label) {
+      const int area = stats.at<int>(label, cv::CC_STAT_AREA);
+      if (area < options.min_segment_pixels) continue;
+      PlaneSegment s;
+      s.mask = (labels == label);
+      s.pixels = area;
+      s.plane = round;
+      s.coefficients = RefitPlane(s.mask, depth, K, c);
+      segments.push_back(std::move(s));
+    }
+  }
+  std::sort(segments.begin(), segments.end(),
+            [](const PlaneSegment& a, const PlaneSegment& b) { return a.pixels > b.pixels; });
+  return segments;
+}
+
+}  // namespace gkplan::perception

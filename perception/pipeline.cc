@@ -1,0 +1,85 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "perception/pipeline.h"
+
+#include <algorithm>
+#include <set>
+#include <sstream>
+
+#include "perception/io.h"
+
+namespace gkplan::perception {
+
+Eigen::Vector3d GraspFromPixel(const Eigen::Vector2d& pixel, const cv::Mat& depth, const Intrinsics& K) {
+  const int u = static_cast<int>(std::lround(pixel.x())), v = static_cast<int>(std::lround(pixel.y()));
+  std::ostringstream where;
+  where << "grasp pixel (" << pixel.x() << ", " << pixel.y() << ")";
+  if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) {
+    throw InvalidArgument(where.str() + ": outside the " + std::to_string(depth.cols) + "x" +
+                          std::to_string(depth.rows) + " image");
+  }
+  std::vector<uint16_t> values;
+  for (int dv = -2; dv <= 2; ++dv) {
+    for (int du = -2; du <= 2; ++du) {
+      const int uu = u + du, vv = v + dv;
+      if (uu < 0 || vv < 0 || uu >= depth.cols || vv >= depth.rows) continue;
+      if (const uint16_t d = depth.at<uint16_t>(vv, uu)) values.push_back(d);
+    }
+  }
+  if (values.empty()) throw InvalidArgument(where.str() + ": no valid depth within 2 px, expected a pixel on a surface");
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return K.Unproject(pixel.x(), pixel.y(), values[values.size() / 2] * K.depth_scale);
+}
+
+PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
+                             const GraspInput& grasp, const PipelineOptions& options) {
+  CheckFrame(color, depth, K);
+  if (grasp.p_C.has_value() == grasp.pixel.has_value()) {
+    throw InvalidArgument("grasp: expected exactly one of a point (X,Y,Z) or a pixel (U,V)");
+  }
+  PerceptionResult r;
+  r.grasp_C = grasp.p_C ? *grasp.p_C : GraspFromPixel(*grasp.pixel, depth, K);
+
+  r.markers = DetectMarkers(color, options.markers, &K, &depth);
+  r.segments = SegmentPlanes(depth, K, options.planes);
+  r.rectangles = FitRectangles(r.segments, K, options.rectangles);
+  for (std::size_t i = 0; i < r.rectangles.size(); ++i) {
+    for (auto& a : ProposeAxes(r.rectangles[i], static_cast<int>(i), options.axes)) r.axes.push_back(std::move(a));
+  }
+
+  std::vector<Vertex> vertices;
+  std::set<int> seen;
+  for (const auto& m : r.markers) {
+    if (!m.X_CM || !seen.insert(m.id).second) {
+      r.warnings.push_back("tag" + std::to_string(m.id) + ": seen more than once, keeping the first");
+      continue;
+    }
+    Vertex v;
+    v.id = "tag" + std::to_string(m.id);
+    v.pose = *m.X_CM;
+    vertices.push_back(v);
+  }
+  if (vertices.empty()) r.warnings.push_back("no markers found: no vertices to build mechanisms on");
+  if (r.rectangles.empty()) r.warnings.push_back("no rectangles found: no axes to propose");
+
+  CandidateSet set = BuildCandidates(vertices, r.rectangles, r.axes, r.grasp_C, options.candidates);
+  if (!vertices.empty() && std::none_of(set.vertices.begin(), set.vertices.end(), [](const Vertex& v) { return v.fixed; })) {
+    r.warnings.push_back("every marker lies on a rectangle: no fixed vertex to anchor a mechanism");
+  }
+  if (set.candidates.empty() && !vertices.empty() && !r.rectangles.empty()) {
+    r.warnings.push_back("no axis moves the grasp vertex: no candidates");
+  }
+  r.axis_of = set.axis_of;
+
+  Problem& p = r.problem;
+  p.vertices = std::move(set.vertices);
+  for (auto& v : p.vertices) v.pose = options.X_WC * v.pose;  // joints are relative: unchanged
+  p.candidates = std::move(set.candidates);
+  p.belief.assign(p.candidates.size(), p.candidates.empty() ? 0.0 : 1.0 / static_cast<double>(p.candidates.size()));
+  p.goal.vertex = "grasp";
+  p.goal.kind = Goal::Kind::kDisplacement;
+  p.goal.displacement = options.displacement;
+  p.actions.vertex = "grasp";
+  return r;
+}
+
+}  // namespace gkplan::perception

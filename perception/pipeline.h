@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: Apache-2.0
+// The whole perception pipeline of DESIGN.md §7 (paper §V-A): one RGB-D frame
+// and a grasp point in, a complete planning problem out.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/problem.h"
+#include "perception/candidates.h"
+#include "perception/intrinsics.h"
+#include "perception/markers.h"
+#include "perception/planes.h"
+#include "perception/rectangles.h"
+
+namespace gkplan::perception {
+
+/// Where the operator wants to grasp: a point in the camera frame, or a pixel
+/// whose depth gives the point. Exactly one is set.
+struct GraspInput {
+  std::optional<Eigen::Vector3d> p_C;  ///< [m]
+  std::optional<Eigen::Vector2d> pixel;  ///< [px]
+};
+
+struct PipelineOptions {
+  MarkerOptions markers;
+  PlaneOptions planes;
+  RectangleOptions rectangles;
+  AxisOptions axes;
+  CandidateOptions candidates;
+  /// Pose of the camera in the world the problem is expressed in; identity =
+  /// the problem lives in the camera's optical frame.
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  double displacement = 0.1;  ///< [m] goal: move the grasp vertex this far
+};
+
+struct PerceptionResult {
+  std::vector<MarkerDetection> markers;
+  std::vector<PlaneSegment> segments;
+  std::vector<Rectangle> rectangles;
+  std::vector<Axis> axes;
+  std::vector<int> axis_of;  ///< per candidate, the index into `axes`
+  Eigen::Vector3d grasp_C = Eigen::Vector3d::Zero();  ///< [m]
+  /// Vertices "tag<N>" (X_WV) and "grasp"; candidates; uniform belief; goal
+  /// "move grasp by displacement"; default actions (20 sphere forces, 5 cm step).
+  Problem problem;
+  std::vector<std::string> warnings;  ///< why the candidate set is empty, if it is
+};
+
+/// Pixel + depth → p_C: the median of the valid depth in a 5×5 window.
+/// @throws InvalidArgument when the pixel is outside the image or has no
+///   valid depth around it.
+Eigen::Vector3d GraspFromPixel(const Eigen::Vector2d& pixel, const cv::Mat& depth, const Intrinsics& K);
+
+/// Runs markers → planes → rectangles → axes → candidates.
+/// Markers that repeat an id keep only the first; no markers or no rectangles
+/// give a problem without candidates and a warning, not an exception.
+/// @throws InvalidArgument for frames that do not match the intrinsics
+///   (CheckFrame), a grasp without exactly one of point/pixel, or a grasp
+///   pixel without depth.
+PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
+                             const GraspInput& grasp, const PipelineOptions& options = {});
+
+/// `color` with the tags (outline, id), plane outlines, rectangles and axes
+/// (hinges orange, slides magenta) drawn on it; 8UC3.
+cv::Mat DrawOverlay(const cv::Mat& color, const Intrinsics& K, const PerceptionResult& result);
+
+}  // namespace gkplan::perception

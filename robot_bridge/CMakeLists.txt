@@ -1,0 +1,14 @@
+# SPDX-License-Identifier: Apache-2.0
+# gkplan_simcamera: the synthetic RGB-D camera of gkplan-simworld.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+if(NOT TARGET apriltag::apriltag)
+  find_package(apriltag REQUIRED)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/simworld/camera.cc)
+  add_library(gkplan_simcamera STATIC simworld/camera.cc)
+  target_include_directories(gkplan_simcamera PUBLIC ${CMAKE_SOURCE_DIR})
+  target_include_directories(gkplan_simcamera SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(gkplan_simcamera PUBLIC gkplan_core opencv_core opencv_imgproc
+                        PRIVATE apriltag::apriltag gkplan_warnings)
+  set_target_properties(gkplan_simcamera PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()

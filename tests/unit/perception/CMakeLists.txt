@@ -1,0 +1,15 @@
+# SPDX-License-Identifier: Apache-2.0
+if(TARGET gkplan_perception)
+  add_executable(perception_test real_data_test.cc bad_input_test.cc)
+  target_link_libraries(perception_test PRIVATE gkplan_perception GTest::gtest_main gkplan_warnings)
+  target_compile_definitions(perception_test PRIVATE GKPLAN_SHARED_DATA="${GKPLAN_SHARED_DATA}")
+  gtest_discover_tests(perception_test DISCOVERY_TIMEOUT 60)
+
+  # The synthetic scenes need the bundled scenarios (core) and the camera.
+  if(TARGET gkplan_simcamera AND EXISTS ${CMAKE_SOURCE_DIR}/core/scenarios/scenarios.cc)
+    add_executable(perception_synthetic_test synthetic_test.cc)
+    target_link_libraries(perception_synthetic_test PRIVATE gkplan_perception gkplan_simcamera
+                          GTest::gtest_main gkplan_warnings)
+    gtest_discover_tests(perception_synthetic_test DISCOVERY_TIMEOUT 60)
+  endif()
+endif()
