@@ -660,11 +660,12 @@ Scenario MakeMaybeLockedCabinet(std::uint64_t seed) {
   s.truth = static_cast<std::uint32_t>(rng() % 6);
   s.description = Format(
       "A cabinet door that may be locked. Candidates: the five axes of the door rectangle and a locked (rigid) "
-      "one; the truth is '{}'. Open it 0.3 m at the handle, or find out it is locked.",
+      "one; the truth is '{}'. Open it 0.3 m at the knob in its middle, or find out it is locked.",
       s.truth < 5 ? kAxisNames[s.truth] : "locked");
-  // A locked door still has its handle where a left-hinged one would.
-  const Side handle = s.truth < 5 ? HandleOpposite(kAxisSides[s.truth]) : Side::kRight;
-  const DoorScene d = BuildDoor(rng, CabinetLayout(), handle);
+  // A knob in the middle of the door, whatever the truth: then every unlocked
+  // candidate can open it the full 0.3 m (a side handle would leave the hinge
+  // on its own side unable to), and the lock is the only dead end.
+  const DoorScene d = BuildDoor(rng, CabinetLayout(), Side::kCentre);
   s.problem = BaseProblem("grasp", 0.3);
   s.problem.vertices = d.vertices;
   AddAxisCandidates(s.problem, d);
