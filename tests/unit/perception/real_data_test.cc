@@ -2,6 +2,8 @@
 // The perception pipeline on real recorded data (/work/shared/data/README.md).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -68,6 +70,102 @@ TEST(RealScan, DominantPlaneOfSacPlaneTestMatchesPcl) {
   const Eigen::Vector3d expected(-0.896, -0.592, -1.212);  // (a/d, b/d, c/d) from the README
   const Eigen::Vector3d got = fit.coefficients.head<3>() / fit.coefficients[3];
   EXPECT_LT((got - expected).cwiseAbs().maxCoeff(), 0.1) << got.transpose();
+}
+
+/// Least-squares plane n·p + d = 0 (|n| = 1, d > 0) of the depth pixels in `window`.
+Eigen::Vector4d WindowPlane(const cv::Mat& depth, const Intrinsics& K, const cv::Rect& window) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> pts;
+  for (int v = window.y; v < window.y + window.height; ++v) {
+    for (int u = window.x; u < window.x + window.width; ++u) {
+      if (const uint16_t d = depth.at<uint16_t>(v, u)) pts.push_back(K.Unproject(u, v, d * K.depth_scale));
+    }
+  }
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  Eigen::Vector3d n = es.eigenvectors().col(0);
+  if (n.dot(mean) > 0) n = -n;
+  return {n.x(), n.y(), n.z(), -n.dot(mean)};
+}
+
+class KinectLaptop : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string base = kData + "/pcl/kinect_laptop/frame_20121214T142255.814212";
+    color_ = LoadColor(base + "_rgb.tiff");
+    depth_ = LoadDepth(base + "_depth.tiff");
+    K_ = LoadIntrinsics(base + ".xml");
+  }
+  cv::Mat color_, depth_;
+  Intrinsics K_;
+};
+
+TEST_F(KinectLaptop, GrabberXmlIntrinsicsLoadAsTheyAre) {
+  EXPECT_EQ(K_.fx, 525.0);
+  EXPECT_EQ(K_.fy, 525.0);
+  EXPECT_EQ(K_.cx, 320.0);
+  EXPECT_EQ(K_.cy, 240.0);
+  EXPECT_EQ(K_.depth_scale, 0.001);
+  EXPECT_EQ(color_.size(), cv::Size(640, 480));
+  EXPECT_EQ(depth_.type(), CV_16UC1);
+}
+
+// Reference hinge, derived from the depth image independently of the
+// pipeline: least-squares planes through two hand-picked windows, one on the
+// carpet in front of the laptop (rows 400–460, columns 100–500) and one in the
+// middle of the lid's back (rows 180–280, columns 160–350; both checked on the
+// colour and depth images converted to PNG). The lid stands on the floor with
+// the base behind it, so its lower edge — the hinge — is where the lid plane
+// meets the floor plane, raised by the base's thickness (about 1–2 cm, well
+// inside the 5 cm tolerance).
+TEST_F(KinectLaptop, FindsFloorAndLidAndProposesTheLidHinge) {
+  const Eigen::Vector4d floor = WindowPlane(depth_, K_, cv::Rect(100, 400, 400, 60));
+  const Eigen::Vector4d lid = WindowPlane(depth_, K_, cv::Rect(160, 180, 190, 100));
+  const Eigen::Vector3d hinge_dir = floor.head<3>().cross(lid.head<3>()).normalized();
+  // A point on both planes: least-norm solution of the 2×3 system.
+  Eigen::Matrix<double, 2, 3> A;
+  A.row(0) = floor.head<3>().transpose();
+  A.row(1) = lid.head<3>().transpose();
+  const Eigen::Vector3d hinge_point = A.transpose() * (A * A.transpose()).inverse() * Eigen::Vector2d(-floor[3], -lid[3]);
+  auto distance_to_hinge = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d r = p - hinge_point;
+    return (r - r.dot(hinge_dir) * hinge_dir).norm();
+  };
+
+  GraspInput grasp;
+  grasp.pixel = Eigen::Vector2d(250, 230);  // on the lid
+  const PerceptionResult r = RunPipeline(color_, depth_, K_, grasp);
+
+  auto segment_at = [&](int u, int v) {
+    for (std::size_t i = 0; i < r.segments.size(); ++i) {
+      if (r.segments[i].mask.at<uint8_t>(v, u)) return static_cast<int>(i);
+    }
+    return -1;
+  };
+  const int floor_seg = segment_at(300, 430);
+  const int lid_seg = segment_at(250, 230);
+  ASSERT_GE(floor_seg, 0) << "no plane covers the floor";
+  ASSERT_GE(lid_seg, 0) << "no plane covers the lid";
+  EXPECT_NE(floor_seg, lid_seg);
+  EXPECT_GT(r.segments[floor_seg].coefficients.head<3>().dot(floor.head<3>()), std::cos(5.0 * M_PI / 180.0));
+  EXPECT_GT(r.segments[lid_seg].coefficients.head<3>().dot(lid.head<3>()), std::cos(5.0 * M_PI / 180.0));
+
+  int lid_rect = -1;
+  for (std::size_t i = 0; i < r.rectangles.size(); ++i) {
+    if (r.rectangles[i].segment == lid_seg) lid_rect = static_cast<int>(i);
+  }
+  ASSERT_GE(lid_rect, 0) << "the lid got no rectangle";
+
+  int hinges = 0;
+  for (const auto& axis : r.axes) {
+    if (axis.rectangle != lid_rect || axis.type != JointType::kRevolute) continue;
+    const double angle = std::acos(std::min(1.0, std::abs(axis.direction.dot(hinge_dir))));
+    if (angle < 10.0 * M_PI / 180.0 && distance_to_hinge(axis.point) < 0.05) ++hinges;
+  }
+  EXPECT_EQ(hinges, 1);
 }
 
 }  // namespace
