@@ -6,7 +6,7 @@ if(TARGET gkplan_perception)
   gtest_discover_tests(perception_test DISCOVERY_TIMEOUT 60)
 
   # The synthetic scenes need the bundled scenarios (core) and the camera.
-  if(TARGET gkplan_simcamera AND EXISTS ${CMAKE_SOURCE_DIR}/core/scenarios/scenarios.cc)
+  if(TARGET gkplan_simcamera AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/synthetic_test.cc)
     add_executable(perception_synthetic_test synthetic_test.cc)
     target_link_libraries(perception_synthetic_test PRIVATE gkplan_perception gkplan_simcamera
                           GTest::gtest_main gkplan_warnings)
