@@ -11,7 +11,7 @@ set(GKPLAN_CLIENT_SRCS
   show_commands.cc)
 # The remote (gRPC) backend is the server engineer's; it joins when it exists.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/remote.cc)
-  list(APPEND GKPLAN_CLIENT_SRCS remote.cc)
+  list(APPEND GKPLAN_CLIENT_SRCS remote.cc record_replay.cc bench_server.cc)
 endif()
 
 add_library(gkplan_client STATIC ${GKPLAN_CLIENT_SRCS})

@@ -42,22 +42,6 @@ class InProcessBackend final : public PlannerBackend {
   const std::atomic<bool>* cancel_;
 };
 
-/// Answers every request with one error status.
-class ErrorBackend final : public PlannerBackend {
- public:
-  explicit ErrorBackend(grpc::Status status) : status_(std::move(status)) {}
-  grpc::Status Plan(const v1::PlanRequest&, v1::PlanResponse*) override { return status_; }
-  grpc::Status UpdateBelief(const v1::UpdateBeliefRequest&, v1::UpdateBeliefResponse*) override {
-    return status_;
-  }
-  grpc::Status Simulate(const v1::SimulateRequest&, v1::SimulateResponse*) override {
-    return status_;
-  }
-
- private:
-  grpc::Status status_;
-};
-
 }  // namespace
 
 std::unique_ptr<PlannerBackend> MakeInProcessBackend(const BackendOptions& options) {
@@ -66,10 +50,7 @@ std::unique_ptr<PlannerBackend> MakeInProcessBackend(const BackendOptions& optio
 
 std::unique_ptr<PlannerBackend> MakeBackend(const BackendOptions& options) {
   if (options.servers.empty()) return MakeInProcessBackend(options);
-  // REMOTE BRANCH: until client/remote.cc exists, --server answers UNIMPLEMENTED.
-  // Replace the next two lines with `return MakeRemoteBackend(options);`.
-  return std::make_unique<ErrorBackend>(grpc::Status(
-      grpc::StatusCode::UNIMPLEMENTED, "--server: the remote backend is not built yet"));
+  return MakeRemoteBackend(options);
 }
 
 }  // namespace gkplan::client

@@ -2,6 +2,7 @@
 // gkplan: plan, simulate and update beliefs in-process or against
 // gkplan-server, write bundled scenarios, render policies.
 #include "client/cli.h"
+#include "client/remote.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"gkplan: task-oriented planning for articulated mechanisms"};
@@ -10,5 +11,7 @@ int main(int argc, char** argv) {
   gkplan::client::RegisterPlanCommands(app, ctx);
   gkplan::client::RegisterScenarioCommands(app, ctx);
   gkplan::client::RegisterShowCommands(app, ctx);
+  gkplan::client::RegisterRecordReplayCommands(app, ctx);  // record, replay
+  gkplan::client::RegisterBenchServerCommand(app, ctx);
   return gkplan::client::RunCli(app, ctx, argc, argv);
 }

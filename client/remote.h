@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "client/backend.h"
+#include "client/cli.h"
 #include "gkplan/v1/gkplan.grpc.pb.h"
 
 namespace gkplan::client {
@@ -84,5 +85,11 @@ ClientOptions ClientOptionsFrom(const BackendOptions& options);
 /// per-request deadline (`timeout_s`) when given.
 /// @throws InvalidArgument for unusable options (e.g. an unreadable PEM file).
 std::unique_ptr<PlannerBackend> MakeRemoteBackend(const BackendOptions& options);
+
+/// `record` and `replay` (client/record_replay.cc): store requests with the
+/// answers a server gave, and check that a server still gives them.
+void RegisterRecordReplayCommands(CLI::App& app, CliContext& ctx);
+/// `bench-server` (client/bench_server.cc): a closed-loop load generator.
+void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx);
 
 }  // namespace gkplan::client

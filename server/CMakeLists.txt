@@ -4,6 +4,7 @@ if(NOT TARGET gkplan_convert)
   message(STATUS "gkplan-server: skipped (proto/convert/convert.cc not present yet)")
   return()
 endif()
+find_package(gRPC CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 
