@@ -1,0 +1,212 @@
+// SPDX-License-Identifier: Apache-2.0
+// UpdateBelief (paper Eq. 4, DESIGN.md §6).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "core/planner.h"
+#include "core/scenarios/scenarios.h"
+
+namespace gkplan {
+namespace {
+
+constexpr double kNoise = 0.003;        // [m] position noise of the simulated camera
+constexpr double kPositionSigma = 0.01;  // [m] the API default
+constexpr double kOrientationSigma = 0.05;  // [rad] the API default
+
+std::vector<Observation> ObserveAll(const Problem& p, const State& x) {
+  std::vector<Observation> z;
+  for (std::size_t k = 0; k < x.size(); ++k) z.push_back({p.vertices[k].id, x[k]});
+  return z;
+}
+
+std::vector<Observation> ObserveWithNoise(const Problem& p, const State& x, std::mt19937_64& rng) {
+  std::normal_distribution<double> noise(0.0, kNoise);
+  std::vector<Observation> z = ObserveAll(p, x);
+  for (Observation& o : z) o.pose.translation() += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  return z;
+}
+
+std::string Expect(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "(no InvalidArgument)";
+}
+
+/// The outcome of `node` whose predicted state is nearest to the observation
+/// `z` (sum of squared position errors), as the bridge matches them.
+std::uint32_t NearestOutcome(const Policy& policy, const PolicyNode& node, const std::vector<Observation>& z) {
+  double best = std::numeric_limits<double>::infinity();
+  std::uint32_t pick = node.outcomes.front().node;
+  for (const Outcome& o : node.outcomes) {
+    const State& x = policy.nodes.at(o.node).vertices;
+    double error = 0.0;
+    for (std::size_t k = 0; k < z.size(); ++k) error += (x[k].translation() - z[k].pose.translation()).squaredNorm();
+    if (error < best) {
+      best = error;
+      pick = o.node;
+    }
+  }
+  return pick;
+}
+
+// Sense-plan-act as the bridge runs it (Algorithm 3): take the policy's action
+// on the true mechanism, observe with noise, update the belief, move the
+// problem to what was observed, follow the predicted outcome nearest to the
+// observation, and replan only where the policy ends.
+void ExpectTruthIdentified(const std::string& name, std::uint64_t seed) {
+  const Scenario s = MakeScenario(name, seed);
+  Problem p = s.problem;
+  std::mt19937_64 rng(1234);
+  double truth_belief = p.belief[s.truth];
+  PlanResult plan;
+  std::uint32_t node = 0;
+  for (int step = 0; step < 4 && truth_belief <= 0.95; ++step) {
+    if (plan.policy.nodes.empty() || plan.policy.nodes.at(node).action < 0) {
+      plan = Plan(p);
+      node = 0;
+    }
+    const PolicyNode& at = plan.policy.nodes.at(node);
+    ASSERT_GE(at.action, 0) << name << ": no action at step " << step;
+    ASSERT_FALSE(at.outcomes.empty()) << name;
+    const Eigen::Vector3d force = ActionForce(p, static_cast<std::uint32_t>(at.action));
+    const State truth_next = Simulate(p, s.truth, force);
+    const std::vector<Observation> z = ObserveWithNoise(p, truth_next, rng);
+    const BeliefUpdate u = UpdateBelief(p, force, z, kPositionSigma, kOrientationSigma);
+    ASSERT_TRUE(u.explained) << name << ": worst vertex " << u.worst_vertex;
+    p.belief = u.belief;
+    for (std::size_t k = 0; k < z.size(); ++k) p.vertices[k].pose = z[k].pose;
+    truth_belief = u.belief[s.truth];
+    node = NearestOutcome(plan.policy, at, z);
+  }
+  EXPECT_GT(truth_belief, 0.95) << name << " seed " << seed;
+}
+
+TEST(BeliefTest, DrawerMechanismIsIdentifiedWithinFourActions) { ExpectTruthIdentified("drawer", 0); }
+TEST(BeliefTest, CabinetHingeIsIdentifiedWithinFourActions) {
+  ExpectTruthIdentified("cabinet", 0);
+  ExpectTruthIdentified("cabinet", 1);
+}
+TEST(BeliefTest, LatchedDoorHingeIsIdentifiedWithinFourActions) { ExpectTruthIdentified("latched-door", 0); }
+TEST(BeliefTest, FridgeHingeIsIdentifiedWithinFourActions) { ExpectTruthIdentified("fridge", 0); }
+TEST(BeliefTest, MaybeLockedCabinetMechanismIsIdentifiedWithinFourActions) {
+  // The first seed whose truth moves (the locked truth is dead_end_test's).
+  std::uint64_t seed = 0;
+  while (MakeScenario("maybe-locked-cabinet", seed).truth == 5) ++seed;
+  ExpectTruthIdentified("maybe-locked-cabinet", seed);
+}
+
+TEST(BeliefTest, AnExactObservationOfTheTruthFavoursTheTruth) {
+  const Scenario s = MakeScenario("drawer", 0);
+  const Eigen::Vector3d pull = Eigen::Vector3d::UnitX();
+  const BeliefUpdate u = UpdateBelief(s.problem, pull, ObserveAll(s.problem, Simulate(s.problem, s.truth, pull)));
+  EXPECT_TRUE(u.explained);
+  EXPECT_DOUBLE_EQ(u.log_likelihood[s.truth], 0.0);
+  for (std::size_t i = 0; i < u.belief.size(); ++i) {
+    if (i != s.truth) {
+      EXPECT_LT(u.belief[i], u.belief[s.truth]);
+    }
+  }
+  double sum = 0.0;
+  for (double b : u.belief) sum += b;
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+}
+
+TEST(BeliefTest, OnlyTheObservedVerticesCount) {
+  // The fixed vertices are where every candidate predicts them: seeing only
+  // them says nothing about the mechanism.
+  const Scenario s = MakeScenario("cabinet", 0);
+  const Eigen::Vector3d pull = Eigen::Vector3d::UnitX();
+  std::vector<Observation> z;
+  for (const Vertex& v : s.problem.vertices) {
+    if (v.fixed) z.push_back({v.id, v.pose});
+  }
+  ASSERT_FALSE(z.empty());
+  const BeliefUpdate u = UpdateBelief(s.problem, pull, z);
+  EXPECT_TRUE(u.explained);
+  for (std::size_t i = 0; i < u.belief.size(); ++i) EXPECT_NEAR(u.belief[i], s.problem.belief[i], 1e-12);
+}
+
+TEST(BeliefTest, ZeroPriorCandidatesStayAtZero) {
+  Scenario s = MakeScenario("drawer", 0);
+  s.problem.belief = {0.0, 0.25, 0.25, 0.25, 0.25};  // the true slide ruled out
+  const Eigen::Vector3d pull = Eigen::Vector3d::UnitX();
+  const BeliefUpdate u = UpdateBelief(s.problem, pull, ObserveAll(s.problem, Simulate(s.problem, 1, pull)));
+  EXPECT_EQ(u.belief[0], 0.0);
+  EXPECT_TRUE(std::isinf(u.log_likelihood[0]) && u.log_likelihood[0] < 0);
+  EXPECT_GT(u.belief[1], 0.5);
+}
+
+TEST(BeliefTest, EmptyBeliefMeansUniform) {
+  Scenario s = MakeScenario("cabinet", 0);
+  const Eigen::Vector3d pull = Eigen::Vector3d::UnitX();
+  const std::vector<Observation> z = ObserveAll(s.problem, Simulate(s.problem, s.truth, pull));
+  const BeliefUpdate uniform = UpdateBelief(s.problem, pull, z);
+  s.problem.belief.clear();
+  const BeliefUpdate empty = UpdateBelief(s.problem, pull, z);
+  ASSERT_EQ(empty.belief.size(), uniform.belief.size());
+  for (std::size_t i = 0; i < uniform.belief.size(); ++i) EXPECT_NEAR(empty.belief[i], uniform.belief[i], 1e-15);
+}
+
+TEST(BeliefTest, AnObservationNoCandidateExplainsLeavesTheBeliefUnchanged) {
+  const Scenario s = MakeScenario("drawer", 0);
+  const Eigen::Vector3d pull = Eigen::Vector3d::UnitX();
+  std::vector<Observation> z = ObserveAll(s.problem, Simulate(s.problem, s.truth, pull));
+  for (Observation& o : z) o.pose.translation().y() += 1.0;  // everything 1 m sideways
+  z[7].pose.translation().y() += 1.0;                          // v8 the furthest off
+  const BeliefUpdate u = UpdateBelief(s.problem, pull, z);
+  EXPECT_FALSE(u.explained);
+  EXPECT_EQ(u.belief, s.problem.belief);
+  EXPECT_EQ(u.worst_vertex, "v8");
+}
+
+TEST(BeliefTest, WorstVertexIsSetWhenTheObservationIsExplained) {
+  const Scenario s = MakeScenario("drawer", 0);
+  const Eigen::Vector3d pull = Eigen::Vector3d::UnitX();
+  std::vector<Observation> z = ObserveAll(s.problem, Simulate(s.problem, s.truth, pull));
+  z[2].pose.translation().z() += 0.005;  // v3 seen 5 mm off
+  const BeliefUpdate u = UpdateBelief(s.problem, pull, z);
+  EXPECT_TRUE(u.explained);
+  EXPECT_EQ(u.worst_vertex, "v3");
+}
+
+TEST(BeliefTest, UnknownObservedVertexIsRejected) {
+  const Scenario s = MakeScenario("drawer", 0);
+  const std::vector<Observation> z{{"v1", s.problem.vertices[0].pose}, {"foo", Eigen::Isometry3d::Identity()}};
+  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), z); }),
+            "observed[1].id: unknown vertex 'foo'");
+}
+
+TEST(BeliefTest, NonPositivePositionSigmaIsRejected) {
+  const Scenario s = MakeScenario("drawer", 0);
+  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), {}, -1.0, 0.05); }),
+            "position_sigma: must be > 0 (got -1)");
+}
+
+TEST(BeliefTest, NonPositiveOrientationSigmaIsRejected) {
+  const Scenario s = MakeScenario("drawer", 0);
+  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), {}, 0.01, 0.0); }),
+            "orientation_sigma: must be > 0 (got 0)");
+}
+
+TEST(BeliefTest, NonFiniteForceIsRejected) {
+  const Scenario s = MakeScenario("drawer", 0);
+  const Eigen::Vector3d nan_force(std::nan(""), 0.0, 0.0);
+  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, nan_force, {}); }), "force: not finite (nan, 0, 0)");
+}
+
+TEST(BeliefTest, AnInvalidProblemIsRejected) {
+  Scenario s = MakeScenario("drawer", 0);
+  s.problem.belief = {1.0, 1.0, 0.0, 0.0, 0.0};
+  EXPECT_THROW(UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), {}), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace gkplan
