@@ -29,6 +29,10 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 # Warnings for our own targets only; generated and third-party code is exempt.
 add_library(gkplan_warnings INTERFACE)
 target_compile_options(gkplan_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+# GCC 12 reports -Wrestrict on `"literal" + std::string` (GCC PR105651), a false positive.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(gkplan_warnings INTERFACE -Wno-restrict)
+endif()
 if(GKPLAN_WERROR)
   target_compile_options(gkplan_warnings INTERFACE -Werror)
 endif()

@@ -9,6 +9,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/gkgraph/body_tree.h"
 #include "core/gkgraph/types.h"
 
 namespace gkplan {
@@ -72,12 +73,21 @@ class GkGraph {
   /// from the edge reference: metres (prismatic) or radians (revolute, in
   /// (-π, π]); 0 for rigid.
   double JointCoordinate(int e, const Joint& joint, const State& x) const;
-  /// Joint coordinate of edge `e` under its first mode's joint type. Used by
-  /// conditions, which name an edge, not a mode.
+  /// Joint coordinate of edge `e` along its first non-rigid mode's joint (0 if
+  /// every mode is rigid). Used by conditions, which name an edge, not a mode.
   double JointCoordinate(int e, const State& x) const;
   /// Index of the mode of edge `e` that applies in state `x`, or -1 when none
   /// does (the edge is then rigid).
   int ActiveMode(int e, const State& x) const;
+  /// The active mode of every edge in state `x`.
+  std::vector<int> ActiveModes(const State& x) const;
+  /// The joint of edge `e` under mode `mode` (-1 = rigid).
+  const Joint& JointOf(int e, int mode) const;
+
+  /// Bodies and the joint tree in state `x` under `modes`.
+  BodyTreeResult BuildBodyTree(const State& x, const std::vector<int>& modes) const;
+  /// The body tree when it cannot change (no state-dependent edge), else null.
+  const BodyTree* static_tree() const { return static_tree_ ? &*static_tree_ : nullptr; }
 
  private:
   std::string name_;
@@ -85,6 +95,7 @@ class GkGraph {
   std::size_t num_vertices_ = 0;
   std::vector<char> fixed_;
   bool state_dependent_ = false;
+  std::optional<BodyTree> static_tree_;
 };
 
 /// Two states are equal when every position agrees within `position_tolerance`

@@ -1,0 +1,232 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "core/bmdp/belief_mdp.h"
+
+#include <cmath>
+
+#include "core/util/format.h"
+
+namespace gkplan {
+namespace {
+
+void CheckPositive(double value, const char* path) {
+  if (!std::isfinite(value) || value <= 0.0) {
+    throw InvalidArgument(Format("{}: must be a finite number > 0 (got {})", path, value));
+  }
+}
+
+// Everything but the vertices and the candidate graphs, which check themselves.
+void ValidateFields(const Problem& problem, const VertexTable& vertices) {
+  const std::size_t n = problem.candidates.size();
+  if (n == 0) throw InvalidArgument("candidates: empty (expected at least one candidate mechanism)");
+  if (n > kMaxCandidates) {
+    throw InvalidArgument(Format("candidates: {} candidates (expected at most {})", n, kMaxCandidates));
+  }
+  if (!problem.belief.empty()) {
+    if (problem.belief.size() != n) {
+      throw InvalidArgument(Format("belief: {} values for {} candidates (expected one per candidate, or none)",
+                                   problem.belief.size(), n));
+    }
+    double sum = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double b = problem.belief[k];
+      if (!std::isfinite(b) || b < 0.0) {
+        throw InvalidArgument(Format("belief[{}]: {} (expected a finite probability >= 0)", k, b));
+      }
+      sum += b;
+    }
+    if (std::abs(sum - 1.0) > 1e-6) {
+      throw InvalidArgument(Format("belief: sums to {} (expected 1 within 1e-6)", sum));
+    }
+  }
+  const Goal& goal = problem.goal;
+  if (goal.vertex.empty()) throw InvalidArgument("goal.vertex: empty (expected a vertex id)");
+  if (vertices.Find(goal.vertex) < 0) {
+    throw InvalidArgument(Format("goal.vertex: unknown vertex '{}'", goal.vertex));
+  }
+  if (goal.kind == Goal::Kind::kDisplacement) {
+    CheckPositive(goal.displacement, "goal.displacement");
+  } else {
+    if (!goal.target.matrix().allFinite()) throw InvalidArgument("goal.target: not finite");
+    CheckPositive(goal.position_tolerance, "goal.position_tolerance");
+    CheckPositive(goal.orientation_tolerance, "goal.orientation_tolerance");
+  }
+  const ActionSet& actions = problem.actions;
+  if (!actions.vertex.empty() && vertices.Find(actions.vertex) < 0) {
+    throw InvalidArgument(Format("actions.vertex: unknown vertex '{}'", actions.vertex));
+  }
+  if (actions.forces.empty() && actions.sphere_samples == 0) {
+    throw InvalidArgument("actions.sphere_samples: 0 (expected at least one action)");
+  }
+  for (std::size_t k = 0; k < actions.forces.size(); ++k) {
+    const Eigen::Vector3d& f = actions.forces[k];
+    if (!f.allFinite()) {
+      throw InvalidArgument(Format("actions.forces[{}]: not finite ({}, {}, {})", k, f.x(), f.y(), f.z()));
+    }
+  }
+  CheckPositive(actions.step, "actions.step");
+  CheckPositive(problem.cost.per_action, "cost.per_action");
+  if (!std::isfinite(problem.cost.per_meter) || problem.cost.per_meter < 0.0) {
+    throw InvalidArgument(Format("cost.per_meter: must be a finite number >= 0 (got {})", problem.cost.per_meter));
+  }
+  const PlannerOptions& options = problem.options;
+  CheckPositive(options.epsilon, "options.epsilon");
+  CheckPositive(options.dead_end_cost, "options.dead_end_cost");
+  CheckPositive(options.state_tolerance, "options.state_tolerance");
+  CheckPositive(options.orientation_tolerance, "options.orientation_tolerance");
+  if (options.sim == SimBackend::kBullet) {
+    throw InvalidArgument("options.sim: BULLET is not available in this build (expected KINEMATIC)");
+  }
+}
+
+inline std::size_t Mix(std::size_t h, std::uint64_t v) {
+  // splitmix64 finaliser folded into a running hash.
+  v += 0x9e3779b97f4a7c15ull + h;
+  v = (v ^ (v >> 30)) * 0xbf58476d1ce4e5b9ull;
+  v = (v ^ (v >> 27)) * 0x94d049bb133111ebull;
+  return static_cast<std::size_t>(v ^ (v >> 31));
+}
+
+}  // namespace
+
+BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(problem.vertices) {
+  ValidateFields(problem_, vertices_);
+  graphs_.reserve(problem_.candidates.size());
+  for (std::size_t k = 0; k < problem_.candidates.size(); ++k) {
+    graphs_.emplace_back(vertices_, problem_.candidates[k], Format("candidates[{}]", k));
+  }
+  forces_ = ResolveForces(problem_.actions);
+  simulator_ = MakeKinematicSimulator(problem_.actions.step);
+  const std::size_t n = graphs_.size();
+  prior_ = problem_.belief.empty() ? std::vector<double>(n, 1.0 / n) : problem_.belief;
+  full_mask_ = n == 64 ? ~CandidateMask{0} : ((CandidateMask{1} << n) - 1);
+  // Candidates with zero prior can never be told apart from nothing: drop them.
+  for (std::size_t k = 0; k < n; ++k) {
+    if (prior_[k] <= 0.0) full_mask_ &= ~(CandidateMask{1} << k);
+  }
+  goal_vertex_ = vertices_.Find(problem_.goal.vertex);
+  action_vertex_ = problem_.actions.vertex.empty() ? goal_vertex_ : vertices_.Find(problem_.actions.vertex);
+  start_ = vertices_.start_state();
+  for (const auto& f : forces_) max_force_ = std::max(max_force_, f.norm());
+}
+
+bool BeliefMdp::IsGoal(const State& x) const {
+  const Goal& goal = problem_.goal;
+  const Eigen::Vector3d& p = x[goal_vertex_].translation();
+  if (goal.kind == Goal::Kind::kDisplacement) {
+    return (p - start_[goal_vertex_].translation()).norm() >= goal.displacement - 1e-9;
+  }
+  if ((p - goal.target.translation()).norm() > goal.position_tolerance + 1e-9) return false;
+  if (goal.orientation_tolerance >= 3.14159265358979323846) return true;
+  const Eigen::Quaterniond q(x[goal_vertex_].linear());
+  const Eigen::Quaterniond qt(goal.target.linear());
+  return q.angularDistance(qt) <= goal.orientation_tolerance + 1e-9;
+}
+
+double BeliefMdp::EvalHeuristic(const State& x) const {
+  const Goal& goal = problem_.goal;
+  const Eigen::Vector3d& p = x[goal_vertex_].translation();
+  double remaining = 0.0;
+  if (goal.kind == Goal::Kind::kDisplacement) {
+    remaining = goal.displacement - (p - start_[goal_vertex_].translation()).norm();
+  } else {
+    remaining = (p - goal.target.translation()).norm() - goal.position_tolerance;
+  }
+  remaining = std::max(0.0, remaining);
+  // Forces apply at the action vertex; when the goal vertex is another one its
+  // motion per action is not bounded by the step, so only the trivial bound holds.
+  if (action_vertex_ != goal_vertex_) return 0.0;
+  const double per_action_travel = problem_.actions.step * max_force_;
+  if (per_action_travel <= 0.0) return 0.0;
+  const double actions = remaining > 0.0 ? std::max(0.0, std::ceil(remaining / per_action_travel - 1e-6)) : 0.0;
+  const double h = actions * problem_.cost.per_action + problem_.cost.per_meter * remaining;
+  return std::min(h, problem_.options.dead_end_cost);
+}
+
+double BeliefMdp::CalcCost(const State& x, const State& next) const {
+  const double moved = (next[action_vertex_].translation() - x[action_vertex_].translation()).norm();
+  return problem_.cost.per_action + problem_.cost.per_meter * moved;
+}
+
+StateKey BeliefMdp::MakeKey(const State& x, CandidateMask mask) const {
+  StateKey key;
+  key.mask = mask;
+  key.cells.reserve(x.size() * 7);
+  const double pos_cell = problem_.options.state_tolerance;
+  // A quaternion component changes by about half the rotation angle.
+  const double quat_cell = 0.5 * problem_.options.orientation_tolerance;
+  std::size_t h = Mix(0, mask);
+  for (const Eigen::Isometry3d& X : x) {
+    for (int i = 0; i < 3; ++i) {
+      const auto c = static_cast<std::int64_t>(std::llround(X.translation()[i] / pos_cell));
+      key.cells.push_back(c);
+      h = Mix(h, static_cast<std::uint64_t>(c));
+    }
+    Eigen::Quaterniond q(X.linear());
+    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+    for (int i = 0; i < 4; ++i) {
+      const auto c = static_cast<std::int64_t>(std::llround(q.coeffs()[i] / quat_cell));
+      key.cells.push_back(c);
+      h = Mix(h, static_cast<std::uint64_t>(c));
+    }
+  }
+  key.hash = h;
+  return key;
+}
+
+std::vector<double> BeliefMdp::Belief(CandidateMask mask) const {
+  std::vector<double> b(prior_.size(), 0.0);
+  double total = 0.0;
+  for (std::size_t k = 0; k < prior_.size(); ++k) {
+    if (mask & (CandidateMask{1} << k)) total += prior_[k];
+  }
+  if (total <= 0.0) return b;
+  for (std::size_t k = 0; k < prior_.size(); ++k) {
+    if (mask & (CandidateMask{1} << k)) b[k] = prior_[k] / total;
+  }
+  return b;
+}
+
+bool BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int action,
+                               std::vector<SuccessorGroup>* groups, std::uint64_t* sim_calls) const {
+  groups->clear();
+  const Eigen::Vector3d& force = forces_[action];
+  const double pos_tol = problem_.options.state_tolerance;
+  const double ang_tol = problem_.options.orientation_tolerance;
+  double total = 0.0;
+  bool all_still = true;
+  for (std::size_t k = 0; k < graphs_.size(); ++k) {
+    const CandidateMask bit = CandidateMask{1} << k;
+    if (!(mask & bit)) continue;
+    State next = simulator_->Step(graphs_[k], x, action_vertex_, force);
+    ++*sim_calls;
+    total += prior_[k];
+    // Group by the same tolerance that identifies states.
+    SuccessorGroup* match = nullptr;
+    for (SuccessorGroup& g : *groups) {
+      if (SameState(g.x, next, pos_tol, ang_tol)) {
+        match = &g;
+        break;
+      }
+    }
+    if (match != nullptr) {
+      match->mask |= bit;
+      match->probability += prior_[k];
+      continue;
+    }
+    if (all_still && !SameState(x, next, pos_tol, ang_tol)) all_still = false;
+    SuccessorGroup g;
+    g.cost = CalcCost(x, next);
+    g.x = std::move(next);
+    g.mask = bit;
+    g.probability = prior_[k];
+    groups->push_back(std::move(g));
+  }
+  if (all_still) {
+    groups->clear();
+    return false;
+  }
+  for (SuccessorGroup& g : *groups) g.probability /= total;
+  return true;
+}
+
+}  // namespace gkplan

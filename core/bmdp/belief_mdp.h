@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: Apache-2.0
+// The belief MDP of paper §IV (DESIGN.md §5): belief states ⟨x, S⟩, successor
+// generation by Algorithm 2 with outcome grouping, costs, goals, heuristic.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/gkgraph/gkgraph.h"
+#include "core/problem.h"
+#include "core/sim/simulator.h"
+
+namespace gkplan {
+
+/// The set S of candidates still consistent with what was simulated.
+using CandidateMask = std::uint64_t;
+
+/// Exact identity of a belief state: x quantised to the state tolerance, and S.
+struct StateKey {
+  std::vector<std::int64_t> cells;
+  CandidateMask mask = 0;
+  std::size_t hash = 0;
+  bool operator==(const StateKey& other) const {
+    return hash == other.hash && mask == other.mask && cells == other.cells;
+  }
+};
+
+struct StateKeyHash {
+  std::size_t operator()(const StateKey& key) const { return key.hash; }
+};
+
+/// One successor group of an action: the models in `mask` all lead to `x`.
+struct SuccessorGroup {
+  State x;
+  CandidateMask mask = 0;
+  double probability = 0.0;  ///< Σ b(θ) over the group, renormalised over S
+  double cost = 0.0;         ///< cost(x, a, x')
+};
+
+/// A validated, compiled problem. Immutable: solves share it read-only.
+class BeliefMdp {
+ public:
+  /// @throws InvalidArgument for an invalid problem (see ValidateProblem).
+  explicit BeliefMdp(const Problem& problem);
+
+  const Problem& problem() const { return problem_; }
+  const VertexTable& vertices() const { return vertices_; }
+  const std::vector<GkGraph>& graphs() const { return graphs_; }
+  const std::vector<double>& prior() const { return prior_; }
+  const std::vector<Eigen::Vector3d>& forces() const { return forces_; }
+  const Simulator& simulator() const { return *simulator_; }
+  int goal_vertex() const { return goal_vertex_; }
+  int action_vertex() const { return action_vertex_; }
+  std::size_t num_candidates() const { return graphs_.size(); }
+  CandidateMask full_mask() const { return full_mask_; }
+  const State& start() const { return start_; }
+
+  bool IsGoal(const State& x) const;
+  /// Admissible estimate of the cost to go from x (DESIGN.md §5), capped at
+  /// the dead-end cost.
+  double EvalHeuristic(const State& x) const;
+  /// per_action + per_meter × distance the action vertex moved.
+  double CalcCost(const State& x, const State& next) const;
+  StateKey MakeKey(const State& x, CandidateMask mask) const;
+  /// The prior restricted to `mask` and renormalised.
+  std::vector<double> Belief(CandidateMask mask) const;
+
+  /// Algorithm 2 for one action: simulate every model in `mask`, group equal
+  /// outcomes. Returns false (and no groups) for a no-op: every model leaves x
+  /// where it is. `sim_calls` is incremented per SIM call.
+  bool CalcSuccessors(const State& x, CandidateMask mask, int action, std::vector<SuccessorGroup>* groups,
+                      std::uint64_t* sim_calls) const;
+
+ private:
+  Problem problem_;
+  VertexTable vertices_;
+  std::vector<GkGraph> graphs_;
+  std::vector<double> prior_;
+  std::vector<Eigen::Vector3d> forces_;
+  std::unique_ptr<Simulator> simulator_;
+  int goal_vertex_ = -1;
+  int action_vertex_ = -1;
+  CandidateMask full_mask_ = 0;
+  State start_;
+  double max_force_ = 0.0;
+};
+
+}  // namespace gkplan

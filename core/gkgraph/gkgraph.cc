@@ -1,0 +1,388 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "core/gkgraph/gkgraph.h"
+
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "core/util/format.h"
+
+namespace gkplan {
+namespace {
+
+// Parallel edges agree when their world axes are parallel within this angle
+// [rad] and (revolute) their axis lines are within this distance [m].
+constexpr double kAxisAngleTolerance = 1e-3;
+constexpr double kAxisDistanceTolerance = 1e-3;
+constexpr double kUnitTolerance = 1e-6;
+
+bool Finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+bool FinitePose(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
+
+class UnionFind {
+ public:
+  explicit UnionFind(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0); }
+  int Find(int a) {
+    while (parent_[a] != a) {
+      parent_[a] = parent_[parent_[a]];
+      a = parent_[a];
+    }
+    return a;
+  }
+  bool Union(int a, int b) {
+    a = Find(a);
+    b = Find(b);
+    if (a == b) return false;
+    parent_[std::max(a, b)] = std::min(a, b);
+    return true;
+  }
+
+ private:
+  std::vector<int> parent_;
+};
+
+void CheckJoint(const Joint& joint, const std::string& path) {
+  if (joint.type != JointType::kRigid) {
+    if (!Finite(joint.axis)) {
+      throw InvalidArgument(Format("{}.axis: not finite ({}, {}, {})", path, joint.axis.x(),
+                                   joint.axis.y(), joint.axis.z()));
+    }
+    const double norm = joint.axis.norm();
+    if (std::abs(norm - 1.0) > kUnitTolerance) {
+      throw InvalidArgument(Format("{}.axis: not a unit vector (|axis| = {})", path, norm));
+    }
+  }
+  if (!Finite(joint.point)) {
+    throw InvalidArgument(Format("{}.point: not finite ({}, {}, {})", path, joint.point.x(),
+                                 joint.point.y(), joint.point.z()));
+  }
+  if (!std::isfinite(joint.lower)) {
+    throw InvalidArgument(Format("{}.lower: not finite ({})", path, joint.lower));
+  }
+  if (!std::isfinite(joint.upper)) {
+    throw InvalidArgument(Format("{}.upper: not finite ({})", path, joint.upper));
+  }
+  if (joint.lower > joint.upper) {
+    throw InvalidArgument(Format("{}: lower > upper (lower = {}, upper = {}; expected lower <= upper)",
+                                 path, joint.lower, joint.upper));
+  }
+}
+
+// Signed rotation angle of R about the unit axis n, in (-π, π].
+double AngleAbout(const Eigen::Matrix3d& R, const Eigen::Vector3d& n) {
+  const Eigen::Vector3d vee(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
+  return std::atan2(0.5 * n.dot(vee), 0.5 * (R.trace() - 1.0));
+}
+
+}  // namespace
+
+VertexTable::VertexTable(const std::vector<Vertex>& vertices) : vertices_(vertices) {
+  if (vertices_.empty()) throw InvalidArgument("vertices: empty (expected at least one vertex)");
+  bool any_fixed = false;
+  for (std::size_t k = 0; k < vertices_.size(); ++k) {
+    const Vertex& v = vertices_[k];
+    if (v.id.empty()) throw InvalidArgument(Format("vertices[{}].id: empty (expected a vertex id)", k));
+    if (!index_.emplace(v.id, static_cast<int>(k)).second) {
+      throw InvalidArgument(Format("vertices[{}].id: duplicate vertex id '{}'", k, v.id));
+    }
+    if (!FinitePose(v.pose)) {
+      throw InvalidArgument(Format("vertices[{}].pose: not finite (vertex '{}')", k, v.id));
+    }
+    any_fixed = any_fixed || v.fixed;
+  }
+  if (!any_fixed) {
+    throw InvalidArgument("vertices: no fixed vertex (expected at least one with fixed = true)");
+  }
+}
+
+int VertexTable::Find(std::string_view id) const {
+  const auto it = index_.find(std::string(id));
+  return it == index_.end() ? -1 : it->second;
+}
+
+State VertexTable::start_state() const {
+  State x;
+  x.reserve(vertices_.size());
+  for (const Vertex& v : vertices_) x.push_back(v.pose);
+  return x;
+}
+
+GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const std::string& path)
+    : name_(mechanism.name), num_vertices_(vertices.size()) {
+  fixed_.reserve(num_vertices_);
+  for (const Vertex& v : vertices.vertices()) fixed_.push_back(v.fixed ? 1 : 0);
+  if (mechanism.edges.empty()) {
+    throw InvalidArgument(Format("{}.edges: empty (expected at least one edge)", path));
+  }
+  std::unordered_map<std::string, int> edge_index;
+  for (std::size_t k = 0; k < mechanism.edges.size(); ++k) {
+    const Edge& e = mechanism.edges[k];
+    const std::string epath = Format("{}.edges[{}]", path, k);
+    if (e.id.empty()) throw InvalidArgument(Format("{}.id: empty (expected an edge id)", epath));
+    if (!edge_index.emplace(e.id, static_cast<int>(k)).second) {
+      throw InvalidArgument(Format("{}.id: duplicate edge id '{}'", epath, e.id));
+    }
+  }
+  const State start = vertices.start_state();
+  for (std::size_t k = 0; k < mechanism.edges.size(); ++k) {
+    const Edge& e = mechanism.edges[k];
+    const std::string epath = Format("{}.edges[{}]", path, k);
+    CompiledEdge c;
+    c.id = e.id;
+    c.from = vertices.Find(e.from);
+    c.to = vertices.Find(e.to);
+    if (c.from < 0) throw InvalidArgument(Format("{}.from: unknown vertex '{}'", epath, e.from));
+    if (c.to < 0) throw InvalidArgument(Format("{}.to: unknown vertex '{}'", epath, e.to));
+    if (c.from == c.to) {
+      throw InvalidArgument(Format("{}.to: same vertex as from ('{}'; expected two vertices)", epath, e.to));
+    }
+    if (e.modes.empty()) throw InvalidArgument(Format("{}.modes: empty (expected at least one mode)", epath));
+    if (e.modes.size() > 1) state_dependent_ = true;
+    for (std::size_t m = 0; m < e.modes.size(); ++m) {
+      const EdgeMode& mode = e.modes[m];
+      const std::string mpath = Format("{}.modes[{}]", epath, m);
+      CheckJoint(mode.joint, mpath + ".joint");
+      CompiledMode cm;
+      cm.joint = mode.joint;
+      if (cm.joint.type != JointType::kRigid) cm.joint.axis.normalize();
+      if (!mode.when.empty()) state_dependent_ = true;
+      for (std::size_t w = 0; w < mode.when.size(); ++w) {
+        const Condition& cond = mode.when[w];
+        const std::string wpath = Format("{}.when[{}]", mpath, w);
+        const auto it = edge_index.find(cond.edge);
+        if (it == edge_index.end()) {
+          throw InvalidArgument(Format("{}.edge: unknown edge '{}'", wpath, cond.edge));
+        }
+        if (!std::isfinite(cond.lower) || !std::isfinite(cond.upper)) {
+          throw InvalidArgument(Format("{}: not finite (lower = {}, upper = {})", wpath, cond.lower, cond.upper));
+        }
+        if (cond.lower > cond.upper) {
+          throw InvalidArgument(Format("{}: lower > upper (lower = {}, upper = {}; expected lower <= upper)",
+                                       wpath, cond.lower, cond.upper));
+        }
+        cm.when.push_back({it->second, cond.lower, cond.upper});
+      }
+      c.modes.push_back(std::move(cm));
+    }
+    if (e.reference) {
+      if (!FinitePose(*e.reference)) throw InvalidArgument(Format("{}.reference: not finite", epath));
+      c.X_ij_ref = *e.reference;
+    } else {
+      c.X_ij_ref = start[c.from].inverse() * start[c.to];
+    }
+    edges_.push_back(std::move(c));
+  }
+
+  BodyTreeResult result = BuildBodyTree(start, ActiveModes(start));
+  if (result.error == TreeError::kDisconnected) {
+    throw InvalidArgument(Format(
+        "{}: not a tree of bodies rooted at the fixed body (vertex '{}' is not connected to a fixed vertex)",
+        path, vertices.vertices()[result.culprit_vertex].id));
+  }
+  if (result.error == TreeError::kCycle) {
+    throw InvalidArgument(Format(
+        "{}: not a tree of bodies rooted at the fixed body (edge '{}' closes a loop of bodies)", path,
+        edges_[result.culprit_edge].id));
+  }
+  if (!state_dependent_) static_tree_ = std::move(result.tree);
+}
+
+double GkGraph::JointCoordinate(int e, const Joint& joint, const State& x) const {
+  const CompiledEdge& edge = edges_[e];
+  const Eigen::Isometry3d X_ij = x[edge.from].inverse() * x[edge.to];
+  switch (joint.type) {
+    case JointType::kRigid:
+      return 0.0;
+    case JointType::kPrismatic:
+      return joint.axis.dot(X_ij.translation() - edge.X_ij_ref.translation());
+    case JointType::kRevolute:
+      return AngleAbout(X_ij.linear() * edge.X_ij_ref.linear().transpose(), joint.axis);
+  }
+  return 0.0;
+}
+
+double GkGraph::JointCoordinate(int e, const State& x) const {
+  for (const CompiledMode& mode : edges_[e].modes) {
+    if (mode.joint.type != JointType::kRigid) return JointCoordinate(e, mode.joint, x);
+  }
+  return 0.0;
+}
+
+int GkGraph::ActiveMode(int e, const State& x) const {
+  const auto& modes = edges_[e].modes;
+  for (std::size_t m = 0; m < modes.size(); ++m) {
+    bool holds = true;
+    for (const CompiledCondition& cond : modes[m].when) {
+      const double q = JointCoordinate(cond.edge, x);
+      if (q < cond.lower || q > cond.upper) {
+        holds = false;
+        break;
+      }
+    }
+    if (holds) return static_cast<int>(m);
+  }
+  return -1;
+}
+
+std::vector<int> GkGraph::ActiveModes(const State& x) const {
+  std::vector<int> modes(edges_.size());
+  for (std::size_t e = 0; e < edges_.size(); ++e) modes[e] = ActiveMode(static_cast<int>(e), x);
+  return modes;
+}
+
+const Joint& GkGraph::JointOf(int e, int mode) const {
+  static const Joint kRigidJoint{};
+  return mode < 0 ? kRigidJoint : edges_[e].modes[mode].joint;
+}
+
+BodyTreeResult GkGraph::BuildBodyTree(const State& x, const std::vector<int>& modes) const {
+  BodyTreeResult result;
+  const int n = static_cast<int>(num_vertices_);
+  UnionFind uf(n);
+  int first_fixed = -1;
+  for (int v = 0; v < n; ++v) {
+    if (!fixed_[v]) continue;
+    if (first_fixed < 0) first_fixed = v;
+    uf.Union(first_fixed, v);
+  }
+  std::vector<int> articulated;
+  for (int e = 0; e < static_cast<int>(edges_.size()); ++e) {
+    const Joint& joint = JointOf(e, modes[e]);
+    // A joint whose limits coincide cannot move: it is rigid.
+    if (joint.type == JointType::kRigid || joint.lower == joint.upper) {
+      uf.Union(edges_[e].from, edges_[e].to);
+    } else {
+      articulated.push_back(e);
+    }
+  }
+
+  auto world_axis = [&](int e) {
+    const Joint& joint = JointOf(e, modes[e]);
+    const Eigen::Isometry3d& X_wi = x[edges_[e].from];
+    return std::pair<Eigen::Vector3d, Eigen::Vector3d>(X_wi.linear() * joint.axis, X_wi * joint.point);
+  };
+  auto agree = [&](int a, int b) {
+    const Joint& ja = JointOf(a, modes[a]);
+    const Joint& jb = JointOf(b, modes[b]);
+    if (ja.type != jb.type) return false;
+    const auto [na, ca] = world_axis(a);
+    const auto [nb, cb] = world_axis(b);
+    if (na.cross(nb).norm() > kAxisAngleTolerance) return false;
+    if (ja.type == JointType::kRevolute && (cb - ca).cross(na).norm() > kAxisDistanceTolerance) return false;
+    return true;
+  };
+
+  // Parallel edges between the same two bodies must agree; otherwise the bodies
+  // are locked together. Locking merges bodies, which can create new parallel
+  // pairs, so repeat until stable.
+  std::map<std::pair<int, int>, std::vector<int>> pairs;
+  for (bool changed = true; changed;) {
+    changed = false;
+    pairs.clear();
+    for (int e : articulated) {
+      const int a = uf.Find(edges_[e].from);
+      const int b = uf.Find(edges_[e].to);
+      if (a == b) continue;  // both ends in one body: held in place
+      pairs[{std::min(a, b), std::max(a, b)}].push_back(e);
+    }
+    for (const auto& [key, list] : pairs) {
+      for (std::size_t k = 1; k < list.size(); ++k) {
+        if (!agree(list[0], list[k])) {
+          uf.Union(key.first, key.second);
+          changed = true;
+          break;
+        }
+      }
+      if (changed) break;
+    }
+  }
+
+  BodyTree& tree = result.tree;
+  std::vector<int> body_of_root(n, -1);
+  tree.body_of_vertex.assign(n, -1);
+  for (int v = 0; v < n; ++v) {
+    const int r = uf.Find(v);
+    if (body_of_root[r] < 0) body_of_root[r] = tree.num_bodies++;
+    tree.body_of_vertex[v] = body_of_root[r];
+  }
+  tree.world_body = tree.body_of_vertex[first_fixed];
+
+  // Joint groups and their incidence on bodies.
+  std::vector<std::vector<int>> incident(tree.num_bodies);
+  for (const auto& [key, list] : pairs) {
+    JointGroup group;
+    group.type = JointOf(list[0], modes[list[0]]).type;
+    for (int e : list) group.members.push_back({e, modes[e], 1.0});
+    incident[tree.body_of_vertex[edges_[list[0]].from]].push_back(static_cast<int>(tree.groups.size()));
+    incident[tree.body_of_vertex[edges_[list[0]].to]].push_back(static_cast<int>(tree.groups.size()));
+    tree.groups.push_back(std::move(group));
+  }
+
+  // Breadth-first from the world body: parents, children, signs; a group that
+  // reaches an already-visited body closes a loop.
+  tree.parent_group.assign(tree.num_bodies, -1);
+  std::vector<char> visited(tree.num_bodies, 0);
+  std::vector<int> queue{tree.world_body};
+  visited[tree.world_body] = 1;
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const int body = queue[head];
+    for (int g : incident[body]) {
+      if (g == tree.parent_group[body]) continue;
+      JointGroup& group = tree.groups[g];
+      const CompiledEdge& rep = edges_[group.members[0].edge];
+      const int fb = tree.body_of_vertex[rep.from];
+      const int other = fb == body ? tree.body_of_vertex[rep.to] : fb;
+      if (visited[other]) {
+        result.error = TreeError::kCycle;
+        result.culprit_edge = group.members[0].edge;
+        return result;
+      }
+      visited[other] = 1;
+      tree.parent_group[other] = g;
+      group.parent_body = body;
+      group.child_body = other;
+      queue.push_back(other);
+    }
+  }
+  for (int v = 0; v < n; ++v) {
+    if (!visited[tree.body_of_vertex[v]]) {
+      result.error = TreeError::kDisconnected;
+      result.culprit_vertex = v;
+      return result;
+    }
+  }
+
+  for (JointGroup& group : tree.groups) {
+    auto sign_of = [&](int e) { return tree.body_of_vertex[edges_[e].to] == group.child_body ? 1 : -1; };
+    group.sign = sign_of(group.members[0].edge);
+    const Eigen::Vector3d n_rep = world_axis(group.members[0].edge).first;
+    for (JointMember& member : group.members) {
+      const double rho = world_axis(member.edge).first.dot(n_rep) >= 0.0 ? 1.0 : -1.0;
+      member.sigma = group.sign * sign_of(member.edge) * rho;
+    }
+  }
+
+  tree.subtree_vertices.assign(tree.groups.size(), {});
+  for (int v = 0; v < n; ++v) {
+    for (int body = tree.body_of_vertex[v]; tree.parent_group[body] >= 0;) {
+      const int g = tree.parent_group[body];
+      tree.subtree_vertices[g].push_back(v);
+      body = tree.groups[g].parent_body;
+    }
+  }
+  return result;
+}
+
+bool SameState(const State& a, const State& b, double position_tolerance, double orientation_tolerance) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    if ((a[k].translation() - b[k].translation()).norm() > position_tolerance) return false;
+    const Eigen::Quaterniond qa(a[k].linear());
+    const Eigen::Quaterniond qb(b[k].linear());
+    if (qa.angularDistance(qb) > orientation_tolerance) return false;
+  }
+  return true;
+}
+
+}  // namespace gkplan

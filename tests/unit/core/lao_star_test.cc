@@ -1,0 +1,182 @@
+// SPDX-License-Identifier: Apache-2.0
+// LAO* against its reference, value iteration over the whole reachable belief
+// space, on random small problems; plus budgets and cancellation.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <random>
+
+#include "core/planner.h"
+#include "test_problems.h"
+
+namespace gkplan {
+namespace {
+
+using testing::At;
+using testing::JointEdge;
+using testing::RigidEdge;
+
+Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Vector3d v(n(rng), n(rng), n(rng));
+  return v.normalized();
+}
+
+Eigen::Isometry3d RandomPose(std::mt19937_64& rng, double extent) {
+  std::uniform_real_distribution<double> u(-extent, extent);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(std::uniform_real_distribution<double>(0, 3)(rng), RandomUnit(rng)).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(u(rng), u(rng), u(rng));
+  return X;
+}
+
+Joint RandomJoint(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Joint j;
+  const double kind = u(rng);
+  if (kind < 0.5) {
+    j.type = JointType::kPrismatic;
+    j.lower = -0.1 * u(rng);
+    j.upper = 0.05 + 0.2 * u(rng);
+  } else if (kind < 0.9) {
+    j.type = JointType::kRevolute;
+    j.point = Eigen::Vector3d(0.3 * u(rng) - 0.15, 0.3 * u(rng) - 0.15, 0.3 * u(rng) - 0.15);
+    j.lower = -0.3 * u(rng);
+    j.upper = 0.2 + u(rng);
+  }
+  j.axis = RandomUnit(rng);
+  return j;
+}
+
+// A fixed vertex "w", a body vertex "a" and the grasp "g"; each candidate
+// joins w to a with a random joint (sometimes a second joint between a and
+// g), random belief, goal and action set.
+Problem RandomProblem(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Problem p;
+  p.vertices.push_back(Vertex{"w", Eigen::Isometry3d::Identity(), true});
+  p.vertices.push_back(Vertex{"a", RandomPose(rng, 0.2), false});
+  p.vertices.push_back(Vertex{"g", RandomPose(rng, 0.3), false});
+  const int n = 1 + static_cast<int>(u(rng) * 4);
+  for (int c = 0; c < n; ++c) {
+    Mechanism m;
+    m.name = "m" + std::to_string(c);
+    Edge e{"wa", "w", "a", {EdgeMode{{}, RandomJoint(rng)}}, std::nullopt};
+    m.edges.push_back(e);
+    if (u(rng) < 0.25) {
+      m.edges.push_back(Edge{"ag", "a", "g", {EdgeMode{{}, RandomJoint(rng)}}, std::nullopt});
+    } else {
+      m.edges.push_back(RigidEdge("ag", "a", "g"));
+    }
+    p.candidates.push_back(m);
+  }
+  if (u(rng) < 0.6) {
+    double total = 0.0;
+    for (int c = 0; c < n; ++c) {
+      p.belief.push_back(0.1 + u(rng));
+      total += p.belief.back();
+    }
+    for (double& b : p.belief) b /= total;
+  }
+  p.actions.sphere_samples = 6 + 2 * static_cast<std::uint32_t>(u(rng) * 3);
+  p.actions.step = 0.05;
+  p.options.epsilon = 1e-10;
+  p.options.dead_end_cost = 30.0;
+  p.goal.vertex = "g";
+  if (u(rng) < 0.7) {
+    p.goal.displacement = 0.05 + 0.1 * u(rng);
+  } else {
+    // A target a few random actions away under candidate 0.
+    Problem walk = p;
+    walk.goal.displacement = 0.1;  // any valid goal: only Simulate is used
+    for (int k = 0; k < 3; ++k) {
+      const State y = Simulate(walk, 0, RandomUnit(rng));
+      for (std::size_t v = 0; v < y.size(); ++v) walk.vertices[v].pose = y[v];
+    }
+    p.goal.kind = Goal::Kind::kTarget;
+    p.goal.target = walk.vertices[2].pose;
+    p.goal.position_tolerance = 0.02;
+  }
+  return p;
+}
+
+TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
+  int compared = 0;
+  int reached_goal = 0;
+  for (std::uint64_t seed = 0; seed < 220; ++seed) {
+    Problem p = RandomProblem(seed);
+    p.options.solver = SolverKind::kLaoStar;
+    const PlanResult lao = Plan(p);
+    p.options.solver = SolverKind::kValueIteration;
+    const PlanResult vi = Plan(p);
+    ASSERT_NE(lao.status, PlanStatus::kBudgetExhausted) << "seed " << seed;
+    ASSERT_NE(vi.status, PlanStatus::kBudgetExhausted) << "seed " << seed;
+    EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6) << "seed " << seed;
+    EXPECT_EQ(lao.status, vi.status) << "seed " << seed;
+    EXPECT_LE(lao.stats.expansions, vi.stats.expansions) << "seed " << seed;
+    ++compared;
+    if (lao.status == PlanStatus::kOptimal) ++reached_goal;
+  }
+  EXPECT_EQ(compared, 220);
+  // The set must exercise real planning, not only trivially infeasible problems.
+  EXPECT_GT(reached_goal, 100);
+}
+
+TEST(LaoStar, PolicyFromTheStartFollowsItsOutcomesToGoalsOrDeadEnds) {
+  const PlanResult r = Plan(RandomProblem(3));
+  ASSERT_FALSE(r.policy.nodes.empty());
+  for (const PolicyNode& node : r.policy.nodes) {
+    if (node.goal || node.dead_end) {
+      EXPECT_EQ(node.action, -1);
+      EXPECT_TRUE(node.outcomes.empty());
+      continue;
+    }
+    ASSERT_GE(node.action, 0);
+    double total = 0.0;
+    for (const Outcome& o : node.outcomes) {
+      EXPECT_LT(o.node, r.policy.nodes.size());
+      EXPECT_FALSE(o.candidates.empty());
+      total += o.probability;
+    }
+    EXPECT_NEAR(total, 1.0, 1e-9);
+  }
+}
+
+TEST(LaoStar, ExpansionCapReturnsBudgetExhaustedWithAFrontier) {
+  Problem p = testing::SlideProblem(0, 0.5);
+  p.goal.displacement = 0.45;
+  p.options.max_expansions = 2;
+  const PlanResult r = Plan(p);
+  EXPECT_EQ(r.status, PlanStatus::kBudgetExhausted);
+  EXPECT_EQ(r.stats.expansions, 2u);
+  bool frontier = false;
+  for (const PolicyNode& node : r.policy.nodes) frontier = frontier || node.frontier;
+  EXPECT_TRUE(frontier);
+}
+
+TEST(LaoStar, SetCancelFlagStopsTheSearch) {
+  std::atomic<bool> cancel{true};
+  const PlanResult r = Plan(testing::SlideProblem(0, 0.5), Termination().WithCancelFlag(&cancel));
+  EXPECT_EQ(r.status, PlanStatus::kCancelled);
+  EXPECT_EQ(r.stats.expansions, 0u);
+}
+
+TEST(LaoStar, SlideReachesItsGoalInTheFewestPushes) {
+  // 0.2 m with 0.05 m per unit force: four pushes along +x (the sphere set
+  // has no exact +x, so allow the next integer).
+  const PlanResult r = Plan(testing::SlideProblem(0, 0.5));
+  EXPECT_EQ(r.status, PlanStatus::kOptimal);
+  EXPECT_GE(r.expected_cost, 4.0);
+  EXPECT_LE(r.expected_cost, 6.0);
+}
+
+TEST(LaoStar, DrawerThatCannotReachTheGoalIsInfeasible) {
+  Problem p = testing::SlideProblem(0, 0.1);  // 0.1 m of travel, 0.2 m asked
+  const PlanResult r = Plan(p);
+  EXPECT_EQ(r.status, PlanStatus::kInfeasible);
+  EXPECT_DOUBLE_EQ(r.expected_cost, p.options.dead_end_cost);
+}
+
+}  // namespace
+}  // namespace gkplan

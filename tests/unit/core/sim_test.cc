@@ -1,0 +1,194 @@
+// SPDX-License-Identifier: Apache-2.0
+// The kinematic simulator, against the paper's Fig. 2 and simple joints.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "core/bmdp/belief_mdp.h"
+#include "core/planner.h"
+#include "test_problems.h"
+
+namespace gkplan {
+namespace {
+
+using testing::At;
+using testing::JointEdge;
+using testing::RigidEdge;
+
+constexpr double kStep = 0.05;  // [m] per unit force
+
+// The 1-D drawer of paper Fig. 2: v1..v6 on the cabinet (fixed), v7 and v8 on
+// the drawer front; v4->v7 and v5->v8 prismatic along +x, the other 8 edges
+// rigid. The drawer starts 0.1 m open, so it can be pushed in.
+Problem Fig2Drawer() {
+  Problem p;
+  const double ys[] = {-0.2, 0.0, 0.2};
+  for (int k = 0; k < 3; ++k) {
+    p.vertices.push_back(Vertex{"v" + std::to_string(k + 1), At(0, ys[k], 0.3), true});
+    p.vertices.push_back(Vertex{"v" + std::to_string(k + 4), At(0, ys[k], 0.0), true});
+  }
+  p.vertices.push_back(Vertex{"v7", At(0.1, -0.1, 0.05), false});
+  p.vertices.push_back(Vertex{"v8", At(0.1, 0.1, 0.05), false});
+  Mechanism m;
+  m.name = "drawer";
+  const char* rigid[][2] = {{"v1", "v2"}, {"v2", "v3"}, {"v3", "v4"}, {"v4", "v5"},
+                            {"v5", "v6"}, {"v6", "v1"}, {"v1", "v4"}, {"v7", "v8"}};
+  int k = 0;
+  for (const auto& r : rigid) m.edges.push_back(RigidEdge("r" + std::to_string(k++), r[0], r[1]));
+  m.edges.push_back(JointEdge("p47", "v4", "v7", JointType::kPrismatic, Eigen::Vector3d::UnitX(),
+                              Eigen::Vector3d::Zero(), -0.1, 0.4));
+  m.edges.push_back(JointEdge("p58", "v5", "v8", JointType::kPrismatic, Eigen::Vector3d::UnitX(),
+                              Eigen::Vector3d::Zero(), -0.1, 0.4));
+  p.candidates.push_back(m);
+  p.goal.vertex = "v7";
+  p.goal.displacement = 0.3;
+  p.actions.step = kStep;
+  return p;
+}
+
+State Push(const Problem& base, const State& x, double fx) {
+  Problem p = base;
+  for (std::size_t k = 0; k < x.size(); ++k) p.vertices[k].pose = x[k];
+  return Simulate(p, 0, Eigen::Vector3d(fx, 0, 0));
+}
+
+double DrawerX(const State& x) { return x[6].translation().x(); }
+
+TEST(Fig2Drawer, ForceOfMinusOnePushesTheDrawerInOneStep) {
+  const Problem p = Fig2Drawer();
+  const State g1 = VertexTable(p.vertices).start_state();
+  const State g2 = Push(p, g1, -1.0);
+  EXPECT_NEAR(DrawerX(g2), 0.1 - kStep, 1e-9);
+  EXPECT_NEAR(g2[7].translation().x(), 0.1 - kStep, 1e-9);  // v8 moves with v7
+  for (int k = 0; k < 6; ++k) EXPECT_TRUE(g2[k].isApprox(g1[k])) << "cabinet vertex v" << k + 1 << " moved";
+}
+
+TEST(Fig2Drawer, ForceOfOneOpensTheDrawerOneStep) {
+  const Problem p = Fig2Drawer();
+  const State g3 = Push(p, VertexTable(p.vertices).start_state(), 1.0);
+  EXPECT_NEAR(DrawerX(g3), 0.1 + kStep, 1e-9);
+}
+
+TEST(Fig2Drawer, ForceOfThreeMovesThreeSteps) {
+  const Problem p = Fig2Drawer();
+  const State g1 = VertexTable(p.vertices).start_state();
+  EXPECT_NEAR(DrawerX(Push(p, g1, 3.0)), 0.1 + 3 * kStep, 1e-9);
+}
+
+TEST(Fig2Drawer, BothPathsToG4MeetInTheSameState) {
+  const Problem p = Fig2Drawer();
+  const State g1 = VertexTable(p.vertices).start_state();
+  const State via_g3 = Push(p, Push(p, g1, 1.0), 1.0);
+  const State via_g2 = Push(p, Push(p, g1, -1.0), 3.0);
+  EXPECT_TRUE(SameState(via_g3, via_g2, 1e-3, 0.5 * std::numbers::pi / 180));
+  // And the planner sees one belief state, not two.
+  const BeliefMdp mdp(p);
+  EXPECT_EQ(mdp.MakeKey(via_g3, 1), mdp.MakeKey(via_g2, 1));
+}
+
+TEST(Fig2Drawer, ForceAcrossTheAxisDoesNotMoveTheDrawer) {
+  Problem p = Fig2Drawer();
+  const State g1 = VertexTable(p.vertices).start_state();
+  const State y = Simulate(p, 0, Eigen::Vector3d(0, 1, 1));
+  EXPECT_TRUE(SameState(y, g1, 1e-12, 1e-12));
+}
+
+TEST(Fig2Drawer, PushingPastTheLimitStopsAtTheLimit) {
+  Problem p = Fig2Drawer();
+  const State y = Simulate(p, 0, Eigen::Vector3d(-5, 0, 0));  // asks for 0.25 m in, only 0.1 m allowed
+  EXPECT_NEAR(DrawerX(y), 0.0, 1e-9);
+}
+
+// A door hinged about z through the origin; the handle 0.5 m from the hinge.
+Problem Door() {
+  Problem p;
+  p.vertices.push_back(Vertex{"frame", At(0, 0, 0), true});
+  p.vertices.push_back(Vertex{"handle", At(0, 0.5, 0), false});
+  Mechanism m;
+  m.name = "hinge";
+  m.edges.push_back(JointEdge("h", "frame", "handle", JointType::kRevolute, -Eigen::Vector3d::UnitZ(),
+                              Eigen::Vector3d::Zero(), 0.0, 1.75));
+  p.candidates.push_back(m);
+  p.goal.vertex = "handle";
+  p.goal.displacement = 0.3;
+  return p;
+}
+
+TEST(KinematicSim, TangentUnitForceMovesAHingedVertexOneStepOfArc) {
+  const Problem p = Door();
+  const State y = Simulate(p, 0, Eigen::Vector3d(1, 0, 0));
+  const double angle = std::atan2(y[1].translation().x(), y[1].translation().y());
+  // Arc length r θ is one step, a little under it since the force stays fixed
+  // in W while the tangent turns (cos 0.05 rad on average).
+  EXPECT_NEAR(angle * 0.5, kStep, 2e-4);
+  EXPECT_LE(angle * 0.5, kStep);
+  EXPECT_NEAR(y[1].translation().norm(), 0.5, 1e-9);  // stays on its circle
+}
+
+TEST(KinematicSim, RadialForceDoesNotTurnAHinge) {
+  const Problem p = Door();
+  const State y = Simulate(p, 0, Eigen::Vector3d(0, 1, 0));
+  EXPECT_TRUE(SameState(y, VertexTable(p.vertices).start_state(), 1e-12, 1e-12));
+}
+
+TEST(KinematicSim, HingeDoesNotOpenPastItsLowerLimit) {
+  const Problem p = Door();
+  const State y = Simulate(p, 0, Eigen::Vector3d(-1, 0, 0));
+  EXPECT_TRUE(SameState(y, VertexTable(p.vertices).start_state(), 1e-12, 1e-12));
+}
+
+TEST(KinematicSim, RotationCarriesTheVertexOrientation) {
+  const Problem p = Door();
+  const State y = Simulate(p, 0, Eigen::Vector3d(1, 0, 0));
+  const double turned = Eigen::AngleAxisd(y[1].linear()).angle();
+  EXPECT_NEAR(turned, kStep / 0.5, 4e-4);
+}
+
+TEST(KinematicSim, SimulationIsDeterministic) {
+  const Problem p = Door();
+  const State a = Simulate(p, 0, Eigen::Vector3d(0.7, 0.2, 0.1));
+  const State b = Simulate(p, 0, Eigen::Vector3d(0.7, 0.2, 0.1));
+  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].matrix(), b[k].matrix());
+}
+
+// A door hinged about -z at the origin whose hinge is rigid until a latch
+// slide on the door (vertex "latch", pushed down along -z) passes 0.02 m.
+Problem LatchedDoor() {
+  Problem p;
+  p.vertices.push_back(Vertex{"w", At(0, 0, 0), true});
+  p.vertices.push_back(Vertex{"door", At(0, 0.5, 0), false});
+  p.vertices.push_back(Vertex{"latch", At(0, 0.5, 0.1), false});
+  Mechanism m;
+  Edge hinge = JointEdge("hinge", "w", "door", JointType::kRevolute, -Eigen::Vector3d::UnitZ(),
+                         Eigen::Vector3d::Zero(), 0.0, 1.75);
+  hinge.modes.insert(hinge.modes.begin(), EdgeMode{{Condition{"slide", -10.0, 0.02}}, Joint{}});
+  m.edges.push_back(hinge);
+  m.edges.push_back(JointEdge("slide", "door", "latch", JointType::kPrismatic, -Eigen::Vector3d::UnitZ(),
+                              Eigen::Vector3d::Zero(), 0.0, 0.05));
+  p.candidates.push_back(m);
+  p.goal.vertex = "latch";
+  p.goal.displacement = 0.3;
+  return p;
+}
+
+TEST(KinematicSim, LatchedHingeStaysRigidUnderAPull) {
+  const Problem p = LatchedDoor();
+  const State y = Simulate(p, 0, Eigen::Vector3d(1, 0, 0));
+  EXPECT_TRUE(SameState(y, VertexTable(p.vertices).start_state(), 1e-12, 1e-12));
+}
+
+TEST(KinematicSim, LatchReleasedMidActionLetsTheRestOfTheActionMoveTheDoor) {
+  // Pull and push down at once: the first ~40% of the action moves the latch
+  // past 0.02 m, then the hinge frees and the rest of the pull opens the door.
+  const Problem p = LatchedDoor();
+  const State y = Simulate(p, 0, Eigen::Vector3d(1, 0, -1));
+  const double door_x = y[1].translation().x();
+  const double slide = 0.1 - (y[2].translation().z());
+  EXPECT_GT(slide, 0.02);
+  EXPECT_GT(door_x, 0.01);
+  EXPECT_LT(door_x, 0.05);  // not the whole action: the first part went into the latch
+}
+
+}  // namespace
+}  // namespace gkplan

@@ -1,0 +1,58 @@
+// SPDX-License-Identifier: Apache-2.0
+// Small hand-built problems shared by the core tests.
+#pragma once
+
+#include <string>
+
+#include "core/problem.h"
+
+namespace gkplan::testing {
+
+inline Eigen::Isometry3d At(double x, double y, double z) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(x, y, z);
+  return X;
+}
+
+inline Edge RigidEdge(const std::string& id, const std::string& from, const std::string& to) {
+  Edge e;
+  e.id = id;
+  e.from = from;
+  e.to = to;
+  e.modes.push_back(EdgeMode{{}, Joint{}});
+  return e;
+}
+
+inline Edge JointEdge(const std::string& id, const std::string& from, const std::string& to, JointType type,
+                      const Eigen::Vector3d& axis, const Eigen::Vector3d& point, double lower, double upper) {
+  Edge e;
+  e.id = id;
+  e.from = from;
+  e.to = to;
+  Joint j;
+  j.type = type;
+  j.axis = axis;
+  j.point = point;
+  j.lower = lower;
+  j.upper = upper;
+  e.modes.push_back(EdgeMode{{}, j});
+  return e;
+}
+
+/// A fixed vertex "w" and a drawer vertex "d" 0.2 m in front of it, joined by
+/// a prismatic edge along +x with limits [lower, upper] [m].
+inline Problem SlideProblem(double lower, double upper) {
+  Problem p;
+  p.vertices.push_back(Vertex{"w", At(0, 0, 0), true});
+  p.vertices.push_back(Vertex{"d", At(0.2, 0, 0), false});
+  Mechanism m;
+  m.name = "slide-x";
+  m.edges.push_back(JointEdge("e", "w", "d", JointType::kPrismatic, Eigen::Vector3d::UnitX(),
+                              Eigen::Vector3d::Zero(), lower, upper));
+  p.candidates.push_back(m);
+  p.goal.vertex = "d";
+  p.goal.displacement = 0.2;
+  return p;
+}
+
+}  // namespace gkplan::testing
