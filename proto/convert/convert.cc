@@ -500,9 +500,11 @@ void ParseJson(const std::string& json, google::protobuf::Message* msg, const st
   const auto status = google::protobuf::util::JsonStringToMessage(json, msg, options);
   if (!status.ok()) {
     std::string message(status.message());
-    // The parser quotes the offending input on extra lines; keep one line.
+    // The parser quotes the offending input, which may be binary or span
+    // lines: keep one line of printable ASCII.
     for (char& c : message) {
-      if (c == '\n' || c == '\r') c = ' ';
+      const auto byte = static_cast<unsigned char>(c);
+      if (byte < 0x20 || byte > 0x7e) c = c == '\n' ? ' ' : '?';
     }
     throw InvalidArgument(what + ": invalid " + msg->GetTypeName() + " JSON (" + message + ")");
   }
