@@ -1,0 +1,329 @@
+// SPDX-License-Identifier: Apache-2.0
+// Runs the real gkplan binary (GKPLAN_CLI_PATH) as a child process and checks
+// how it exits, what it prints on stdout and what one line it prints on stderr.
+#include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "proto/convert/convert.h"
+
+extern char** environ;
+
+namespace gkplan::client {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::MatchesRegex;
+using ::testing::StartsWith;
+
+struct ProcessResult {
+  bool exited = false;  ///< a normal exit, not a signal
+  int code = -1;        ///< exit code when `exited`
+  int signal = 0;       ///< terminating signal otherwise
+  std::string out;
+  std::string err;
+};
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+/// The number of lines of `text` (a last line without '\n' counts).
+std::size_t Lines(const std::string& text) {
+  std::size_t n = 0;
+  for (char c : text) n += c == '\n' ? 1 : 0;
+  return n + (!text.empty() && text.back() != '\n' ? 1 : 0);
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string templ = ::testing::TempDir() + "gkplan_cli_XXXXXX";
+    ASSERT_NE(mkdtemp(templ.data()), nullptr);
+    dir_ = templ;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+
+  std::string Path(const std::string& name) const { return dir_ + "/" + name; }
+
+  /// Runs `gkplan args...` with stdin from `stdin_file` (default /dev/null).
+  ProcessResult Gkplan(const std::vector<std::string>& args, const std::string& stdin_file = "/dev/null") {
+    const std::string out = Path("stdout.txt");
+    const std::string err = Path("stderr.txt");
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, stdin_file.c_str(), O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<std::string> argv_storage{GKPLAN_CLI_PATH};
+    argv_storage.insert(argv_storage.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& arg : argv_storage) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    pid_t pid = 0;
+    const int spawned = posix_spawn(&pid, GKPLAN_CLI_PATH, &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ProcessResult run;
+    if (spawned != 0) {
+      ADD_FAILURE() << "posix_spawn " << GKPLAN_CLI_PATH << ": " << std::strerror(spawned);
+      return run;
+    }
+    int status = 0;
+    if (waitpid(pid, &status, 0) != pid) {
+      ADD_FAILURE() << "waitpid failed";
+      return run;
+    }
+    run.exited = WIFEXITED(status);
+    if (run.exited) run.code = WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) run.signal = WTERMSIG(status);
+    run.out = ReadFile(out);
+    run.err = ReadFile(err);
+    return run;
+  }
+
+  std::string dir_;
+};
+
+/// Checks a bad-input failure: a normal exit 2 with one line on stderr.
+void ExpectBadInput(const ProcessResult& run) {
+  EXPECT_TRUE(run.exited) << "killed by signal " << run.signal;
+  EXPECT_EQ(run.code, 2) << run.err;
+  EXPECT_EQ(Lines(run.err), 1u) << run.err;
+  EXPECT_TRUE(run.out.empty()) << run.out;
+}
+
+/// A fixed frame and a handle that slides along x or along y; forces +x, -x, +y.
+constexpr char kTwoDrawersRequest[] = R"json({"problem": {
+  "vertices": [
+    {"id": "frame", "fixed": true},
+    {"id": "handle", "pose": {"position": {"x": 0.3, "z": 0.5}}}
+  ],
+  "candidates": [
+    {"name": "slide-x", "edges": [{"id": "e0", "from": "frame", "to": "handle",
+      "modes": [{"joint": {"type": "PRISMATIC", "axis": {"x": 1}, "upper": 0.3}}]}]},
+    {"name": "slide-y", "edges": [{"id": "e0", "from": "frame", "to": "handle",
+      "modes": [{"joint": {"type": "PRISMATIC", "axis": {"y": 1}, "upper": 0.3}}]}]}
+  ],
+  "goal": {"vertex": "handle", "displacement": 0.1},
+  "actions": {"forces": [{"x": 1}, {"x": -1}, {"y": 1}]}
+}})json";
+
+TEST_F(CliTest, MissingRequestFileExitsTwoNamingTheFile) {
+  const ProcessResult run = Gkplan({"plan", "--request", Path("nope.json")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("nope.json") + ": cannot read (No such file or directory)"));
+}
+
+TEST_F(CliTest, GarbageBytesExitTwoWithOnePrintableLine) {
+  std::string garbage;
+  for (int k = 0; k < 256; ++k) garbage.push_back(static_cast<char>((k * 37 + 11) % 256));
+  WriteFile(Path("garbage.bin"), garbage);
+  const ProcessResult run = Gkplan({"plan", "--request", Path("garbage.bin")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("garbage.bin") + ": invalid gkplan.v1.PlanRequest JSON"));
+  for (char c : run.err.substr(0, run.err.size() - 1)) {
+    EXPECT_TRUE(c >= 0x20 && c <= 0x7e) << "unprintable byte " << static_cast<int>(c);
+  }
+}
+
+TEST_F(CliTest, InvalidJsonExitsTwoNamingTheFile) {
+  WriteFile(Path("bad.json"), "{\"problem\": {\"vertices\": [");
+  const ProcessResult run = Gkplan({"plan", "--request", Path("bad.json")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("bad.json") + ": invalid gkplan.v1.PlanRequest JSON ("));
+}
+
+TEST_F(CliTest, UnknownJsonFieldExitsTwo) {
+  WriteFile(Path("typo.json"), R"({"problme": {}})");
+  const ProcessResult run = Gkplan({"plan", "--request", Path("typo.json")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("typo.json") + ": invalid"));
+}
+
+TEST_F(CliTest, ProtoLevelInvalidProblemExitsTwoWithTheFieldPath) {
+  std::string json = kTwoDrawersRequest;
+  json.replace(json.find(R"({"id": "frame", "fixed": true})"),
+               std::string(R"({"id": "frame", "fixed": true})").size(),
+               R"({"id": "frame", "fixed": true, "pose": {"orientation": {"w": 0}}})");
+  WriteFile(Path("zero_q.json"), json);
+  const ProcessResult run = Gkplan({"plan", "--request", Path("zero_q.json")});
+  ExpectBadInput(run);
+  EXPECT_EQ(run.err, Path("zero_q.json") +
+                         ": problem.vertices[0].pose.orientation: all-zero quaternion "
+                         "(expected a unit quaternion)\n");
+}
+
+TEST_F(CliTest, CoreInvalidProblemExitsTwoWithTheFieldPath) {
+  std::string json = kTwoDrawersRequest;
+  json.replace(json.find(R"("axis": {"x": 1})"), std::string(R"("axis": {"x": 1})").size(),
+               R"("axis": {"x": 0})");
+  WriteFile(Path("zero_axis.json"), json);
+  const ProcessResult run = Gkplan({"plan", "--request", Path("zero_axis.json")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("zero_axis.json") +
+                                  ": problem.candidates[0].edges[0].modes[0].joint.axis: "));
+  EXPECT_THAT(run.err, HasSubstr("unit"));
+}
+
+TEST_F(CliTest, SimulateWithoutActionOrForceExitsTwo) {
+  WriteFile(Path("sim.json"), kTwoDrawersRequest);
+  const ProcessResult run = Gkplan({"simulate", "--request", Path("sim.json")});
+  ExpectBadInput(run);
+  EXPECT_EQ(run.err, Path("sim.json") + ": act: set action or force\n");
+}
+
+TEST_F(CliTest, SimulatePrintsTheMovedVertices) {
+  std::string json = kTwoDrawersRequest;
+  json.insert(json.size() - 1, R"(, "candidate": 0, "action": 0)");
+  WriteFile(Path("sim.json"), json);
+  const ProcessResult run = Gkplan({"simulate", "--request", Path("sim.json")});
+  ASSERT_TRUE(run.exited);
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::SimulateResponse response;
+  convert::ParseJson(run.out, &response, "stdout");
+  ASSERT_EQ(response.vertices_size(), 2);
+  EXPECT_EQ(response.vertices(1).id(), "handle");
+  EXPECT_GT(response.vertices(1).pose().position().x(), 0.3);
+}
+
+TEST_F(CliTest, UpdateBeliefReadsStdinAndFavoursTheCandidateThatExplainsTheMotion) {
+  std::string json = kTwoDrawersRequest;
+  json.insert(json.size() - 1,
+              R"(, "action": 0, "observed": [{"id": "handle",
+                 "pose": {"position": {"x": 0.35, "z": 0.5}}}])");
+  WriteFile(Path("update.json"), json);
+  const ProcessResult run = Gkplan({"update-belief", "--request", "-"}, Path("update.json"));
+  ASSERT_TRUE(run.exited);
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::UpdateBeliefResponse response;
+  convert::ParseJson(run.out, &response, "stdout");
+  ASSERT_EQ(response.belief_size(), 2);
+  EXPECT_GT(response.belief(0), 0.99);
+}
+
+TEST_F(CliTest, UnreachableServerExitsOneWithTheStatusCode) {
+  WriteFile(Path("req.json"), kTwoDrawersRequest);
+  // Port 1 on loopback: nothing listens there.
+  const ProcessResult run =
+      Gkplan({"plan", "--request", Path("req.json"), "--server", "127.0.0.1:1", "--timeout", "3"});
+  EXPECT_TRUE(run.exited) << "killed by signal " << run.signal;
+  EXPECT_EQ(run.code, 1) << run.err;
+  EXPECT_EQ(Lines(run.err), 1u) << run.err;
+  EXPECT_THAT(run.err, MatchesRegex("(UNAVAILABLE|DEADLINE_EXCEEDED): .*\n"));
+}
+
+TEST_F(CliTest, NoSubcommandIsAUsageErrorWithExitTwo) {
+  const ProcessResult run = Gkplan({});
+  EXPECT_TRUE(run.exited);
+  EXPECT_EQ(run.code, 2);
+  EXPECT_FALSE(run.err.empty());
+}
+
+TEST_F(CliTest, HelpExitsZero) {
+  const ProcessResult run = Gkplan({"--help"});
+  EXPECT_TRUE(run.exited);
+  EXPECT_EQ(run.code, 0);
+  EXPECT_THAT(run.out, HasSubstr("plan"));
+  EXPECT_THAT(run.out, HasSubstr("scenario"));
+}
+
+TEST_F(CliTest, ScenarioListNamesEveryScenario) {
+  const ProcessResult run = Gkplan({"scenario", "--list"});
+  ASSERT_TRUE(run.exited);
+  ASSERT_EQ(run.code, 0) << run.err;
+  for (const std::string& name : ScenarioNames()) {
+    EXPECT_THAT(run.out, HasSubstr(name + "  ")) << name;
+  }
+  EXPECT_EQ(Lines(run.out), ScenarioNames().size());
+}
+
+TEST_F(CliTest, UnknownScenarioExitsTwoListingTheKnownOnes) {
+  const ProcessResult run = Gkplan({"scenario", "no-such-object"});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, HasSubstr("no-such-object"));
+  EXPECT_THAT(run.err, HasSubstr("cabinet"));
+}
+
+TEST_F(CliTest, ScenarioTruthKeepsOnlyTheTrueMechanism) {
+  const ProcessResult run = Gkplan({"scenario", "cabinet", "--seed", "3", "--truth"});
+  ASSERT_TRUE(run.exited);
+  ASSERT_EQ(run.code, 0) << run.err;
+  const Scenario scenario = MakeScenario("cabinet", 3);
+  const std::string truth = scenario.problem.candidates[scenario.truth].name;
+  EXPECT_EQ(Lines(run.err), 1u);
+  EXPECT_THAT(run.err, HasSubstr("true candidate"));
+  EXPECT_THAT(run.err, HasSubstr(truth));
+  v1::PlanRequest request;
+  convert::ParseJson(run.out, &request, "stdout");
+  ASSERT_EQ(request.problem().candidates_size(), 1);
+  EXPECT_EQ(request.problem().candidates(0).name(), truth);
+  ASSERT_EQ(request.problem().belief_size(), 1);
+  EXPECT_EQ(request.problem().belief(0), 1.0);
+}
+
+TEST_F(CliTest, ScenarioPlanShowProducesAnOptimalPolicySummary) {
+  const std::string request = Path("cabinet.json");
+  const std::string response = Path("cabinet.policy.json");
+  const ProcessResult scenario = Gkplan({"scenario", "cabinet", "--out", request});
+  ASSERT_TRUE(scenario.exited);
+  ASSERT_EQ(scenario.code, 0) << scenario.err;
+  EXPECT_TRUE(scenario.out.empty());
+
+  const ProcessResult plan = Gkplan({"plan", "--request", request, "--out", response});
+  ASSERT_TRUE(plan.exited) << "killed by signal " << plan.signal;
+  ASSERT_EQ(plan.code, 0) << plan.err;
+  v1::PlanResponse parsed;
+  convert::ParseJson(ReadFile(response), &parsed, response);
+  EXPECT_EQ(parsed.status(), v1::OPTIMAL);
+  EXPECT_EQ(parsed.request_id(), "cabinet-seed0");
+
+  const ProcessResult show = Gkplan({"show", response, "--request", request, "--depth", "3"});
+  ASSERT_TRUE(show.exited);
+  ASSERT_EQ(show.code, 0) << show.err;
+  EXPECT_THAT(show.out, StartsWith("status: OPTIMAL\n"));
+  EXPECT_THAT(show.out, HasSubstr("expected cost: "));
+  EXPECT_THAT(show.out, HasSubstr(" expansions, "));
+  EXPECT_THAT(show.out, HasSubstr(" SIM calls, solution size "));
+  EXPECT_THAT(show.out, HasSubstr("\nnode 0: action "));
+  const Scenario cabinet = MakeScenario("cabinet", 0);
+  EXPECT_THAT(show.out, HasSubstr(cabinet.problem.candidates[0].name + ": 0."));
+}
+
+TEST_F(CliTest, PlanReadsTheRequestFromStdin) {
+  WriteFile(Path("req.json"), kTwoDrawersRequest);
+  const ProcessResult run = Gkplan({"plan", "--request", "-"}, Path("req.json"));
+  ASSERT_TRUE(run.exited);
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::PlanResponse response;
+  convert::ParseJson(run.out, &response, "stdout");
+  EXPECT_EQ(response.status(), v1::OPTIMAL);
+}
+
+TEST_F(CliTest, ShowOfARequestInsteadOfAResponseExitsTwo) {
+  WriteFile(Path("req.json"), kTwoDrawersRequest);
+  const ProcessResult run = Gkplan({"show", Path("req.json")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("req.json") + ": invalid gkplan.v1.PlanResponse JSON"));
+}
+
+}  // namespace
+}  // namespace gkplan::client
