@@ -31,9 +31,13 @@ struct BackendOptions {
 class PlannerBackend {
  public:
   virtual ~PlannerBackend() = default;
+  /// A policy for the request's problem; INVALID_ARGUMENT (with the field
+  /// path) for a bad problem, CANCELLED when the cancel flag was set.
   virtual grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) = 0;
+  /// The belief after the request's observation (paper Eq. 4).
   virtual grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& request,
                                     v1::UpdateBeliefResponse* response) = 0;
+  /// SIM(x, θ, a) for the request's candidate.
   virtual grpc::Status Simulate(const v1::SimulateRequest& request,
                                 v1::SimulateResponse* response) = 0;
 };

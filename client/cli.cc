@@ -9,6 +9,8 @@
 #include <iostream>
 #include <iterator>
 
+#include "core/util/format.h"
+
 namespace gkplan::client {
 namespace {
 
@@ -53,14 +55,14 @@ std::string ReadInput(const std::string& file) {
   }
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec)) {
-    throw CliError(kExitBadInput, file + ": cannot read (is a directory)");
+    throw CliError(kExitBadInput, Format("{}: cannot read (is a directory)", file));
   }
   std::ifstream in(file, std::ios::binary);
   if (!in) {
-    throw CliError(kExitBadInput, file + ": cannot read (" + std::strerror(errno) + ")");
+    throw CliError(kExitBadInput, Format("{}: cannot read ({})", file, std::strerror(errno)));
   }
   std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  if (in.bad()) throw CliError(kExitBadInput, file + ": cannot read (I/O error)");
+  if (in.bad()) throw CliError(kExitBadInput, Format("{}: cannot read (I/O error)", file));
   return text;
 }
 
@@ -74,12 +76,12 @@ void WriteOutput(const std::string& file, const std::string& text) {
   }
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   if (!out) {
-    throw CliError(kExitBadInput, file + ": cannot write (" + std::strerror(errno) + ")");
+    throw CliError(kExitBadInput, Format("{}: cannot write ({})", file, std::strerror(errno)));
   }
   out << text;
   if (!text.empty() && text.back() != '\n') out << '\n';
   out.close();
-  if (!out) throw CliError(kExitBadInput, file + ": cannot write (I/O error)");
+  if (!out) throw CliError(kExitBadInput, Format("{}: cannot write (I/O error)", file));
 }
 
 void ReadMessage(const std::string& file, google::protobuf::Message* msg) {
@@ -117,10 +119,10 @@ const char* StatusCodeName(grpc::StatusCode code) {
 void CheckStatus(const grpc::Status& status, const std::string& file) {
   if (status.ok()) return;
   if (status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
-    throw CliError(kExitBadInput, DisplayName(file) + ": " + status.error_message());
+    throw CliError(kExitBadInput, Format("{}: {}", DisplayName(file), status.error_message()));
   }
   throw CliError(kExitBackendError,
-                 std::string(StatusCodeName(status.error_code())) + ": " + status.error_message());
+                 Format("{}: {}", StatusCodeName(status.error_code()), status.error_message()));
 }
 
 int RunCli(CLI::App& app, CliContext& ctx, int argc, char** argv) {

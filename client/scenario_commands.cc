@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "client/cli.h"
+#include "core/util/format.h"
 
 namespace gkplan::client {
 namespace {
@@ -38,7 +39,7 @@ std::string ListScenarios() {
 void WriteScenario(const ScenarioArgs& args) {
   Scenario scenario = MakeScenario(args.name, args.seed);
   if (scenario.truth >= scenario.problem.candidates.size()) {
-    throw std::logic_error("scenario " + args.name + ": truth index out of range");
+    throw std::logic_error(Format("scenario {}: truth index out of range", args.name));
   }
   const std::string truth_name = scenario.problem.candidates[scenario.truth].name;
   if (args.truth) {
@@ -48,8 +49,7 @@ void WriteScenario(const ScenarioArgs& args) {
   }
   v1::PlanRequest request;
   *request.mutable_problem() = convert::ToProto(scenario.problem);
-  request.set_request_id(args.name + "-seed" + std::to_string(args.seed) +
-                         (args.truth ? "-truth" : ""));
+  request.set_request_id(Format("{}-seed{}{}", args.name, args.seed, args.truth ? "-truth" : ""));
   WriteOutput(args.out, convert::ToJson(request));
   std::cerr << "scenario " << args.name << " (seed " << args.seed << "): true candidate "
             << scenario.truth << " '" << truth_name << "'"
@@ -76,7 +76,7 @@ void RegisterScenarioCommands(CLI::App& app, CliContext& ctx) {
     }
     if (args->name.empty()) {
       throw CliError(kExitBadInput,
-                     "scenario: give a scenario NAME or --list (known: " + KnownNames() + ")");
+                     Format("scenario: give a scenario NAME or --list (known: {})", KnownNames()));
     }
     WriteScenario(*args);
   });

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // `gkplan show FILE`: a PlanResponse JSON as a readable policy tree.
 #include <Eigen/Core>
-#include <cstdio>
 #include <memory>
 #include <sstream>
 #include <unordered_map>
@@ -9,6 +8,7 @@
 
 #include "client/cli.h"
 #include "client/show.h"
+#include "core/util/format.h"
 
 namespace gkplan::client {
 namespace {
@@ -91,7 +91,7 @@ class PolicyPrinter {
         largest_id = vertices[k].id().empty() ? "#" + std::to_string(k) : vertices[k].id();
       }
     }
-    return "max moved " + Fixed(largest, 3) + " m (" + largest_id + ")";
+    return Format("max moved {} m ({})", Fixed(largest, 3), largest_id);
   }
 
   std::string Belief(const v1::PolicyNode& node) const {
@@ -111,10 +111,10 @@ class PolicyPrinter {
     if (node.frontier()) line += " FRONTIER (not expanded);";
     if (node.action() >= 0) {
       const v1::Vec3& f = node.force();
-      line += " action " + std::to_string(node.action()) + " force (" + Fixed(f.x(), 2) + ", " +
-              Fixed(f.y(), 2) + ", " + Fixed(f.z(), 2) + ");";
+      line += Format(" action {} force ({}, {}, {});", node.action(), Fixed(f.x(), 2),
+                     Fixed(f.y(), 2), Fixed(f.z(), 2));
     }
-    line += " " + Displacement(node) + "; value " + Fixed(node.value(), 3) + "; " + Belief(node);
+    line += Format(" {}; value {}; {}", Displacement(node), Fixed(node.value(), 3), Belief(node));
     return line;
   }
 

@@ -7,8 +7,10 @@
 #include <charconv>
 #include <cmath>
 #include <exception>
-#include <sstream>
+#include <string_view>
 #include <utility>
+
+#include "core/util/format.h"
 
 namespace gkplan::convert {
 namespace {
@@ -18,14 +20,12 @@ constexpr double kPi = 3.14159265358979323846;
 
 /// `path[index]`.
 std::string Indexed(const std::string& path, std::size_t index) {
-  std::ostringstream out;
-  out << path << '[' << index << ']';
-  return out.str();
+  return Format("{}[{}]", path, index);
 }
 
 /// `path.field`, or `field` alone when `path` is empty.
 std::string Field(const std::string& path, const char* field) {
-  return path.empty() ? std::string(field) : path + "." + field;
+  return path.empty() ? std::string(field) : Format("{}.{}", path, field);
 }
 
 /// Shortest text that reads back as the same double, for error messages.
@@ -35,8 +35,10 @@ std::string Num(double value) {
   return std::string(buffer.data(), result.ptr);
 }
 
-[[noreturn]] void Fail(const std::string& path, const std::string& what) {
-  throw InvalidArgument(path + ": " + what);
+/// Throws InvalidArgument `path: ` followed by `fmt` formatted with `args`.
+template <typename... Args>
+[[noreturn]] void Fail(const std::string& path, std::string_view fmt, const Args&... args) {
+  throw InvalidArgument(Format("{}: {}", path, Format(fmt, args...)));
 }
 
 /// Re-throws an InvalidArgument from the core with `path.` in front of its
@@ -47,7 +49,7 @@ auto WithPrefix(const std::string& path, F&& f) -> decltype(f()) {
     return f();
   } catch (const InvalidArgument& e) {
     if (path.empty()) throw;
-    throw InvalidArgument(path + "." + e.what());
+    throw InvalidArgument(Format("{}.{}", path, e.what()));
   }
 }
 
@@ -84,8 +86,8 @@ Joint JointFromProto(const v1::Joint& msg, const std::string& path) {
     case v1::PRISMATIC: joint.type = JointType::kPrismatic; break;
     case v1::REVOLUTE: joint.type = JointType::kRevolute; break;
     default:
-      Fail(Field(path, "type"), EnumText(JointTypeName(msg.type()), msg.type()) +
-                                    " (expected RIGID, PRISMATIC or REVOLUTE)");
+      Fail(Field(path, "type"), "{} (expected RIGID, PRISMATIC or REVOLUTE)",
+           EnumText(JointTypeName(msg.type()), msg.type()));
   }
   // A rigid joint needs no axis; an articulated joint without one gets the
   // zero vector so that ValidateProblem reports `not a unit vector (|axis| = 0)`.
@@ -220,8 +222,8 @@ ActionSet ActionsFromProto(const v1::ActionSet& msg, const std::string& path) {
   ActionSet actions;
   actions.vertex = msg.vertex();
   if (msg.sphere_samples() != 0 && msg.forces_size() != 0) {
-    Fail(path, "both sphere_samples (" + std::to_string(msg.sphere_samples()) + ") and forces (" +
-                   std::to_string(msg.forces_size()) + ") set (expected one)");
+    Fail(path, "both sphere_samples ({}) and forces ({}) set (expected one)", msg.sphere_samples(),
+         msg.forces_size());
   }
   if (msg.sphere_samples() != 0) actions.sphere_samples = msg.sphere_samples();
   actions.forces.reserve(static_cast<std::size_t>(msg.forces_size()));
@@ -249,15 +251,15 @@ PlannerOptions OptionsFromProto(const v1::PlannerOptions& msg, const std::string
     case v1::LAO_STAR: options.solver = SolverKind::kLaoStar; break;
     case v1::VALUE_ITERATION: options.solver = SolverKind::kValueIteration; break;
     default:
-      Fail(Field(path, "solver"),
-           std::to_string(msg.solver()) + " (expected LAO_STAR or VALUE_ITERATION)");
+      Fail(Field(path, "solver"), "{} (expected LAO_STAR or VALUE_ITERATION)",
+           static_cast<int>(msg.solver()));
   }
   switch (msg.sim()) {
     case v1::SIM_BACKEND_UNSPECIFIED:
     case v1::KINEMATIC: options.sim = SimBackend::kKinematic; break;
     case v1::BULLET: options.sim = SimBackend::kBullet; break;
     default:
-      Fail(Field(path, "sim"), std::to_string(msg.sim()) + " (expected KINEMATIC or BULLET)");
+      Fail(Field(path, "sim"), "{} (expected KINEMATIC or BULLET)", static_cast<int>(msg.sim()));
   }
   if (msg.has_epsilon()) options.epsilon = msg.epsilon();
   options.max_expansions = msg.max_expansions();
@@ -332,8 +334,8 @@ void StateToProto(const State& x, const std::vector<Vertex>& table,
 Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path) {
   const Eigen::Vector3d p = VecFromProto(msg.position());
   if (!p.allFinite()) {
-    Fail(Field(path, "position"), "not finite (" + Num(p.x()) + ", " + Num(p.y()) + ", " +
-                                      Num(p.z()) + ") (expected finite coordinates in metres)");
+    Fail(Field(path, "position"), "not finite ({}, {}, {}) (expected finite coordinates in metres)",
+         Num(p.x()), Num(p.y()), Num(p.z()));
   }
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = p;
@@ -342,14 +344,14 @@ Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path) {
     const std::string q_path = Field(path, "orientation");
     const Eigen::Quaterniond q(q_msg.w(), q_msg.x(), q_msg.y(), q_msg.z());
     if (!q.coeffs().allFinite()) {
-      Fail(q_path, "not finite (w = " + Num(q.w()) + ", x = " + Num(q.x()) + ", y = " +
-                       Num(q.y()) + ", z = " + Num(q.z()) + ") (expected a unit quaternion)");
+      Fail(q_path, "not finite (w = {}, x = {}, y = {}, z = {}) (expected a unit quaternion)",
+           Num(q.w()), Num(q.x()), Num(q.y()), Num(q.z()));
     }
     const double norm = q.norm();
     if (norm == 0.0) Fail(q_path, "all-zero quaternion (expected a unit quaternion)");
     if (std::abs(norm - 1.0) > kQuaternionNormTolerance) {
-      Fail(q_path, "|q| = " + Num(norm) + " (expected a unit quaternion, |q| within " +
-                       Num(kQuaternionNormTolerance) + " of 1)");
+      Fail(q_path, "|q| = {} (expected a unit quaternion, |q| within {} of 1)", Num(norm),
+           Num(kQuaternionNormTolerance));
     }
     X.linear() = q.normalized().toRotationMatrix();
   }
@@ -465,9 +467,9 @@ grpc::Status HandleUpdateBelief(const v1::UpdateBeliefRequest& request,
     observed.reserve(static_cast<std::size_t>(request.observed_size()));
     for (int k = 0; k < request.observed_size(); ++k) {
       const v1::Vertex& vertex = request.observed(k);
-      const std::string path = Indexed("observed", static_cast<std::size_t>(k));
-      if (!vertex.has_pose()) Fail(path + ".pose", "missing (expected the observed pose)");
-      observed.push_back({vertex.id(), PoseFromProto(vertex.pose(), path + ".pose")});
+      const std::string path = Field(Indexed("observed", static_cast<std::size_t>(k)), "pose");
+      if (!vertex.has_pose()) Fail(path, "missing (expected the observed pose)");
+      observed.push_back({vertex.id(), PoseFromProto(vertex.pose(), path)});
     }
     const double position_sigma =
         request.has_position_sigma() ? request.position_sigma() : 0.01;
@@ -506,7 +508,7 @@ void ParseJson(const std::string& json, google::protobuf::Message* msg, const st
       const auto byte = static_cast<unsigned char>(c);
       if (byte < 0x20 || byte > 0x7e) c = c == '\n' ? ' ' : '?';
     }
-    throw InvalidArgument(what + ": invalid " + msg->GetTypeName() + " JSON (" + message + ")");
+    throw InvalidArgument(Format("{}: invalid {} JSON ({})", what, msg->GetTypeName(), message));
   }
 }
 
@@ -518,8 +520,8 @@ std::string ToJson(const google::protobuf::Message& msg) {
   std::string json;
   const auto status = google::protobuf::util::MessageToJsonString(msg, &json, options);
   if (!status.ok()) {
-    throw std::runtime_error("cannot print " + msg.GetTypeName() + " as JSON: " +
-                             std::string(status.message()));
+    throw std::runtime_error(
+        Format("cannot print {} as JSON: {}", msg.GetTypeName(), status.message()));
   }
   return json;
 }
