@@ -130,6 +130,8 @@ int RunCli(CLI::App& app, CliContext& ctx, int argc, char** argv) {
   ctx.backend.cancel = &ctx.cancel;
   g_cancel = &ctx.cancel;
   std::signal(SIGINT, OnSigint);
+  // A closed stdout (`gkplan plan ... | head`) is a write error, not a death by signal.
+  std::signal(SIGPIPE, SIG_IGN);
   try {
     app.parse(argc, argv);
     return 0;

@@ -318,6 +318,18 @@ TEST_F(CliTest, PlanReadsTheRequestFromStdin) {
   EXPECT_EQ(response.status(), v1::OPTIMAL);
 }
 
+TEST_F(CliTest, ShowReadsTheResponseFromStdin) {
+  WriteFile(Path("req.json"), kTwoDrawersRequest);
+  const ProcessResult plan = Gkplan({"plan", "--request", Path("req.json"), "--out", Path("resp.json")});
+  ASSERT_EQ(plan.code, 0) << plan.err;
+  const ProcessResult show = Gkplan({"show", "-", "--request", Path("req.json")}, Path("resp.json"));
+  ASSERT_TRUE(show.exited);
+  ASSERT_EQ(show.code, 0) << show.err;
+  EXPECT_THAT(show.out, StartsWith("status: OPTIMAL\n"));
+  EXPECT_THAT(show.out, HasSubstr("slide-x: 0.500, slide-y: 0.500"));
+  EXPECT_THAT(show.out, HasSubstr("GOAL"));
+}
+
 TEST_F(CliTest, ShowOfARequestInsteadOfAResponseExitsTwo) {
   WriteFile(Path("req.json"), kTwoDrawersRequest);
   const ProcessResult run = Gkplan({"show", Path("req.json")});
