@@ -35,6 +35,11 @@ PlanResult Finish(SearchGraph& graph, std::uint32_t root, Stop stop) {
 
 PlanResult SolveLaoStar(const BeliefMdp& mdp, const Termination& termination) {
   SearchGraph graph(mdp);
+  return SolveLaoStar(graph, termination);
+}
+
+PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination) {
+  const BeliefMdp& mdp = graph.mdp();
   const std::uint32_t root = graph.GetOrCreate(mdp.start(), mdp.full_mask());
   const double epsilon = mdp.problem().options.epsilon;
   std::vector<std::uint32_t> postorder;
@@ -107,6 +112,11 @@ PlanResult SolveLaoStar(const BeliefMdp& mdp, const Termination& termination) {
 
 PlanResult SolveValueIteration(const BeliefMdp& mdp, const Termination& termination) {
   SearchGraph graph(mdp);
+  return SolveValueIteration(graph, termination);
+}
+
+PlanResult SolveValueIteration(SearchGraph& graph, const Termination& termination) {
+  const BeliefMdp& mdp = graph.mdp();
   const std::uint32_t root = graph.GetOrCreate(mdp.start(), mdp.full_mask());
   const double epsilon = mdp.problem().options.epsilon;
   Stop stop = Stop::kNone;

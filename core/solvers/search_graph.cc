@@ -26,6 +26,19 @@ std::uint32_t SearchGraph::GetOrCreate(State x, CandidateMask mask) {
   return it->second;
 }
 
+void SearchGraph::ForgetExpansions() {
+  actions_.clear();
+  arcs_.clear();
+  for (SearchNode& node : nodes_) {
+    node.expanded = false;
+    node.best = -1;
+    node.stamp = 0;
+    node.actions_begin = node.actions_end = 0;
+    node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(node.x);
+  }
+  stats_ = PlanStats{};
+}
+
 void SearchGraph::Expand(std::uint32_t n) {
   ++stats_.expansions;
   const std::uint32_t begin = static_cast<std::uint32_t>(actions_.size());

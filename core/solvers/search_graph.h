@@ -57,6 +57,12 @@ class SearchGraph {
   /// breadth-first from 0, and whether it contains a goal node.
   Policy ExtractPolicy(std::uint32_t root, bool* reaches_goal) const;
 
+  /// Drops every expansion, value and statistic but keeps the nodes and their
+  /// representatives (a belief state is a tolerance cell represented by the
+  /// first exact state generated in it).
+  void ForgetExpansions();
+
+  const BeliefMdp& mdp() const { return mdp_; }
   std::vector<SearchNode>& nodes() { return nodes_; }
   const std::vector<SearchNode>& nodes() const { return nodes_; }
   const std::vector<SearchAction>& actions() const { return actions_; }

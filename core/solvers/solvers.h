@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/bmdp/belief_mdp.h"
+#include "core/solvers/search_graph.h"
 #include "core/solvers/policy.h"
 #include "core/solvers/termination.h"
 
@@ -15,9 +16,14 @@ namespace gkplan {
 /// values in post-order, until a traversal expands nothing and the Bellman
 /// residual over the solution graph is below ε (paper Algorithm 1).
 PlanResult SolveLaoStar(const BeliefMdp& mdp, const Termination& termination);
+/// LAO* on a given workspace: nodes already in `graph` (e.g. from a value
+/// iteration run, after ForgetExpansions) keep their representatives, so both
+/// solvers face exactly the same belief MDP.
+PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination);
 
 /// Value iteration over the whole reachable belief space: the reference LAO*
 /// must match and the baseline it must beat in expansions.
 PlanResult SolveValueIteration(const BeliefMdp& mdp, const Termination& termination);
+PlanResult SolveValueIteration(SearchGraph& graph, const Termination& termination);
 
 }  // namespace gkplan

@@ -6,7 +6,9 @@
 #include <atomic>
 #include <random>
 
+#include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
+#include "core/solvers/solvers.h"
 #include "test_problems.h"
 
 namespace gkplan {
@@ -103,19 +105,19 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
   std::uint64_t lao_expansions = 0;
   std::uint64_t vi_expansions = 0;
   for (std::uint64_t seed = 0; seed < 220; ++seed) {
-    Problem p = RandomProblem(seed);
-    p.options.solver = SolverKind::kLaoStar;
-    const PlanResult lao = Plan(p);
-    p.options.solver = SolverKind::kValueIteration;
-    const PlanResult vi = Plan(p);
-    ASSERT_NE(lao.status, PlanStatus::kBudgetExhausted) << "seed " << seed;
+    const Problem p = RandomProblem(seed);
+    const BeliefMdp mdp(p);
+    // A belief state is a tolerance cell represented by the first exact state
+    // generated in it. Value iteration enumerates every reachable cell; LAO*
+    // then searches the same cells, so both solve exactly one MDP.
+    SearchGraph graph(mdp);
+    const PlanResult vi = SolveValueIteration(graph, Termination());
+    graph.ForgetExpansions();
+    const PlanResult lao = SolveLaoStar(graph, Termination());
     ASSERT_NE(vi.status, PlanStatus::kBudgetExhausted) << "seed " << seed;
     EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6) << "seed " << seed;
     EXPECT_EQ(lao.status, vi.status) << "seed " << seed;
-    // A belief state is a tolerance cell, represented by the first exact state
-    // generated in it, so the two solvers' explicit graphs can differ by a few
-    // states; LAO* must still never need materially more expansions.
-    EXPECT_LE(lao.stats.expansions, vi.stats.expansions + vi.stats.expansions / 20) << "seed " << seed;
+    EXPECT_LE(lao.stats.expansions, vi.stats.expansions) << "seed " << seed;
     lao_expansions += lao.stats.expansions;
     vi_expansions += vi.stats.expansions;
     if (lao.status == PlanStatus::kOptimal) ++reached_goal;
@@ -123,6 +125,17 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
   // The set must exercise real planning, not only trivially infeasible problems.
   EXPECT_GT(reached_goal, 100);
   EXPECT_LT(static_cast<double>(lao_expansions), 0.6 * static_cast<double>(vi_expansions));
+}
+
+TEST(LaoStar, PlanWithEitherSolverGivesTheSameCostOnTheCabinetLikeSlide) {
+  Problem p = testing::SlideProblem(-0.1, 0.5);
+  p.options.solver = SolverKind::kLaoStar;
+  const PlanResult lao = Plan(p);
+  p.options.solver = SolverKind::kValueIteration;
+  const PlanResult vi = Plan(p);
+  EXPECT_EQ(lao.status, PlanStatus::kOptimal);
+  EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6);
+  EXPECT_LT(lao.stats.expansions, vi.stats.expansions);
 }
 
 TEST(LaoStar, PolicyFromTheStartFollowsItsOutcomesToGoalsOrDeadEnds) {
