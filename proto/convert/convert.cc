@@ -347,7 +347,7 @@ Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path) {
       Fail(q_path, "not finite (w = {}, x = {}, y = {}, z = {}) (expected a unit quaternion)",
            Num(q.w()), Num(q.x()), Num(q.y()), Num(q.z()));
     }
-    const double norm = q.norm();
+    const double norm = q.coeffs().stableNorm();  // no overflow for huge components
     if (norm == 0.0) Fail(q_path, "all-zero quaternion (expected a unit quaternion)");
     if (std::abs(norm - 1.0) > kQuaternionNormTolerance) {
       Fail(q_path, "|q| = {} (expected a unit quaternion, |q| within {} of 1)", Num(norm),
