@@ -367,6 +367,57 @@ TEST(ToProto, ExplicitForcesAndSolverOptionsRoundTrip) {
   ExpectSameProblem(FromProto(ToProto(problem)), problem);
 }
 
+TEST(ToProto, PlanResultKeepsNodesOutcomesAndStats) {
+  PlanResult result;
+  result.status = PlanStatus::kInfeasible;
+  result.expected_cost = 1000.0;
+  PolicyNode node;
+  node.id = 0;
+  node.vertices = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};
+  node.belief = {0.5, 0.5};
+  node.dead_end = true;
+  node.value = 1000.0;
+  node.outcomes.push_back({3, 0.5, {1}});
+  result.policy.nodes.push_back(node);
+  result.stats.expansions = 7;
+  result.stats.sim_calls = 42;
+  result.stats.solution_size = 1;
+  const std::vector<Vertex> vertices = {{"w", Eigen::Isometry3d::Identity(), true},
+                                        {"d", Eigen::Isometry3d::Identity(), false}};
+  const v1::PlanResponse msg = ToProto(result, "r7", vertices);
+  EXPECT_EQ(msg.request_id(), "r7");
+  EXPECT_EQ(msg.status(), v1::INFEASIBLE);
+  EXPECT_EQ(msg.expected_cost(), 1000.0);
+  ASSERT_EQ(msg.policy().nodes_size(), 1);
+  const v1::PolicyNode& n = msg.policy().nodes(0);
+  EXPECT_TRUE(n.dead_end());
+  EXPECT_EQ(n.action(), -1);
+  ASSERT_EQ(n.vertices_size(), 2);
+  EXPECT_EQ(n.vertices(0).id(), "w");
+  EXPECT_TRUE(n.vertices(0).fixed());
+  ASSERT_EQ(n.outcomes_size(), 1);
+  EXPECT_EQ(n.outcomes(0).node(), 3u);
+  EXPECT_EQ(n.outcomes(0).candidates(0), 1u);
+  EXPECT_EQ(msg.stats().expansions(), 7u);
+  EXPECT_EQ(msg.stats().sim_calls(), 42u);
+}
+
+TEST(ToProto, PlanResultWithoutVerticesLeavesIdsEmpty) {
+  PlanResult result;
+  PolicyNode node;
+  node.vertices = {Eigen::Isometry3d::Identity()};
+  result.policy.nodes.push_back(node);
+  const v1::PlanResponse msg = ToProto(result, "r");
+  ASSERT_EQ(msg.policy().nodes(0).vertices_size(), 1);
+  EXPECT_EQ(msg.policy().nodes(0).vertices(0).id(), "");
+}
+
+TEST(ToProto, CancelledResultIsABestSoFarPolicy) {
+  PlanResult result;
+  result.status = PlanStatus::kCancelled;
+  EXPECT_EQ(ToProto(result, "r").status(), v1::BUDGET_EXHAUSTED);
+}
+
 // ------------------------------------------------------------------- JSON
 
 TEST(ParseJson, InvalidJsonNamesWhatAndStaysOnOneLine) {
