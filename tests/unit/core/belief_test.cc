@@ -17,6 +17,7 @@ namespace {
 constexpr double kNoise = 0.003;        // [m] position noise of the simulated camera
 constexpr double kPositionSigma = 0.01;  // [m] the API default
 constexpr double kOrientationSigma = 0.05;  // [rad] the API default
+constexpr std::uint64_t kPlanExpansions = 5000;  // belief states per plan
 
 std::vector<Observation> ObserveAll(const Problem& p, const State& x) {
   std::vector<Observation> z;
@@ -59,7 +60,7 @@ std::uint32_t NearestOutcome(const Policy& policy, const PolicyNode& node, const
 
 // Sense-plan-act as the bridge runs it (Algorithm 3): take the policy's action
 // on the true mechanism, observe with noise, update the belief, move the
-// problem to what was observed, follow the predicted outcome nearest to the
+// problem's movable vertices to what was observed, follow the predicted outcome nearest to the
 // observation, and replan only where the policy ends.
 void ExpectTruthIdentified(const std::string& name, std::uint64_t seed) {
   const Scenario s = MakeScenario(name, seed);
@@ -70,7 +71,10 @@ void ExpectTruthIdentified(const std::string& name, std::uint64_t seed) {
   std::uint32_t node = 0;
   for (int step = 0; step < 4 && truth_belief <= 0.95; ++step) {
     if (plan.policy.nodes.empty() || plan.policy.nodes.at(node).action < 0) {
-      plan = Plan(p);
+      // Only the first actions matter here, and a capped search's best
+      // partial policy has them; the cap keeps the test quick when proving a
+      // branch hopeless takes the planner long.
+      plan = Plan(p, Termination().WithMaxExpansions(kPlanExpansions));
       node = 0;
     }
     const PolicyNode& at = plan.policy.nodes.at(node);
@@ -82,7 +86,14 @@ void ExpectTruthIdentified(const std::string& name, std::uint64_t seed) {
     const BeliefUpdate u = UpdateBelief(p, force, z, kPositionSigma, kOrientationSigma);
     ASSERT_TRUE(u.explained) << name << ": worst vertex " << u.worst_vertex;
     p.belief = u.belief;
-    for (std::size_t k = 0; k < z.size(); ++k) p.vertices[k].pose = z[k].pose;
+    // Fixed vertices are attached to the world and stay where they were first
+    // seen. Re-anchoring them to every noisy sighting would also shift the
+    // hinge axes, which live in their frames, and parallel hinge edges whose
+    // lines drift apart by more than the GK-Graph's 1 mm agreement tolerance
+    // lock the door (kAxisDistanceTolerance in core/gkgraph/gkgraph.cc).
+    for (std::size_t k = 0; k < z.size(); ++k) {
+      if (!p.vertices[k].fixed) p.vertices[k].pose = z[k].pose;
+    }
     truth_belief = u.belief[s.truth];
     node = NearestOutcome(plan.policy, at, z);
   }
@@ -94,7 +105,12 @@ TEST(BeliefTest, CabinetHingeIsIdentifiedWithinFourActions) {
   ExpectTruthIdentified("cabinet", 0);
   ExpectTruthIdentified("cabinet", 1);
 }
-TEST(BeliefTest, LatchedDoorHingeIsIdentifiedWithinFourActions) { ExpectTruthIdentified("latched-door", 0); }
+TEST(BeliefTest, LatchedDoorHingeIsIdentifiedWithinFourActions) {
+  // Seed 3 has the hinge on the right; the first push tells the candidates
+  // nothing, so the belief must come from the later, noisier states.
+  ExpectTruthIdentified("latched-door", 1);
+  ExpectTruthIdentified("latched-door", 3);
+}
 TEST(BeliefTest, FridgeHingeIsIdentifiedWithinFourActions) { ExpectTruthIdentified("fridge", 0); }
 TEST(BeliefTest, MaybeLockedCabinetMechanismIsIdentifiedWithinFourActions) {
   // The first seed whose truth moves (the locked truth is dead_end_test's).
