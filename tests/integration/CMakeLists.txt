@@ -1,0 +1,44 @@
+# SPDX-License-Identifier: Apache-2.0
+# Integration tests: the real gkplan-server process on a free loopback port,
+# talked to over gRPC, stopped with SIGTERM.
+if(NOT TARGET gkplan-server OR NOT TARGET gkplan)
+  return()
+endif()
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+
+# Client stubs of the standard health and reflection services (Debian ships
+# the services in grpc++ but not their .proto files or generated headers).
+set(STD_PROTO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/proto)
+set(STD_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(STD_PROTOS grpc/health/v1/health grpc/reflection/v1alpha/reflection)
+set(STD_GEN_SRCS)
+foreach(proto ${STD_PROTOS})
+  list(APPEND STD_GEN_SRCS ${STD_GEN_DIR}/${proto}.pb.cc ${STD_GEN_DIR}/${proto}.grpc.pb.cc)
+endforeach()
+file(MAKE_DIRECTORY ${STD_GEN_DIR})
+add_custom_command(
+  OUTPUT ${STD_GEN_SRCS}
+  COMMAND protobuf::protoc --proto_path=${STD_PROTO_DIR} --cpp_out=${STD_GEN_DIR}
+    --grpc_out=${STD_GEN_DIR} --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
+    grpc/health/v1/health.proto grpc/reflection/v1alpha/reflection.proto
+  DEPENDS ${STD_PROTO_DIR}/grpc/health/v1/health.proto
+    ${STD_PROTO_DIR}/grpc/reflection/v1alpha/reflection.proto
+  COMMENT "protoc grpc health and reflection client stubs")
+add_library(gkplan_std_grpc_stubs STATIC ${STD_GEN_SRCS})
+target_include_directories(gkplan_std_grpc_stubs SYSTEM PUBLIC ${STD_GEN_DIR})
+target_link_libraries(gkplan_std_grpc_stubs PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+add_executable(integration_test
+  server_process.cc test_requests.cc service_test.cc security_test.cc replay_test.cc)
+target_link_libraries(integration_test PRIVATE
+  gkplan_client gkplan_convert gkplan_std_grpc_stubs GTest::gtest_main gkplan_warnings)
+target_compile_definitions(integration_test PRIVATE
+  GKPLAN_SERVER_BIN="$<TARGET_FILE:gkplan-server>"
+  GKPLAN_CLI_BIN="$<TARGET_FILE:gkplan>"
+  GKPLAN_RECORDED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/recorded")
+add_dependencies(integration_test gkplan-server gkplan)
+gtest_discover_tests(integration_test
+  DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS integration TIMEOUT 150)

@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: Apache-2.0
+// TLS, mutual TLS and bearer tokens, with a throwaway CA made by openssl at
+// test time: the right credentials work, wrong or missing ones are refused.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "client/remote.h"
+#include "tests/integration/server_process.h"
+#include "tests/integration/test_requests.h"
+
+namespace gkplan::testing {
+namespace {
+
+using client::ClientOptions;
+using client::PlannerClient;
+
+/// A CA with a server certificate (CN localhost, SAN localhost and
+/// 127.0.0.1) and a client certificate, plus a second, untrusted CA with a
+/// client certificate of its own.
+class Pki {
+ public:
+  Pki() {
+    const std::string d = dir_.path();
+    WriteFile(dir_.File("server.ext"), "subjectAltName=DNS:localhost,IP:127.0.0.1\n");
+    WriteFile(dir_.File("client.ext"), "extendedKeyUsage=clientAuth\n");
+    const std::string key = " -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
+    const std::string script =
+        "set -e; cd '" + d + "'; "
+        "openssl req -x509" + key + " -keyout ca.key -out ca.crt -days 1 -subj /CN=gkplan-test-ca; "
+        "openssl req -x509" + key + " -keyout other-ca.key -out other-ca.crt -days 1 "
+        "-subj /CN=gkplan-other-ca; "
+        "openssl req" + key + " -keyout server.key -out server.csr -subj /CN=localhost; "
+        "openssl x509 -req -in server.csr -CA ca.crt -CAkey ca.key -CAcreateserial "
+        "-out server.crt -days 1 -extfile server.ext; "
+        "openssl req" + key + " -keyout client.key -out client.csr -subj /CN=robot-1; "
+        "openssl x509 -req -in client.csr -CA ca.crt -CAkey ca.key -CAcreateserial "
+        "-out client.crt -days 1 -extfile client.ext; "
+        "openssl req" + key + " -keyout other-client.key -out other-client.csr -subj /CN=intruder; "
+        "openssl x509 -req -in other-client.csr -CA other-ca.crt -CAkey other-ca.key "
+        "-CAcreateserial -out other-client.crt -days 1 -extfile client.ext; "
+        "printf '# robots\\nrobot-1 s3cret-token-1\\n\\nbare-token-2\\n' > tokens";
+    const std::string command = "sh -c \"" + script + "\" > '" + d + "/openssl.log' 2>&1";
+    ok_ = std::system(command.c_str()) == 0;
+  }
+  bool ok() const { return ok_; }
+  std::string File(const std::string& name) const { return dir_.File(name); }
+  std::string log() const { return ReadFile(dir_.File("openssl.log")); }
+
+ private:
+  TempDir dir_;
+  bool ok_ = false;
+};
+
+class Security : public ::testing::Test {
+ protected:
+  void SetUp() override { ASSERT_TRUE(pki_.ok()) << pki_.log(); }
+
+  std::vector<std::string> TlsFlags() const {
+    return {"--tls-cert", pki_.File("server.crt"), "--tls-key", pki_.File("server.key")};
+  }
+  ClientOptions Client(const ServerProcess& server) const {
+    ClientOptions options;
+    options.servers = {server.address()};
+    options.max_attempts = 1;
+    options.timeout = std::chrono::seconds(60);
+    return options;
+  }
+  static grpc::Status Call(const ClientOptions& options) {
+    PlannerClient client(options);
+    v1::PlanResponse response;
+    return client.Plan(SmallPlan("maybe-locked-cabinet"), &response);
+  }
+
+  Pki pki_;
+};
+
+TEST_F(Security, TlsServerAnswersAClientThatTrustsItsCa) {
+  ServerProcess server(TlsFlags());
+  ClientOptions options = Client(server);
+  options.tls_ca = pki_.File("ca.crt");
+  const grpc::Status status = Call(options);
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST_F(Security, TlsServerRefusesPlaintextAndClientsOfAnotherCa) {
+  ServerProcess server(TlsFlags());
+  ClientOptions plaintext = Client(server);
+  EXPECT_EQ(Call(plaintext).error_code(), grpc::StatusCode::UNAVAILABLE);
+  ClientOptions wrong_ca = Client(server);
+  wrong_ca.tls_ca = pki_.File("other-ca.crt");
+  EXPECT_EQ(Call(wrong_ca).error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST_F(Security, MutualTlsAcceptsOnlyCertificatesOfTheClientCa) {
+  auto flags = TlsFlags();
+  flags.insert(flags.end(), {"--client-ca", pki_.File("ca.crt")});
+  ServerProcess server(flags);
+
+  ClientOptions good = Client(server);
+  good.tls_ca = pki_.File("ca.crt");
+  good.tls_cert = pki_.File("client.crt");
+  good.tls_key = pki_.File("client.key");
+  const grpc::Status status = Call(good);
+  EXPECT_TRUE(status.ok()) << status.error_message();
+
+  ClientOptions no_certificate = Client(server);
+  no_certificate.tls_ca = pki_.File("ca.crt");
+  EXPECT_EQ(Call(no_certificate).error_code(), grpc::StatusCode::UNAVAILABLE);
+
+  ClientOptions foreign = good;
+  foreign.tls_cert = pki_.File("other-client.crt");
+  foreign.tls_key = pki_.File("other-client.key");
+  EXPECT_EQ(Call(foreign).error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST_F(Security, BearerTokensAreCheckedOnEveryCall) {
+  auto flags = TlsFlags();
+  flags.insert(flags.end(), {"--tokens", pki_.File("tokens")});
+  ServerProcess server(flags);
+  ClientOptions options = Client(server);
+  options.tls_ca = pki_.File("ca.crt");
+
+  options.token = "s3cret-token-1";
+  grpc::Status status = Call(options);
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  options.token = "bare-token-2";
+  status = Call(options);
+  EXPECT_TRUE(status.ok()) << status.error_message();
+
+  options.token = "s3cret-token-2";
+  status = Call(options);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(status.error_message(), "unknown bearer token");
+  options.token.clear();
+  status = Call(options);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(status.error_message(),
+            "missing bearer token: send metadata 'authorization: Bearer TOKEN'");
+
+  EXPECT_EQ(server.Stop(), 0);
+  // The log names the robot a token belongs to.
+  EXPECT_NE(server.log().find("robot=robot-1 status=OK"), std::string::npos) << server.log();
+}
+
+TEST_F(Security, TokensWithoutTlsAreRefusedAtStartup) {
+  const ProcessResult result = RunServerExpectingExit({"--tokens", pki_.File("tokens")});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.output.find("bearer tokens need TLS"), std::string::npos) << result.output;
+}
+
+}  // namespace
+}  // namespace gkplan::testing

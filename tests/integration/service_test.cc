@@ -1,0 +1,369 @@
+// SPDX-License-Identifier: Apache-2.0
+// gkplan-server as a process, over gRPC on loopback: the standard services,
+// concurrency, deadlines, cancellation, limits, draining on SIGTERM.
+#include <google/protobuf/util/message_differencer.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <thread>
+
+#include "client/remote.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
+#include "proto/convert/convert.h"
+#include "tests/integration/server_process.h"
+#include "tests/integration/test_requests.h"
+
+namespace gkplan::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using client::ClientOptions;
+using client::PlannerClient;
+using google::protobuf::util::MessageDifferencer;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+ClientOptions Options(const ServerProcess& server) {
+  ClientOptions options;
+  options.servers = {server.address()};
+  options.max_attempts = 1;
+  return options;
+}
+
+/// Sends `request` again every 10 ms until the server answers OK (it refuses
+/// with RESOURCE_EXHAUSTED while its one worker is busy); up to `limit`.
+/// @returns how long that took [ms], or a negative value when it never did.
+double MsUntilServed(PlannerClient& client, const v1::PlanRequest& request,
+                     v1::PlanResponse* response, std::chrono::milliseconds limit) {
+  const auto start = Clock::now();
+  while (Clock::now() - start < limit) {
+    if (client.Plan(request, response).ok()) return MsSince(start);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return -1.0;
+}
+
+/// Waits until `client`'s small requests are refused because the server's only
+/// worker is taken (--workers 1 --max-queue 0).
+bool WaitUntilBusy(PlannerClient& client, std::chrono::milliseconds limit) {
+  const v1::PlanRequest probe = SmallPlan("maybe-locked-cabinet");
+  const auto start = Clock::now();
+  while (Clock::now() - start < limit) {
+    v1::PlanResponse response;
+    if (client.Plan(probe, &response).error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+void ExpectSameAsInProcess(const v1::PlanRequest& request, const v1::PlanResponse& got) {
+  Exchange expected{"", std::make_unique<v1::PlanRequest>(request), {}, {}};
+  AnswerInProcess(expected);
+  ASSERT_TRUE(expected.status.ok()) << expected.status.error_message();
+  v1::PlanResponse copy = got;
+  ClearTiming(&copy);
+  EXPECT_TRUE(MessageDifferencer::Equals(*expected.response, copy));
+}
+
+TEST(Service, HealthReportsServing) {
+  ServerProcess server;
+  auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
+  auto health = grpc::health::v1::Health::NewStub(channel);
+  for (const std::string service : {"", "gkplan.v1.Planner"}) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    grpc::health::v1::HealthCheckRequest request;
+    request.set_service(service);
+    grpc::health::v1::HealthCheckResponse response;
+    const grpc::Status status = health->Check(&context, request, &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_EQ(response.status(), grpc::health::v1::HealthCheckResponse::SERVING) << service;
+  }
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST(Service, ReflectionListsThePlanner) {
+  ServerProcess server;
+  auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
+  auto reflection = grpc::reflection::v1alpha::ServerReflection::NewStub(channel);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  auto stream = reflection->ServerReflectionInfo(&context);
+  grpc::reflection::v1alpha::ServerReflectionRequest list;
+  list.set_list_services("");
+  ASSERT_TRUE(stream->Write(list));
+  grpc::reflection::v1alpha::ServerReflectionResponse listed;
+  ASSERT_TRUE(stream->Read(&listed));
+  std::vector<std::string> names;
+  for (const auto& service : listed.list_services_response().service()) {
+    names.push_back(service.name());
+  }
+  EXPECT_NE(std::find(names.begin(), names.end(), "gkplan.v1.Planner"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "grpc.health.v1.Health"), names.end());
+
+  // Tooling can fetch the contract itself, e.g. to build requests from it.
+  grpc::reflection::v1alpha::ServerReflectionRequest symbol;
+  symbol.set_file_containing_symbol("gkplan.v1.Planner");
+  ASSERT_TRUE(stream->Write(symbol));
+  grpc::reflection::v1alpha::ServerReflectionResponse file;
+  ASSERT_TRUE(stream->Read(&file));
+  ASSERT_GT(file.file_descriptor_response().file_descriptor_proto_size(), 0);
+  google::protobuf::FileDescriptorProto descriptor;
+  ASSERT_TRUE(descriptor.ParseFromString(file.file_descriptor_response().file_descriptor_proto(0)));
+  EXPECT_EQ(descriptor.package(), "gkplan.v1");
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST(Service, SixteenConcurrentClientsGetTheInProcessAnswers) {
+  std::vector<Exchange> mix;
+  const auto add = [&mix](std::string label, std::unique_ptr<google::protobuf::Message> request) {
+    mix.push_back({std::move(label), std::move(request), {}, {}});
+  };
+  add("drawer LAO*", std::make_unique<v1::PlanRequest>(SmallPlan("drawer")));
+  add("drawer VI", std::make_unique<v1::PlanRequest>(SmallPlan("drawer", v1::VALUE_ITERATION)));
+  add("maybe-locked LAO*", std::make_unique<v1::PlanRequest>(SmallPlan("maybe-locked-cabinet")));
+  add("locked (infeasible)", std::make_unique<v1::PlanRequest>(SmallPlan("locked-cabinet")));
+  add("simulate cabinet", std::make_unique<v1::SimulateRequest>(SimulateOn("cabinet", 1, 3)));
+  add("simulate fridge", std::make_unique<v1::SimulateRequest>(SimulateOn("fridge", 0, 7)));
+  add("update-belief drawer",
+      std::make_unique<v1::UpdateBeliefRequest>(UpdateBeliefOn("drawer", 0, 5)));
+  {
+    auto bad = std::make_unique<v1::PlanRequest>(SmallPlan("drawer"));
+    bad->mutable_problem()->mutable_candidates(0)->mutable_edges(0)->mutable_modes(0)
+        ->mutable_joint()->mutable_axis()->set_x(2.0);
+    add("non-unit axis", std::move(bad));
+  }
+  for (auto& exchange : mix) AnswerInProcess(exchange);
+
+  ServerProcess server;
+  constexpr int kThreads = 16;
+  constexpr int kRequestsPerThread = 50;
+  std::atomic<int> mismatches{0};
+  {
+    std::vector<std::jthread> threads;
+    for (int t = 0; t < kThreads; ++t) {
+      threads.emplace_back([&, t] {
+        ClientOptions options = Options(server);
+        options.timeout = std::chrono::seconds(120);
+        PlannerClient client(options);
+        for (int i = 0; i < kRequestsPerThread; ++i) {
+          const Exchange& expected = mix[static_cast<std::size_t>(t + i) % mix.size()];
+          std::unique_ptr<google::protobuf::Message> got(expected.response->New());
+          grpc::Status status;
+          if (const auto* plan = dynamic_cast<const v1::PlanRequest*>(expected.request.get())) {
+            status = client.Plan(*plan, static_cast<v1::PlanResponse*>(got.get()));
+          } else if (const auto* update =
+                         dynamic_cast<const v1::UpdateBeliefRequest*>(expected.request.get())) {
+            status = client.UpdateBelief(*update, static_cast<v1::UpdateBeliefResponse*>(got.get()));
+          } else {
+            status = client.Simulate(*dynamic_cast<const v1::SimulateRequest*>(expected.request.get()),
+                                     static_cast<v1::SimulateResponse*>(got.get()));
+          }
+          ClearTiming(got.get());
+          const bool same = status.error_code() == expected.status.error_code() &&
+                            status.error_message() == expected.status.error_message() &&
+                            (!status.ok() || MessageDifferencer::Equals(*expected.response, *got));
+          if (!same) {
+            ++mismatches;
+            ADD_FAILURE() << expected.label << ": got " << status.error_code() << " "
+                          << status.error_message();
+          }
+        }
+      });
+    }
+  }
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST(Service, TwentyMillisecondDeadlineStopsAHardSearch) {
+  ServerProcess server({"--workers", "1", "--max-queue", "0", "--default-budget-ms", "600000"});
+  ClientOptions options = Options(server);
+  options.timeout = std::chrono::milliseconds(20);
+  PlannerClient hurried(options);
+  v1::PlanResponse response;
+  const auto start = Clock::now();
+  const grpc::Status status = hurried.Plan(HardPlan(), &response);
+  const double ms = MsSince(start);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  EXPECT_LT(ms, 250.0);
+
+  // The only worker is free again long before the search could have ended
+  // (minutes), and the next answer is the ordinary one.
+  PlannerClient patient(Options(server));
+  const v1::PlanRequest next = SmallPlan("drawer");
+  const double wait_ms = MsUntilServed(patient, next, &response, std::chrono::seconds(5));
+  EXPECT_GE(wait_ms, 0.0) << "the worker stayed busy after the deadline";
+  ExpectSameAsInProcess(next, response);
+  std::printf("deadline: client saw %s after %.1f ms; next request served after %.1f ms\n",
+              client::StatusCodeName(status.error_code()), ms, wait_ms);
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST(Service, CancellationFreesTheWorker) {
+  ServerProcess server({"--workers", "1", "--max-queue", "0", "--default-budget-ms", "600000"});
+  std::atomic<bool> cancel{false};
+  ClientOptions options = Options(server);
+  options.cancel = &cancel;
+  PlannerClient cancelling(options);
+  auto hard = std::async(std::launch::async, [&] {
+    v1::PlanResponse response;
+    return cancelling.Plan(HardPlan(), &response);
+  });
+  PlannerClient probe(Options(server));
+  ASSERT_TRUE(WaitUntilBusy(probe, std::chrono::seconds(30)));
+  const auto cancelled_at = Clock::now();
+  cancel = true;
+  EXPECT_EQ(hard.get().error_code(), grpc::StatusCode::CANCELLED);
+
+  v1::PlanResponse response;
+  const v1::PlanRequest next = SmallPlan("drawer");
+  const double wait_ms = MsUntilServed(probe, next, &response, std::chrono::seconds(5));
+  EXPECT_GE(wait_ms, 0.0) << "the worker stayed busy after the cancellation";
+  std::printf("cancel: worker free %.1f ms after the client cancelled\n", MsSince(cancelled_at));
+  ExpectSameAsInProcess(next, response);
+  EXPECT_EQ(server.Stop(), 0);
+  EXPECT_NE(server.log().find("rpc=Plan id=hard"), std::string::npos);
+  EXPECT_NE(server.log().find("status=CANCELLED"), std::string::npos);
+}
+
+TEST(Service, BusyServerRefusesAtOnceWithResourceExhausted) {
+  ServerProcess server({"--workers", "1", "--max-queue", "0", "--default-budget-ms", "600000"});
+  std::atomic<bool> cancel{false};
+  ClientOptions options = Options(server);
+  options.cancel = &cancel;
+  PlannerClient busy(options);
+  auto hard = std::async(std::launch::async, [&] {
+    v1::PlanResponse response;
+    return busy.Plan(HardPlan(), &response);
+  });
+  PlannerClient probe(Options(server));
+  ASSERT_TRUE(WaitUntilBusy(probe, std::chrono::seconds(30)));
+  v1::PlanResponse response;
+  const auto start = Clock::now();
+  const grpc::Status status = probe.Plan(SmallPlan("drawer"), &response);
+  EXPECT_LT(MsSince(start), 250.0);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(status.error_message().find("--max-queue = 0"), std::string::npos)
+      << status.error_message();
+  cancel = true;
+  hard.get();
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST(Service, RequestsOverALimitAreRefusedNamingTheLimit) {
+  const v1::PlanRequest cabinet = SmallPlan("cabinet");
+  int edges = 0;
+  for (const auto& candidate : cabinet.problem().candidates()) edges += candidate.edges_size();
+  ServerProcess server({"--max-vertices", "8", "--max-actions", "10", "--max-expansions", "50",
+                        "--max-message-bytes", "20000", "--max-edges", std::to_string(edges)});
+  PlannerClient client(Options(server));
+  v1::PlanResponse response;
+  const auto expect_refused = [&](const v1::PlanRequest& request, const std::string& message) {
+    const grpc::Status status = client.Plan(request, &response);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << message;
+    EXPECT_EQ(status.error_message(), message);
+  };
+  expect_refused(SmallPlan("fridge"),
+                 "problem.vertices: 9 vertices exceed the server limit --max-vertices = 8");
+  v1::PlanRequest doubled = cabinet;
+  for (const auto& candidate : cabinet.problem().candidates()) {
+    *doubled.mutable_problem()->add_candidates() = candidate;
+  }
+  expect_refused(doubled, "problem.candidates: " + std::to_string(2 * edges) +
+                              " edges in total exceed the server limit --max-edges = " +
+                              std::to_string(edges));
+  expect_refused(SmallPlan("cabinet", v1::LAO_STAR, 20),
+                 "problem.actions.sphere_samples: 20 actions exceed the server limit "
+                 "--max-actions = 10");
+  v1::PlanRequest greedy = cabinet;
+  greedy.mutable_problem()->mutable_options()->set_max_expansions(51);
+  expect_refused(greedy,
+                 "problem.options.max_expansions: 51 expansions exceed the server limit "
+                 "--max-expansions = 50");
+  v1::PlanRequest large = cabinet;
+  large.set_request_id(std::string(30000, 'x'));
+  const grpc::Status too_large = client.Plan(large, &response);
+  EXPECT_EQ(too_large.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(too_large.error_message().find("20000"), std::string::npos)
+      << too_large.error_message();
+
+  // None of it changes how the next request is answered.
+  const v1::PlanRequest next = SmallPlan("maybe-locked-cabinet");
+  ASSERT_TRUE(client.Plan(next, &response).ok());
+  ExpectSameAsInProcess(next, response);
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST(Service, SixtyFiveCandidatesExceedTheDefaultLimit) {
+  const v1::PlanRequest drawer = SmallPlan("drawer");
+  v1::PlanRequest many = drawer;
+  many.mutable_problem()->clear_candidates();
+  for (int i = 0; i < 65; ++i) {
+    *many.mutable_problem()->add_candidates() = drawer.problem().candidates(i % 5);
+  }
+  ServerProcess server;
+  PlannerClient client(Options(server));
+  v1::PlanResponse response;
+  const grpc::Status status = client.Plan(many, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(status.error_message(),
+            "problem.candidates: 65 candidates exceed the server limit --max-candidates = 64");
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+TEST(Service, SigtermDrainsInFlightRequestsThenExitsZero) {
+  ServerProcess server({"--workers", "1", "--max-queue", "0"});
+  PlannerClient client(Options(server));
+  const v1::PlanRequest capped = CappedPlan(3000);
+  auto in_flight = std::async(std::launch::async, [&] {
+    v1::PlanResponse response;
+    const grpc::Status status = client.Plan(capped, &response);
+    return std::make_pair(status, response);
+  });
+  PlannerClient probe(Options(server));
+  ASSERT_TRUE(WaitUntilBusy(probe, std::chrono::seconds(30)));
+  EXPECT_EQ(server.Stop(), 0);
+  const auto [status, response] = in_flight.get();
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response.status(), v1::BUDGET_EXHAUSTED);
+  const std::string log = server.log();
+  EXPECT_NE(log.find("rpc=Plan id=capped peer=ipv4:127.0.0.1:"), std::string::npos) << log;
+  EXPECT_NE(log.find("status=OK"), std::string::npos) << log;
+  EXPECT_NE(log.find("expansions=" + std::to_string(response.stats().expansions()) +
+                     " solution=" + std::to_string(response.stats().solution_size())),
+            std::string::npos)
+      << log;
+}
+
+TEST(Service, ClientFailsOverFromADeadServer) {
+  ServerProcess server;
+  ClientOptions options;
+  options.servers = {"127.0.0.1:" + std::to_string(UnusedPort()), server.address()};
+  options.initial_backoff = std::chrono::milliseconds(10);
+  PlannerClient client(options);
+  const v1::PlanRequest request = SmallPlan("drawer");
+  v1::PlanResponse response;
+  const grpc::Status status = client.Plan(request, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ExpectSameAsInProcess(request, response);
+  EXPECT_EQ(server.Stop(), 0);
+
+  // With every server gone the client gives up after its attempts.
+  const auto start = Clock::now();
+  EXPECT_EQ(client.Plan(request, &response).error_code(), grpc::StatusCode::UNAVAILABLE);
+  EXPECT_LT(MsSince(start), 30000.0);
+}
+
+}  // namespace
+}  // namespace gkplan::testing
