@@ -179,14 +179,6 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
     return out;
   }
 
-  // Fixed: on no rectangle (DESIGN.md §7 step 5).
-  std::vector<bool> fixed(n, true);
-  for (int i = 0; i < n; ++i) {
-    for (const auto& r : rects) {
-      if (r.Contains(markers[i].pose.translation(), options.plane_tolerance, options.margin)) fixed[i] = false;
-    }
-    out.vertices[i].fixed = fixed[i];
-  }
   int nearest = 0;
   for (int i = 1; i < n; ++i) {
     if ((markers[i].pose.translation() - grasp).norm() < (markers[nearest].pose.translation() - grasp).norm()) {
@@ -194,12 +186,11 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
     }
   }
   out.vertices.push_back(g);
-  const bool any_fixed = std::find(fixed.begin(), fixed.end(), true) != fixed.end();
-  if (!any_fixed) return out;
 
   const std::vector<Pair> pairs = ConnectVertices(markers, options.radius);
   struct Kept {
     std::vector<bool> moving;
+    int attach;
     const Axis* axis;
   };
   std::vector<Kept> kept;
@@ -207,28 +198,49 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
     const Axis& axis = axes[a];
     if (axis.rectangle < 0 || axis.rectangle >= static_cast<int>(rects.size())) continue;
     const Rectangle& rect = rects[static_cast<std::size_t>(axis.rectangle)];
-    std::vector<bool> sink(n, false);
-    bool any_sink = false;
+    // Source: off the rectangle's plane (the fixed side); sink: on the
+    // rectangle; the cut settles the rest (coplanar, outside the rectangle).
+    std::vector<bool> source(n, false), sink(n, false);
+    bool any_source = false, any_sink = false;
     for (int i = 0; i < n; ++i) {
-      sink[i] = !fixed[i] && rect.Contains(markers[i].pose.translation(), options.plane_tolerance, options.margin);
+      const Eigen::Vector3d p = markers[i].pose.translation();
+      source[i] = std::abs((p - rect.center).dot(rect.normal)) > options.plane_tolerance;
+      sink[i] = rect.Contains(p, options.plane_tolerance, options.margin);
+      any_source = any_source || source[i];
       any_sink = any_sink || sink[i];
     }
-    if (!any_sink) continue;
+    if (!any_sink || !any_source) continue;
     std::vector<double> w;
     for (const Pair& p : pairs) w.push_back(Weight(markers[p.i].pose.translation(), markers[p.j].pose.translation(), axis, options));
-    const std::vector<bool> moving = MinCut(n, pairs, w, fixed, sink);
-    if (!moving[nearest]) continue;  // the grasp would hang on the fixed side
+    const std::vector<bool> moving = MinCut(n, pairs, w, source, sink);
+    // The grasp joins its nearest marker (the paper) — but a grasp over the
+    // panel (a handle stands a few cm proud of it) belongs to the panel even
+    // when a frame marker happens to be nearer.
+    int attach = nearest;
+    const Eigen::Vector3d rg = grasp - rect.center;
+    const double height = rg.dot(rect.normal);
+    if (std::abs(rg.dot(rect.u)) <= rect.half_u + options.margin && std::abs(rg.dot(rect.v)) <= rect.half_v + options.margin &&
+        height > -options.plane_tolerance && height < options.grasp_standoff) {
+      attach = -1;
+      for (int i = 0; i < n; ++i) {
+        if (moving[i] && (attach < 0 || (markers[i].pose.translation() - grasp).norm() <
+                                            (markers[attach].pose.translation() - grasp).norm())) {
+          attach = i;
+        }
+      }
+    }
+    if (attach < 0 || !moving[attach]) continue;  // the grasp would hang on the fixed side
 
     bool duplicate = false;
     for (const Kept& k : kept) {
-      if (k.moving != moving || k.axis->type != axis.type) continue;
+      if (k.moving != moving || k.attach != attach || k.axis->type != axis.type) continue;
       const double angle = std::acos(std::min(1.0, std::abs(k.axis->direction.dot(axis.direction))));
       const Eigen::Vector3d off = axis.point - k.axis->point;
       const double line = (off - off.dot(k.axis->direction) * k.axis->direction).norm();
       if (angle < options.duplicate_angle && (axis.type == JointType::kPrismatic || line < 0.02)) duplicate = true;
     }
     if (duplicate) continue;
-    kept.push_back({moving, &axis});
+    kept.push_back({moving, attach, &axis});
 
     Mechanism m;
     m.name = axis.name;
@@ -248,12 +260,19 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
     }
     Edge ge;
     ge.id = "e-grasp";
-    ge.from = markers[nearest].id;
+    ge.from = markers[attach].id;
     ge.to = g.id;
     ge.modes.push_back(Always(Joint{}));
     m.edges.push_back(std::move(ge));
     out.candidates.push_back(std::move(m));
     out.axis_of.push_back(static_cast<int>(a));
+  }
+  // Fixed: on the fixed side of every candidate, so that no candidate moves a
+  // vertex the planner holds still.
+  for (int i = 0; i < n; ++i) {
+    bool fixed = !kept.empty();
+    for (const Kept& k : kept) fixed = fixed && !k.moving[i];
+    out.vertices[static_cast<std::size_t>(i)].fixed = fixed;
   }
   return out;
 }

@@ -43,8 +43,13 @@ struct CandidateOptions {
   /// can overrule the labels (fixed / on the rectangle), only settle the
   /// vertices in between.
   double beta = 1.0;
-  double plane_tolerance = 0.03;  ///< [m] a vertex this close to a rectangle's plane lies on it
+  /// [m] a vertex this close to a rectangle's plane lies on it; small, because a
+  /// door panel stands only a few cm in front of its frame.
+  double plane_tolerance = 0.01;
   double margin = 0.03;           ///< [m] rectangles grown by this for "on the rectangle"
+  /// [m] a grasp up to this far in front of a rectangle (a handle) joins the
+  /// nearest marker on the rectangle's moving side rather than the nearest overall.
+  double grasp_standoff = 0.15;
   double duplicate_angle = 0.035;  ///< [rad] axes closer than this (and 2 cm) with the same split are one
 };
 
@@ -58,11 +63,13 @@ struct CandidateSet {
 /// For every axis, splits the graph of `markers` (poses X_CV, ids unique) with a
 /// minimum cut (Boost Graph, Boykov–Kolmogorov) under the paper's weights
 /// w_ij = exp(−(α d_ij + β cos θ)) prismatic, exp(−(α d_ij + β sin θ))
-/// revolute. Source: the vertices on no rectangle (they become fixed); sink:
-/// the vertices on the axis' rectangle. Cut edges get the axis (expressed in
+/// revolute. Source: the vertices off the rectangle's plane (the fixed side);
+/// sink: the vertices on the rectangle; the cut settles vertices in its plane
+/// but outside it. Vertices on the fixed side of every kept candidate get
+/// fixed = true (none when there is no candidate). Cut edges get the axis (expressed in
 /// the edge's `from` vertex frame, `from` on the fixed side), others are
 /// rigid. The grasp vertex at p_C `grasp` [m] joins its nearest marker
-/// rigidly. Candidates that cannot move the grasp (it hangs on the fixed
+/// rigidly — its nearest moving marker when it lies over the rectangle. Candidates that cannot move the grasp (it hangs on the fixed
 /// side) and duplicates are dropped. Vertices farther than `radius` from all
 /// others are joined to their nearest one so that every vertex is reachable.
 /// The grasp vertex gets id "grasp" and the camera's orientation.

@@ -51,6 +51,36 @@ const FamilyEntry& FindFamily(const std::string& name) {
 // (z out of the tag toward the camera, y up): Rx(π).
 const Eigen::Matrix3d kFlip = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
 
+/// X_CM with +z = `n`, origin `p_C`, and +x from the tag's corners
+/// back-projected onto the plane n·p + d = 0: the two corner edges that run
+/// along the image pose's x axis, averaged, which is far steadier for a small
+/// tag than the rotation libapriltag infers from the homography.
+bool OrientOnPlane(const MarkerDetection& det, const Eigen::Vector3d& n, double d, const Intrinsics& K,
+                   const Eigen::Vector3d& p_C, Eigen::Isometry3d* X_CM) {
+  std::array<Eigen::Vector3d, 4> q;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector3d ray = K.Ray(det.corners[k].x(), det.corners[k].y());
+    const double denom = n.dot(ray);
+    if (std::abs(denom) < 1e-3) return false;
+    q[k] = ray * (-d / denom);
+  }
+  const Eigen::Vector3d x_img = X_CM->linear().col(0);
+  const Eigen::Vector3d e01 = (q[1] - q[0]) + (q[2] - q[3]);
+  const Eigen::Vector3d e12 = (q[2] - q[1]) + (q[3] - q[0]);
+  Eigen::Vector3d x = std::abs(e01.dot(x_img)) >= std::abs(e12.dot(x_img)) ? e01 : e12;
+  if (x.dot(x_img) < 0.0) x = -x;
+  x -= n.dot(x) * n;
+  if (x.norm() < 1e-9) return false;
+  x.normalize();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(2) = n;
+  R.col(1) = n.cross(x);
+  X_CM->linear() = R;
+  X_CM->translation() = p_C;
+  return true;
+}
+
 /// Replaces position and normal of X_CM with a plane fitted to the depth
 /// inside the tag's quad; keeps the image's in-plane direction. Returns false
 /// (pose untouched) when there is too little valid depth.
@@ -106,22 +136,26 @@ bool RefineWithDepth(const MarkerDetection& det, const cv::Mat& depth, const Int
   if (std::abs(denom) < 1e-3) return false;
   const Eigen::Vector3d p_C = ray * (normal.dot(centroid) / denom);
 
-  // In-plane direction: the image's x axis re-orthogonalised against the
-  // depth normal.
-  const Eigen::Matrix3d R_img = X_CM->linear();
-  Eigen::Vector3d x = R_img.col(0) - normal.dot(R_img.col(0)) * normal;
-  if (x.norm() < 1e-6) return false;
-  x.normalize();
-  Eigen::Matrix3d R;
-  R.col(0) = x;
-  R.col(2) = normal;
-  R.col(1) = normal.cross(x);
-  X_CM->linear() = R;
-  X_CM->translation() = p_C;
-  return true;
+  return OrientOnPlane(det, normal, normal.dot(p_C) * -1.0, K, p_C, X_CM);
 }
 
 }  // namespace
+
+bool SnapToPlane(MarkerDetection& marker, const Eigen::Vector4d& plane, const Intrinsics& K, double max_offset,
+                 double max_angle) {
+  if (!marker.X_CM) return false;
+  const Eigen::Vector3d n = plane.head<3>();
+  const Eigen::Vector3d ray = K.Ray(marker.center.x(), marker.center.y());
+  const double denom = n.dot(ray);
+  if (std::abs(denom) < 1e-3) return false;
+  const Eigen::Vector3d p_C = ray * (-plane[3] / denom);
+  if ((p_C - marker.X_CM->translation()).norm() > max_offset) return false;
+  if (std::acos(std::clamp(n.dot(marker.X_CM->linear().col(2)), -1.0, 1.0)) > max_angle) return false;
+  Eigen::Isometry3d X = *marker.X_CM;
+  if (!OrientOnPlane(marker, n, plane[3], K, p_C, &X)) return false;
+  marker.X_CM = X;
+  return true;
+}
 
 std::vector<std::string> MarkerFamilies() {
   std::vector<std::string> names;

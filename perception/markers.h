@@ -55,6 +55,15 @@ std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOpt
                                            const Intrinsics* K = nullptr,
                                            const cv::Mat* depth = nullptr);
 
+/// Snaps a marker's pose onto a plane n·p + d = 0 (C, |n| = 1, n toward the
+/// camera) measured over a much larger area than the tag itself: the
+/// position becomes the tag centre's ray ∩ plane, +z the plane normal, and +x
+/// the direction of the tag's corners back-projected onto the plane. Leaves
+/// the pose alone (returns false) when the plane disagrees with it by more
+/// than `max_offset` [m] or `max_angle` [rad] — the tag is on another surface.
+bool SnapToPlane(MarkerDetection& marker, const Eigen::Vector4d& plane, const Intrinsics& K,
+                 double max_offset = 0.02, double max_angle = 0.35);
+
 /// The tag families DetectMarkers accepts.
 std::vector<std::string> MarkerFamilies();
 

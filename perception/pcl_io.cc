@@ -12,7 +12,20 @@
 namespace gkplan::perception {
 
 std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
-  if (!std::ifstream(path)) throw InvalidArgument(path + ": cannot open file");
+  std::ifstream in(path);
+  if (!in) throw InvalidArgument(path + ": cannot open file");
+  // PCL's reader misbehaves on arbitrary bytes; a PCD header always names
+  // its FIELDS before the DATA line, so check for that first.
+  std::string line;
+  bool fields = false, data = false;
+  for (int k = 0; k < 16 && std::getline(in, line); ++k) {
+    fields = fields || line.rfind("FIELDS", 0) == 0;
+    if (line.rfind("DATA", 0) == 0) {
+      data = true;
+      break;
+    }
+  }
+  if (!fields || !data) throw InvalidArgument(path + ": not a readable PCD file with x, y, z fields");
   pcl::PointCloud<pcl::PointXYZ> cloud;
   pcl::PCDReader reader;
   // PCL prints its own complaint to stderr as well; the exception is what callers see.

@@ -132,6 +132,33 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
     std::vector<int> inliers;
     if (!Ransac(cloud, remaining, options.distance, options.max_iterations, &c, &inliers)) break;
     if (static_cast<int>(inliers.size()) < options.min_inliers) break;
+    // RANSAC's model comes from a minimal sample, slightly tilted at best; with
+    // a threshold of a few σ a tilted plane keeps only a band of the surface.
+    // Least-squares refits over the points it explains straighten it.
+    for (int pass = 0; pass < 3; ++pass) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+      double count = 0.0;
+      for (auto i : *remaining) {
+        const auto& q = (*cloud)[static_cast<std::size_t>(i)];
+        const Eigen::Vector3d p(q.x, q.y, q.z);
+        if (std::abs(c.head<3>().dot(p) + c[3]) >= options.distance) continue;
+        sum += p;
+        outer += p * p.transpose();
+        count += 1.0;
+      }
+      if (count < 3.0) break;
+      const Eigen::Vector3d mean = sum / count;
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(outer / count - mean * mean.transpose());
+      Eigen::Vector3d n = es.eigenvectors().col(0);
+      if (n.dot(c.head<3>()) < 0.0) n = -n;
+      c = Eigen::Vector4d(n.x(), n.y(), n.z(), -n.dot(mean));
+    }
+    inliers.clear();
+    for (auto i : *remaining) {
+      const auto& q = (*cloud)[static_cast<std::size_t>(i)];
+      if (std::abs(c.head<3>().dot(Eigen::Vector3d(q.x, q.y, q.z)) + c[3]) < options.distance) inliers.push_back(i);
+    }
 
     // Label the plane at full resolution, not only at the sampled pixels.
     cv::Mat mask = cv::Mat::zeros(depth.size(), CV_8UC1);
@@ -142,7 +169,7 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
       for (int u = 0; u < depth.cols; ++u) {
         if (row[u] == 0 || t[u]) continue;
         const Eigen::Vector3d p = K.Unproject(u, v, row[u] * K.depth_scale);
-        if (std::abs(c.head<3>().dot(p) + c[3]) < options.distance) m[u] = 255;
+        if (std::abs(c.head<3>().dot(p) + c[3]) < options.label_distance) m[u] = 255;
       }
     }
     cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel);

@@ -41,6 +41,17 @@ PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const I
 
   r.markers = DetectMarkers(color, options.markers, &K, &depth);
   r.segments = SegmentPlanes(depth, K, options.planes);
+  // A tag's own few dozen depth pixels give a noisy normal; the plane segment
+  // it sits on gives a far better one.
+  for (auto& m : r.markers) {
+    const cv::Point px(static_cast<int>(std::lround(m.center.x())), static_cast<int>(std::lround(m.center.y())));
+    for (const auto& seg : r.segments) {
+      if (px.x >= 0 && px.y >= 0 && px.x < seg.mask.cols && px.y < seg.mask.rows && seg.mask.at<uint8_t>(px) &&
+          SnapToPlane(m, seg.coefficients, K)) {
+        break;
+      }
+    }
+  }
   r.rectangles = FitRectangles(r.segments, K, options.rectangles);
   for (std::size_t i = 0; i < r.rectangles.size(); ++i) {
     for (auto& a : ProposeAxes(r.rectangles[i], static_cast<int>(i), options.axes)) r.axes.push_back(std::move(a));
@@ -62,8 +73,9 @@ PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const I
   if (r.rectangles.empty()) r.warnings.push_back("no rectangles found: no axes to propose");
 
   CandidateSet set = BuildCandidates(vertices, r.rectangles, r.axes, r.grasp_C, options.candidates);
-  if (!vertices.empty() && std::none_of(set.vertices.begin(), set.vertices.end(), [](const Vertex& v) { return v.fixed; })) {
-    r.warnings.push_back("every marker lies on a rectangle: no fixed vertex to anchor a mechanism");
+  if (!set.candidates.empty() &&
+      std::none_of(set.vertices.begin(), set.vertices.end(), [](const Vertex& v) { return v.fixed; })) {
+    r.warnings.push_back("no marker is on the fixed side of every candidate: no vertex marked fixed");
   }
   if (set.candidates.empty() && !vertices.empty() && !r.rectangles.empty()) {
     r.warnings.push_back("no axis moves the grasp vertex: no candidates");

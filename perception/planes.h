@@ -13,8 +13,14 @@
 namespace gkplan::perception {
 
 struct PlaneOptions {
-  int max_planes = 4;             ///< RANSAC rounds: the few largest planes
-  double distance = 0.02;         ///< [m] RANSAC inlier threshold
+  int max_planes = 6;             ///< RANSAC rounds: the few largest planes (wall, frame, sides, panel, ...)
+  /// [m] RANSAC inlier threshold. A door panel stands only 2 cm proud of its
+  /// frame: with a threshold near 1 cm a plane midway between the two explains
+  /// both and wins, so the search uses a tight one...
+  double distance = 0.006;
+  /// [m] ...and pixels join the found plane within this looser one, so noisy
+  /// far readings (σ ≈ 6 mm at 2 m) still do.
+  double label_distance = 0.012;
   int max_iterations = 300;       ///< RANSAC iterations per round
   int stride = 2;                 ///< [px] use every stride-th pixel in u and v
   double max_depth = 4.0;         ///< [m] ignore readings beyond (Kinect-class range)

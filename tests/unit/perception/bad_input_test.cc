@@ -1,2 +1,160 @@
 // SPDX-License-Identifier: Apache-2.0
+// Bad and empty inputs: each fails with a message that names the input and
+// what was expected, or gives an empty result — never a crash.
 #include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+#include "perception/io.h"
+#include "perception/markers.h"
+#include "perception/pipeline.h"
+#include "perception/planes.h"
+
+namespace gkplan::perception {
+namespace {
+
+std::string WriteFile(const std::string& name, const std::string& bytes) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+/// Runs `f`, expects InvalidArgument, returns its message.
+template <typename F>
+std::string MessageOf(F&& f) {
+  try {
+    f();
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no InvalidArgument thrown";
+  return {};
+}
+
+TEST(BadInput, MissingImageFileNamesThePath) {
+  EXPECT_EQ(MessageOf([] { LoadColor("/nonexistent/x.png"); }), "/nonexistent/x.png: cannot open file");
+}
+
+TEST(BadInput, GarbageBytesAreNotAnImage) {
+  const std::string path = WriteFile("garbage.png", "this is not a PNG at all \x01\x02\x03");
+  EXPECT_EQ(MessageOf([&] { LoadColor(path); }), path + ": not a decodable image, expected PNG, JPEG or TIFF");
+}
+
+TEST(BadInput, EmptyFileIsNotAnImage) {
+  const std::string path = WriteFile("empty.png", "");
+  EXPECT_EQ(MessageOf([&] { LoadDepth(path); }), path + ": empty file, expected a PNG, JPEG or TIFF image");
+}
+
+TEST(BadInput, EightBitDepthIsRejectedWithItsType) {
+  const std::string path = ::testing::TempDir() + "/depth8.png";
+  cv::imwrite(path, cv::Mat(4, 4, CV_8UC3, cv::Scalar(1, 2, 3)));
+  EXPECT_EQ(MessageOf([&] { LoadDepth(path); }),
+            path + ": depth image of type 8UC3, expected 16UC1 (16-bit single channel, depth units, 0 = no reading)");
+}
+
+TEST(BadInput, IntrinsicsWithoutFyNameTheField) {
+  const std::string path = WriteFile("k_nofy.json", R"({"fx": 525, "cx": 320, "cy": 240})");
+  EXPECT_EQ(MessageOf([&] { LoadIntrinsics(path); }),
+            path + ": missing field \"fy\" (expected fx, fy, cx, cy [px], optional depthScale [m/unit], width, height [px])");
+}
+
+TEST(BadInput, NegativeFocalLengthIsRejected) {
+  const std::string path = WriteFile("k_neg.json", R"({"fx": -1, "fy": 525, "cx": 320, "cy": 240})");
+  EXPECT_EQ(MessageOf([&] { LoadIntrinsics(path); }), path + ": fx: -1, expected a positive number");
+}
+
+TEST(BadInput, IntrinsicsThatAreNeitherJsonNorXml) {
+  const std::string path = WriteFile("k_garbage.txt", "fx=525");
+  EXPECT_EQ(MessageOf([&] { LoadIntrinsics(path); }),
+            path + ": neither JSON ({\"fx\": ...}) nor PCL grabber XML (<depth>...)");
+}
+
+TEST(BadInput, GrabberXmlWithoutFocalLength) {
+  const std::string path = WriteFile("k_bad.xml", "<depth><focal_length_y>525</focal_length_y></depth>");
+  EXPECT_EQ(MessageOf([&] { LoadIntrinsics(path); }), path + ": missing <focal_length_x>");
+}
+
+TEST(BadInput, JsonIntrinsicsLoad) {
+  const std::string path = WriteFile("k.json", R"({"fx": 500, "fy": 501, "cx": 319.5, "cy": 239.5, "depthScale": 0.0001})");
+  const Intrinsics K = LoadIntrinsics(path);
+  EXPECT_EQ(K.fx, 500.0);
+  EXPECT_EQ(K.fy, 501.0);
+  EXPECT_EQ(K.depth_scale, 0.0001);
+  EXPECT_EQ(K.width, 640);
+}
+
+TEST(BadInput, DepthOfAnotherSizeIsRejected) {
+  const cv::Mat color(480, 640, CV_8UC3, cv::Scalar::all(128));
+  const cv::Mat depth(240, 320, CV_16UC1, cv::Scalar(1000));
+  EXPECT_EQ(MessageOf([&] { CheckFrame(color, depth, Intrinsics{}); }),
+            "depth: size 320x240 differs from color 640x480, expected a registered frame of the same size");
+}
+
+TEST(BadInput, FrameOfAnotherSizeThanTheIntrinsics) {
+  const cv::Mat color(240, 320, CV_8UC3, cv::Scalar::all(128));
+  const cv::Mat depth(240, 320, CV_16UC1, cv::Scalar(1000));
+  EXPECT_EQ(MessageOf([&] { CheckFrame(color, depth, Intrinsics{}); }),
+            "color: size 320x240, expected 640x480 as the intrinsics say");
+}
+
+TEST(BadInput, EmptyImageHasNoMarkersToDetect) {
+  EXPECT_EQ(MessageOf([] { DetectMarkers(cv::Mat(), MarkerOptions{}); }),
+            "image: empty, expected an 8-bit grey or colour image");
+}
+
+TEST(BadInput, UnknownFamilyListsTheKnownOnes) {
+  MarkerOptions o;
+  o.family = "tag99h1";
+  EXPECT_EQ(MessageOf([&] { DetectMarkers(cv::Mat(8, 8, CV_8UC1, cv::Scalar(0)), o); }),
+            "family: unknown tag family \"tag99h1\", expected one of tag36h11 tag25h9 tag16h5 tagCircle21h7 "
+            "tagStandard41h12");
+}
+
+TEST(BadInput, NonPositiveTagSize) {
+  MarkerOptions o;
+  o.tag_size = 0.0;
+  EXPECT_EQ(MessageOf([&] { DetectMarkers(cv::Mat(8, 8, CV_8UC1, cv::Scalar(0)), o); }),
+            "tag_size: 0 m, expected > 0");
+}
+
+TEST(BadInput, GarbagePcdIsRejected) {
+  const std::string path = WriteFile("garbage.pcd", "not a point cloud");
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(path); }), path + ": not a readable PCD file with x, y, z fields");
+}
+
+TEST(EmptyInput, BlankFrameGivesNoMarkersNoPlanesNoCandidates) {
+  const cv::Mat color(480, 640, CV_8UC3, cv::Scalar::all(128));
+  const cv::Mat depth = cv::Mat::zeros(480, 640, CV_16UC1);
+  GraspInput g;
+  g.p_C = Eigen::Vector3d(0, 0, 1);
+  const PerceptionResult r = RunPipeline(color, depth, Intrinsics{}, g);
+  EXPECT_TRUE(r.markers.empty());
+  EXPECT_TRUE(r.segments.empty());
+  EXPECT_TRUE(r.problem.candidates.empty());
+  ASSERT_EQ(r.problem.vertices.size(), 1u);
+  EXPECT_EQ(r.problem.vertices[0].id, "grasp");
+  ASSERT_EQ(r.warnings.size(), 2u);
+  EXPECT_EQ(r.warnings[0], "no markers found: no vertices to build mechanisms on");
+  EXPECT_EQ(r.warnings[1], "no rectangles found: no axes to propose");
+}
+
+TEST(EmptyInput, GraspPixelWithoutDepth) {
+  const cv::Mat color(480, 640, CV_8UC3, cv::Scalar::all(128));
+  const cv::Mat depth = cv::Mat::zeros(480, 640, CV_16UC1);
+  GraspInput g;
+  g.pixel = Eigen::Vector2d(100, 100);
+  EXPECT_EQ(MessageOf([&] { RunPipeline(color, depth, Intrinsics{}, g); }),
+            "grasp pixel (100, 100): no valid depth within 2 px, expected a pixel on a surface");
+}
+
+TEST(EmptyInput, GraspNeedsExactlyOneOfPointAndPixel) {
+  const cv::Mat color(480, 640, CV_8UC3, cv::Scalar::all(128));
+  const cv::Mat depth = cv::Mat::zeros(480, 640, CV_16UC1);
+  EXPECT_EQ(MessageOf([&] { RunPipeline(color, depth, Intrinsics{}, GraspInput{}); }),
+            "grasp: expected exactly one of a point (X,Y,Z) or a pixel (U,V)");
+}
+
+}  // namespace
+}  // namespace gkplan::perception

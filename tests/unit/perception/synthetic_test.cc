@@ -1,0 +1,159 @@
+// SPDX-License-Identifier: Apache-2.0
+// Perception on synthetic frames of the bundled scenes: random marker
+// placements (MakeScenario seeds) seen from random viewpoints at 1–2 m.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <string>
+
+#include "core/scenarios/scenarios.h"
+#include "perception/pipeline.h"
+#include "robot_bridge/simworld/camera.h"
+
+namespace gkplan::perception {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr int kScenes = 100;
+constexpr double kMarkerPosition = 0.01;     // [m]
+constexpr double kMarkerAngle = 3.0 * kDeg;  // [rad]
+constexpr double kAxisAngle = 3.0 * kDeg;    // [rad]
+constexpr double kHingeOffset = 0.03;        // [m] hinge line within this of the true one: the right side
+
+struct WorldAxis {
+  JointType type = JointType::kRigid;
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();  ///< W
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< W [m]
+};
+
+/// The articulated joint of a mechanism, in W (all its articulated edges agree).
+WorldAxis AxisOf(const Mechanism& m, const std::vector<Vertex>& vertices) {
+  for (const Edge& e : m.edges) {
+    const Joint& j = e.modes.front().joint;
+    if (j.type == JointType::kRigid) continue;
+    for (const Vertex& v : vertices) {
+      if (v.id != e.from) continue;
+      return {j.type, (v.pose.linear() * j.axis).normalized(), v.pose * j.point};
+    }
+  }
+  return {};
+}
+
+std::string Str(const Eigen::Vector3d& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%.3f %.3f %.3f)", v.x(), v.y(), v.z());
+  return buf;
+}
+
+bool SameAxis(const WorldAxis& a, const WorldAxis& b) {
+  if (a.type != b.type) return false;
+  if (std::acos(std::clamp(a.direction.dot(b.direction), -1.0, 1.0)) > kAxisAngle) return false;
+  if (a.type == JointType::kPrismatic) return true;
+  const Eigen::Vector3d r = b.point - a.point;
+  return (r - r.dot(a.direction) * a.direction).norm() < kHingeOffset;
+}
+
+/// The centre of the moving panel, where the camera looks.
+Eigen::Vector3d PanelCentre(const Scenario& s) {
+  for (const SceneBox& b : s.boxes) {
+    if (b.name == "door" || b.name == "drawer-front") return b.X_WB.translation();
+  }
+  return Eigen::Vector3d(0, 0, 1);
+}
+
+TEST(SyntheticScenes, MarkersAreAccurateAndTheTrueMechanismIsProposed) {
+  const char* names[] = {"cabinet", "drawer", "fridge"};
+  const simworld::SyntheticCamera camera;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const char* dump = std::getenv("GKPLAN_PERCEPTION_DUMP");  // a folder: write overlays to look at failures
+
+  // GKPLAN_PERCEPTION_SCENES=n runs the first n scenes only (debugging; the thresholds are for all 100).
+  const char* limit = std::getenv("GKPLAN_PERCEPTION_SCENES");
+  const int scenes = limit ? std::atoi(limit) : kScenes;
+  int found_truth = 0, markers_seen = 0, markers_placed = 0;
+  for (int k = 0; k < scenes; ++k) {
+    const std::string name = names[k % 3];
+    const Scenario s = MakeScenario(name, static_cast<std::uint64_t>(k / 3 + 1));
+    // Viewpoint: 1–2 m from the panel centre, within ±35° azimuth and
+    // −10°..+25° elevation of its outward normal (+x).
+    const double distance = 1.0 + uniform(rng);
+    const double azimuth = (-35.0 + 70.0 * uniform(rng)) * kDeg;
+    const double elevation = (-10.0 + 35.0 * uniform(rng)) * kDeg;
+    const Eigen::Vector3d target = PanelCentre(s);
+    const Eigen::Vector3d eye =
+        target + distance * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
+                                            std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
+    const simworld::RgbdFrame frame = camera.Render(s, simworld::LookAt(eye, target), static_cast<std::uint64_t>(k));
+
+    const Vertex* grasp = nullptr;
+    for (const Vertex& v : s.problem.vertices) {
+      if (v.id == s.problem.goal.vertex) grasp = &v;
+    }
+    ASSERT_NE(grasp, nullptr);
+    PipelineOptions options;
+    options.X_WC = frame.X_WC;
+    GraspInput g;
+    g.p_C = frame.X_WC.inverse() * grasp->pose.translation();
+    const PerceptionResult r = RunPipeline(frame.color, frame.depth, frame.K, g, options);
+
+    // Marker accuracy, for every marker the detector reported.
+    markers_placed += static_cast<int>(s.markers.size());
+    for (const auto& det : r.markers) {
+      const SceneMarker* sm = nullptr;
+      for (const auto& m : s.markers) {
+        if (m.tag_id == det.id) sm = &m;
+      }
+      ASSERT_NE(sm, nullptr) << name << " scene " << k << ": tag " << det.id << " is not in the scene";
+      const Vertex* truth = nullptr;
+      for (const Vertex& v : s.problem.vertices) {
+        if (v.id == sm->vertex) truth = &v;
+      }
+      ASSERT_TRUE(det.X_CM.has_value());
+      const Eigen::Isometry3d X_WM = frame.X_WC * *det.X_CM;
+      const double position = (X_WM.translation() - truth->pose.translation()).norm();
+      const double angle = Eigen::AngleAxisd(truth->pose.linear().transpose() * X_WM.linear()).angle();
+      EXPECT_LT(position, kMarkerPosition) << name << " scene " << k << " tag " << det.id;
+      EXPECT_LT(angle, kMarkerAngle) << name << " scene " << k << " tag " << det.id << " normal error "
+                                     << std::acos(std::clamp(truth->pose.linear().col(2).dot(X_WM.linear().col(2)), -1.0, 1.0))
+                                     << " rad, refined " << det.depth_refined;
+      ++markers_seen;
+    }
+
+    // At most 5 candidates per rectangle.
+    std::vector<int> per_rect(r.rectangles.size(), 0);
+    for (int a : r.axis_of) ++per_rect[static_cast<std::size_t>(r.axes[static_cast<std::size_t>(a)].rectangle)];
+    for (int n : per_rect) EXPECT_LE(n, 5);
+
+    const WorldAxis want = AxisOf(s.problem.candidates[s.truth], s.problem.vertices);
+    bool ok = false;
+    for (const Mechanism& m : r.problem.candidates) ok = ok || SameAxis(AxisOf(m, r.problem.vertices), want);
+    found_truth += ok ? 1 : 0;
+    if (!ok) {
+      std::string why;
+      for (const auto& w : r.warnings) why += " [" + w + "]";
+      // Not a failure by itself: the requirement is on the fraction of scenes.
+      std::printf("%s scene %d: true mechanism %s not among %zu candidates;%s\n", name.c_str(), k,
+                  s.problem.candidates[s.truth].name.c_str(), r.problem.candidates.size(), why.c_str());
+    }
+    if (dump && !ok) {
+      std::printf("  want type %d dir %s point %s\n", static_cast<int>(want.type), Str(want.direction).c_str(), Str(want.point).c_str());
+      for (const Mechanism& m : r.problem.candidates) {
+        const WorldAxis a = AxisOf(m, r.problem.vertices);
+        std::printf("  %s type %d dir %s point %s\n", m.name.c_str(), static_cast<int>(a.type), Str(a.direction).c_str(), Str(a.point).c_str());
+      }
+      cv::imwrite(std::string(dump) + "/scene" + std::to_string(k) + ".png", DrawOverlay(frame.color, frame.K, r));
+      cv::imwrite(std::string(dump) + "/depth" + std::to_string(k) + ".png", frame.depth);
+    }
+  }
+  EXPECT_GE(markers_seen, markers_placed * 9 / 10) << "markers detected";
+  EXPECT_GE(found_truth, scenes * 95 / 100);
+  std::printf("true mechanism proposed in %d of %d scenes; %d of %d markers seen\n", found_truth, scenes,
+              markers_seen, markers_placed);
+}
+
+}  // namespace
+}  // namespace gkplan::perception
