@@ -6,6 +6,10 @@
 // Gaussian's normalising constant is the same for every candidate, so it is
 // left out of the log-likelihood: only differences between candidates matter.
 //
+// SIM is the kinematic backend with the problem's step, the one the planner
+// uses (ValidateProblem rejects BULLET in this build), so a surprise here means
+// the same thing as a surprise against the policy's predictions.
+//
 // Candidates with zero prior are not simulated: their posterior stays 0 and
 // their log_likelihood is -infinity (no evidence can revive them, so their
 // likelihood is never needed).

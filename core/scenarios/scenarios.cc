@@ -233,12 +233,13 @@ Mechanism MakeMechanism(std::string name, const std::vector<Vertex>& v, const To
   return m;
 }
 
-/// Places `count` tags inside `region` (a face rectangle), clear of `keep_out`
-/// and of each other. Returns tag centres (y, z) and sizes.
+/// A tag on a front face: centre (y, z) [m] and edge length [m].
 struct PlacedTag {
   double y = 0.0, z = 0.0, size = 0.0;
 };
 
+/// Places `count` tags inside `region` (a face rectangle), clear of `keep_out`
+/// and of each other, by rejection sampling.
 std::vector<PlacedTag> PlaceTags(std::mt19937_64& rng, int count, const Rect& region, const std::vector<Rect>& keep_out) {
   std::vector<PlacedTag> tags;
   for (int tries = 0; static_cast<int>(tags.size()) < count; ++tries) {
@@ -618,8 +619,8 @@ Scenario MakeLatchedDoor(std::uint64_t seed) {
   L.handle_height = 1.0;
   L.lever = true;
   const DoorScene d = BuildDoor(rng, L, HandleOpposite(kAxisSides[s.truth]));
-  // 0.2 m leaves the door ajar. It also keeps the wrong-side hinge (0.17 m
-  // from the lever's end, so at most 0.26 m of swing) able to reach the goal;
+  // 0.2 m leaves the door ajar. It also keeps the wrong-side hinge (0.16 m
+  // from the lever's end, so at most 0.25 m of swing) able to reach the goal;
   // at 0.3 m that branch is a dead end the planner can only prove by
   // exhausting the handle-by-hinge state space (about 10^5 expansions).
   s.problem = BaseProblem("grasp", kLatchedDoorGoal);
