@@ -234,6 +234,53 @@ TEST(ScenariosTest, HingeAxesOpenTowardTheRobot) {
   }
 }
 
+TEST(ScenariosTest, ParallelFrameDoorEdgesShareOneWorldAxis) {
+  // Except in the locked cabinet's deliberately disagreeing candidates, every
+  // articulated edge of a mode index carries the same world axis and line.
+  for (const std::string& name : ScenarioNames()) {
+    if (name == "locked-cabinet") continue;
+    const Scenario s = MakeScenario(name, 5);
+    const VertexTable table(s.problem.vertices);
+    for (const Mechanism& m : s.problem.candidates) {
+      const Edge* first = nullptr;
+      for (const Edge& e : m.edges) {
+        if (e.id == "handle" || e.modes.back().joint.type == JointType::kRigid) continue;
+        if (first == nullptr) {
+          first = &e;
+          continue;
+        }
+        const Eigen::Isometry3d& X_W1 = s.problem.vertices[table.Find(first->from)].pose;
+        const Eigen::Isometry3d& X_W2 = s.problem.vertices[table.Find(e.from)].pose;
+        const Joint& j1 = first->modes.back().joint;
+        const Joint& j2 = e.modes.back().joint;
+        ASSERT_EQ(j1.type, j2.type);
+        const Eigen::Vector3d a1 = X_W1.linear() * j1.axis;
+        EXPECT_LT((a1 - X_W2.linear() * j2.axis).norm(), 1e-12) << name << " " << m.name << " " << e.id;
+        if (j1.type == JointType::kRevolute) {
+          EXPECT_LT(((X_W2 * j2.point) - (X_W1 * j1.point)).cross(a1).norm(), 1e-12) << name << " " << m.name;
+        }
+      }
+    }
+  }
+}
+
+TEST(ScenariosTest, EveryEdgeFixesItsReferencePose) {
+  // Explicit references keep joint coordinates, limits and the latch absolute
+  // when a problem is rebuilt from a later snapshot.
+  for (const std::string& name : ScenarioNames()) {
+    const Scenario s = MakeScenario(name, 6);
+    const VertexTable table(s.problem.vertices);
+    for (const Mechanism& m : s.problem.candidates) {
+      for (const Edge& e : m.edges) {
+        ASSERT_TRUE(e.reference.has_value()) << name << " " << e.id;
+        const Eigen::Isometry3d X_ij = s.problem.vertices[table.Find(e.from)].pose.inverse() *
+                                       s.problem.vertices[table.Find(e.to)].pose;
+        EXPECT_TRUE(e.reference->isApprox(X_ij, 1e-12)) << name << " " << e.id;
+      }
+    }
+  }
+}
+
 TEST(ScenariosTest, UnknownNameThrowsListingTheKnownOnes) {
   try {
     MakeScenario("wardrobe", 0);
