@@ -108,7 +108,7 @@ class PlannerService final : public v1::Planner::CallbackService {
     std::string peer;
     std::string robot;
     Clock::time_point start;
-    Clock::time_point deadline;
+    Clock::time_point deadline;  ///< the client's, or set when planning starts
     bool client_deadline = false;
   };
 
@@ -128,10 +128,10 @@ class PlannerService final : public v1::Planner::CallbackService {
     // The deadline arrives as a system_clock time; the solver measures steady_clock.
     const auto deadline = context->deadline();
     call->client_deadline = deadline != std::chrono::system_clock::time_point::max();
-    call->deadline = call->client_deadline
-                         ? call->start + std::chrono::duration_cast<Clock::duration>(
-                                             deadline - std::chrono::system_clock::now())
-                         : call->start + config_.default_budget;
+    if (call->client_deadline) {
+      call->deadline = call->start + std::chrono::duration_cast<Clock::duration>(
+                                         deadline - std::chrono::system_clock::now());
+    }
 
     if (!precheck.ok()) {
       Finish(*call, precheck, {});
@@ -162,6 +162,8 @@ class PlannerService final : public v1::Planner::CallbackService {
     } else if (call.client_deadline && Clock::now() >= call.deadline) {
       status = {grpc::StatusCode::DEADLINE_EXCEEDED, "deadline passed while queued"};
     } else {
+      // Without a client deadline the budget counts planning time, not time queued.
+      if (!call.client_deadline) call.deadline = Clock::now() + config_.default_budget;
       const Termination termination = Termination()
                                           .WithDeadline(call.deadline)
                                           .WithCancelFlag(&call.watched->cancel)

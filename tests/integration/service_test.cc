@@ -49,8 +49,18 @@ double MsUntilServed(PlannerClient& client, const v1::PlanRequest& request,
   return -1.0;
 }
 
+/// Sends `request` until the server takes it: while a probe of WaitUntilBusy
+/// holds the one worker, it is refused with RESOURCE_EXHAUSTED.
+grpc::Status SendUntilTaken(PlannerClient& client, const v1::PlanRequest& request,
+                            v1::PlanResponse* response) {
+  for (;;) {
+    const grpc::Status status = client.Plan(request, response);
+    if (status.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED) return status;
+  }
+}
+
 /// Waits until `client`'s small requests are refused because the server's only
-/// worker is taken (--workers 1 --max-queue 0).
+/// worker is taken (--workers 1 --max-queue 0) by another client.
 bool WaitUntilBusy(PlannerClient& client, std::chrono::milliseconds limit) {
   const v1::PlanRequest probe = SmallPlan("maybe-locked-cabinet");
   const auto start = Clock::now();
@@ -218,7 +228,7 @@ TEST(Service, CancellationFreesTheWorker) {
   PlannerClient cancelling(options);
   auto hard = std::async(std::launch::async, [&] {
     v1::PlanResponse response;
-    return cancelling.Plan(HardPlan(), &response);
+    return SendUntilTaken(cancelling, HardPlan(), &response);
   });
   PlannerClient probe(Options(server));
   ASSERT_TRUE(WaitUntilBusy(probe, std::chrono::seconds(30)));
@@ -245,7 +255,7 @@ TEST(Service, BusyServerRefusesAtOnceWithResourceExhausted) {
   PlannerClient busy(options);
   auto hard = std::async(std::launch::async, [&] {
     v1::PlanResponse response;
-    return busy.Plan(HardPlan(), &response);
+    return SendUntilTaken(busy, HardPlan(), &response);
   });
   PlannerClient probe(Options(server));
   ASSERT_TRUE(WaitUntilBusy(probe, std::chrono::seconds(30)));
@@ -266,7 +276,8 @@ TEST(Service, RequestsOverALimitAreRefusedNamingTheLimit) {
   int edges = 0;
   for (const auto& candidate : cabinet.problem().candidates()) edges += candidate.edges_size();
   ServerProcess server({"--max-vertices", "8", "--max-actions", "10", "--max-expansions", "50",
-                        "--max-message-bytes", "20000", "--max-edges", std::to_string(edges)});
+                        "--max-message-bytes", "20000", "--max-edges",
+                        std::to_string(2 * edges - 1)});
   PlannerClient client(Options(server));
   v1::PlanResponse response;
   const auto expect_refused = [&](const v1::PlanRequest& request, const std::string& message) {
@@ -282,7 +293,7 @@ TEST(Service, RequestsOverALimitAreRefusedNamingTheLimit) {
   }
   expect_refused(doubled, "problem.candidates: " + std::to_string(2 * edges) +
                               " edges in total exceed the server limit --max-edges = " +
-                              std::to_string(edges));
+                              std::to_string(2 * edges - 1));
   expect_refused(SmallPlan("cabinet", v1::LAO_STAR, 20),
                  "problem.actions.sphere_samples: 20 actions exceed the server limit "
                  "--max-actions = 10");
@@ -328,7 +339,7 @@ TEST(Service, SigtermDrainsInFlightRequestsThenExitsZero) {
   const v1::PlanRequest capped = CappedPlan(3000);
   auto in_flight = std::async(std::launch::async, [&] {
     v1::PlanResponse response;
-    const grpc::Status status = client.Plan(capped, &response);
+    const grpc::Status status = SendUntilTaken(client, capped, &response);
     return std::make_pair(status, response);
   });
   PlannerClient probe(Options(server));
