@@ -104,9 +104,25 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     if (prior_[k] <= 0.0) full_mask_ &= ~(CandidateMask{1} << k);
   }
   goal_vertex_ = vertices_.Find(problem_.goal.vertex);
+  const Goal& goal = problem_.goal;
+  travel_goal_.displacement = goal.kind == Goal::Kind::kDisplacement;
+  travel_goal_.anchor = travel_goal_.displacement ? Eigen::Vector3d(problem_.vertices[goal_vertex_].pose.translation())
+                                                  : Eigen::Vector3d(goal.target.translation());
+  travel_goal_.distance = travel_goal_.displacement ? goal.displacement - 1e-9 : goal.position_tolerance + 1e-9;
   action_vertex_ = problem_.actions.vertex.empty() ? goal_vertex_ : vertices_.Find(problem_.actions.vertex);
   start_ = vertices_.start_state();
   for (const auto& f : forces_) max_force_ = std::max(max_force_, f.norm());
+
+  // A candidate under which no configuration in its joint's range satisfies
+  // the goal is a dead end from the start: no policy can change that.
+  for (std::size_t k = 0; k < n; ++k) {
+    double travel = 0.0;
+    double rate = 0.0;
+    if (CalcMinTravel(graphs_[k], start_, goal_vertex_, travel_goal_, forces_, &travel, &rate) &&
+        std::isinf(travel)) {
+      unreachable_ |= CandidateMask{1} << k;
+    }
+  }
 }
 
 bool BeliefMdp::IsGoal(const State& x) const {
@@ -122,24 +138,50 @@ bool BeliefMdp::IsGoal(const State& x) const {
   return q.angularDistance(qt) <= goal.orientation_tolerance + 1e-9;
 }
 
-double BeliefMdp::EvalHeuristic(const State& x) const {
+double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask) const {
   const Goal& goal = problem_.goal;
   const Eigen::Vector3d& p = x[goal_vertex_].translation();
-  double remaining = 0.0;
-  if (goal.kind == Goal::Kind::kDisplacement) {
-    remaining = goal.displacement - (p - start_[goal_vertex_].translation()).norm();
-  } else {
-    remaining = (p - goal.target.translation()).norm() - goal.position_tolerance;
-  }
+  const double dead_end = problem_.options.dead_end_cost;
+  const double per_action = problem_.cost.per_action;
+  const double per_meter = problem_.cost.per_meter;
+  const double step = problem_.actions.step;
+  // The bounds below count actions of the goal vertex's own travel; forces at
+  // another vertex can move it further per action, so only reachability holds.
+  const bool forces_at_goal = action_vertex_ == goal_vertex_;
+  // Euclidean fallback: each action moves the vertex at most step × max |f|.
+  double remaining = goal.kind == Goal::Kind::kDisplacement
+                         ? goal.displacement - (p - start_[goal_vertex_].translation()).norm()
+                         : (p - goal.target.translation()).norm() - goal.position_tolerance;
   remaining = std::max(0.0, remaining);
-  // Forces apply at the action vertex; when the goal vertex is another one its
-  // motion per action is not bounded by the step, so only the trivial bound holds.
-  if (action_vertex_ != goal_vertex_) return 0.0;
-  const double per_action_travel = problem_.actions.step * max_force_;
-  if (per_action_travel <= 0.0) return 0.0;
-  const double actions = remaining > 0.0 ? std::max(0.0, std::ceil(remaining / per_action_travel - 1e-6)) : 0.0;
-  const double h = actions * problem_.cost.per_action + problem_.cost.per_meter * remaining;
-  return std::min(h, problem_.options.dead_end_cost);
+  auto actions_for = [&](double travel, double rate) {
+    if (travel <= 0.0) return 0.0;
+    if (rate <= 0.0) return dead_end;
+    return std::max(0.0, std::ceil(travel / (step * rate) - 1e-6)) * per_action + per_meter * travel;
+  };
+  const double euclidean = forces_at_goal ? actions_for(remaining, max_force_) : 0.0;
+  // States shared by several candidates agree only within the tolerance.
+  const double slack = 2.0 * problem_.options.state_tolerance;
+
+  double total = 0.0;
+  double h = 0.0;
+  for (std::size_t k = 0; k < prior_.size(); ++k) {
+    const CandidateMask bit = CandidateMask{1} << k;
+    if (!(mask & bit)) continue;
+    total += prior_[k];
+    double h_k = euclidean;
+    if (unreachable_ & bit) {
+      h_k = dead_end;
+    } else if (forces_at_goal) {
+      double travel = 0.0;
+      double rate = 0.0;
+      if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate)) {
+        h_k = std::isinf(travel) ? dead_end : std::max(euclidean, actions_for(std::max(0.0, travel - slack), rate));
+      }
+    }
+    h += prior_[k] * std::min(h_k, dead_end);
+  }
+  if (total > 0.0) h /= total;
+  return std::min(h, dead_end);
 }
 
 double BeliefMdp::CalcCost(const State& x, const State& next) const {

@@ -57,9 +57,20 @@ class BeliefMdp {
   const State& start() const { return start_; }
 
   bool IsGoal(const State& x) const;
-  /// Admissible estimate of the cost to go from x (DESIGN.md §5), capped at
-  /// the dead-end cost.
-  double EvalHeuristic(const State& x) const;
+  /// Admissible estimate of the cost to go from ⟨x, mask⟩: Σ b(θ) h_θ over S.
+  /// h_θ is the dead-end cost when the goal is out of reach under θ; for a
+  /// single-joint θ, ⌈travel / (step × best rate)⌉ × per_action + per_meter ×
+  /// travel, with travel the shortest joint path to the goal (arc or slide)
+  /// and rate the most any action moves the vertex along it per step; else the
+  /// paper's distance bound (DESIGN.md §5, with its typo fixed), using the
+  /// straight-line remaining distance and max |f|. Capped at the dead-end cost.
+  double EvalHeuristic(const State& x, CandidateMask mask) const;
+  /// True when the goal is out of reach under every candidate in `mask`: no
+  /// policy can reach it, so the state is a dead end without search.
+  bool Hopeless(CandidateMask mask) const { return (mask & ~unreachable_) == 0; }
+  /// Candidates under which the goal vertex can never reach the goal (it is
+  /// on the fixed body, or its one joint's whole range falls short).
+  CandidateMask unreachable() const { return unreachable_; }
   /// per_action + per_meter × distance the action vertex moved.
   double CalcCost(const State& x, const State& next) const;
   StateKey MakeKey(const State& x, CandidateMask mask) const;
@@ -84,6 +95,8 @@ class BeliefMdp {
   CandidateMask full_mask_ = 0;
   State start_;
   double max_force_ = 0.0;
+  CandidateMask unreachable_ = 0;
+  TravelGoal travel_goal_;
 };
 
 }  // namespace gkplan

@@ -43,6 +43,34 @@ Eigen::Isometry3d GroupMotion(const JointGroup& group, const ChainJoint& joint, 
   return T;
 }
 
+// The group coordinate change allowed by every member's limits in state x:
+// lo <= q + sigma dq <= hi for each member, sigma = ±1.
+void GroupRange(const GkGraph& graph, const JointGroup& group, const State& x, double* lo, double* hi) {
+  *lo = -std::numeric_limits<double>::infinity();
+  *hi = std::numeric_limits<double>::infinity();
+  for (const JointMember& m : group.members) {
+    const Joint& mj = graph.JointOf(m.edge, m.mode);
+    const double q = graph.JointCoordinate(m.edge, mj, x);
+    const double a = (mj.lower - q) * m.sigma;
+    const double b = (mj.upper - q) * m.sigma;
+    *lo = std::max(*lo, std::min(a, b));
+    *hi = std::min(*hi, std::max(a, b));
+  }
+}
+
+ChainJoint MakeChainJoint(const GkGraph& graph, const BodyTree& tree, int g, const State& x) {
+  const JointGroup& group = tree.groups[g];
+  const JointMember& rep = group.members[0];
+  const Joint& joint = graph.JointOf(rep.edge, rep.mode);
+  const Eigen::Isometry3d& X_wi = x[graph.edges()[rep.edge].from];
+  ChainJoint cj;
+  cj.group = g;
+  cj.axis = X_wi.linear() * joint.axis;
+  cj.point = X_wi * joint.point;
+  GroupRange(graph, group, x, &cj.lo, &cj.hi);
+  return cj;
+}
+
 class KinematicSimulator final : public Simulator {
  public:
   KinematicSimulator(double step, double max_substep) : step_(step), max_substep_(max_substep) {}
@@ -73,30 +101,23 @@ class KinematicSimulator final : public Simulator {
         modes.assign(graph.edges().size(), 0);
       }
 
-      chain.clear();
-      for (int body = tree->body_of_vertex[vertex]; tree->parent_group[body] >= 0;) {
-        const int g = tree->parent_group[body];
-        const JointGroup& group = tree->groups[g];
-        const JointMember& rep = group.members[0];
-        const Joint& joint = graph.JointOf(rep.edge, rep.mode);
-        const Eigen::Isometry3d& X_wi = y[graph.edges()[rep.edge].from];
-        ChainJoint cj;
-        cj.group = g;
-        cj.axis = X_wi.linear() * joint.axis;
-        cj.point = X_wi * joint.point;
-        cj.lo = -std::numeric_limits<double>::infinity();
-        cj.hi = std::numeric_limits<double>::infinity();
-        for (const JointMember& m : group.members) {
-          const Joint& mj = graph.JointOf(m.edge, m.mode);
-          const double q = graph.JointCoordinate(m.edge, mj, y);
-          // lo <= q + sigma dq <= hi, with sigma = ±1.
-          const double a = (mj.lower - q) * m.sigma;
-          const double b = (mj.upper - q) * m.sigma;
-          cj.lo = std::max(cj.lo, std::min(a, b));
-          cj.hi = std::min(cj.hi, std::max(a, b));
+      if (fixed_tree == nullptr || s == 0) {
+        chain.clear();
+        for (int body = tree->body_of_vertex[vertex]; tree->parent_group[body] >= 0;) {
+          const int g = tree->parent_group[body];
+          chain.push_back(MakeChainJoint(graph, *tree, g, y));
+          body = tree->groups[g].parent_body;
         }
-        chain.push_back(cj);
-        body = group.parent_body;
+      } else {
+        // Same tree: the ranges were tracked as the joints moved; only the
+        // world axes of joints carried by moving parents need refreshing.
+        for (ChainJoint& cj : chain) {
+          const JointMember& rep = tree->groups[cj.group].members[0];
+          const Joint& joint = graph.JointOf(rep.edge, rep.mode);
+          const Eigen::Isometry3d& X_wi = y[graph.edges()[rep.edge].from];
+          cj.axis = X_wi.linear() * joint.axis;
+          cj.point = X_wi * joint.point;
+        }
       }
       if (chain.empty()) break;
 
@@ -148,6 +169,8 @@ class KinematicSimulator final : public Simulator {
         const double d = std::clamp(dq(k), std::min(0.0, chain[k].lo), std::max(0.0, chain[k].hi));
         if (d == 0.0) continue;
         moved = true;
+        chain[k].lo -= d;
+        chain[k].hi -= d;
         const JointGroup& group = tree->groups[chain[k].group];
         const Eigen::Isometry3d T = GroupMotion(group, chain[k], d);
         for (int v : tree->subtree_vertices[chain[k].group]) y[v] = T * y[v];
@@ -163,6 +186,107 @@ class KinematicSimulator final : public Simulator {
 };
 
 }  // namespace
+
+Eigen::Isometry3d CalcGroupMotion(const GkGraph& graph, const BodyTree& tree, int group, const State& x,
+                                  double dq) {
+  return GroupMotion(tree.groups[group], MakeChainJoint(graph, tree, group, x), dq);
+}
+
+namespace {
+
+// The smallest |s| over s in [lo, hi] ∩ [a, b], or +inf if they do not meet.
+double MinAbsInIntersection(double lo, double hi, double a, double b) {
+  const double l = std::max(lo, a);
+  const double u = std::min(hi, b);
+  if (l > u) return std::numeric_limits<double>::infinity();
+  if (l <= 0.0 && u >= 0.0) return 0.0;
+  return std::min(std::abs(l), std::abs(u));
+}
+
+}  // namespace
+
+bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
+                   const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const BodyTree* tree = graph.static_tree();
+  if (tree == nullptr) return false;
+  const Eigen::Vector3d p = x[vertex].translation();
+  const int g = tree->parent_group[tree->body_of_vertex[vertex]];
+  auto satisfied = [&](const Eigen::Vector3d& q) {
+    const double d = (q - goal.anchor).norm();
+    return goal.displacement ? d >= goal.distance : d <= goal.distance;
+  };
+  if (g < 0) {  // on the fixed body
+    *travel = satisfied(p) ? 0.0 : kInf;
+    *max_rate = 0.0;
+    return true;
+  }
+  if (tree->parent_group[tree->groups[g].parent_body] >= 0) return false;  // a chain of joints
+  const JointGroup& group = tree->groups[g];
+  const ChainJoint cj = MakeChainJoint(graph, *tree, g, x);
+  const Eigen::Vector3d& n = cj.axis;
+  // Motion of the vertex in W is sign × dq along/about n: map the dq range.
+  const double lo = group.sign > 0 ? cj.lo : -cj.hi;
+  const double hi = group.sign > 0 ? cj.hi : -cj.lo;
+  double rate = 0.0;
+  if (group.type == JointType::kPrismatic) {
+    for (const auto& f : forces) rate = std::max(rate, std::abs(f.dot(n)));
+    // p(s) = p + s n; |w + s n|² against distance², w = p − anchor.
+    const Eigen::Vector3d w = p - goal.anchor;
+    const double b = w.dot(n);
+    const double disc = b * b - w.squaredNorm() + goal.distance * goal.distance;
+    if (goal.displacement) {
+      if (disc <= 0.0) {
+        *travel = MinAbsInIntersection(lo, hi, -kInf, kInf);
+      } else {
+        const double r = std::sqrt(disc);
+        *travel = std::min(MinAbsInIntersection(lo, hi, -kInf, -b - r), MinAbsInIntersection(lo, hi, -b + r, kInf));
+      }
+    } else {
+      *travel = disc < 0.0 ? kInf : MinAbsInIntersection(lo, hi, -b - std::sqrt(disc), -b + std::sqrt(disc));
+    }
+  } else {
+    for (const auto& f : forces) rate = std::max(rate, (f - f.dot(n) * n).norm());
+    // p(ψ) = c + R(ψ) u on a circle of radius r; with v = anchor − c,
+    // |p(ψ) − anchor|² = r² + |v|² − 2 r |v⊥| cos(ψ − φ), φ the angle of v⊥.
+    const Eigen::Vector3d c = cj.point + n.dot(p - cj.point) * n;
+    const Eigen::Vector3d u = p - c;
+    const double r = u.norm();
+    const Eigen::Vector3d v = goal.anchor - c;
+    const Eigen::Vector3d v_perp = v - v.dot(n) * n;
+    const double A = r * r + v.squaredNorm();
+    const double B = 2.0 * r * v_perp.norm();
+    const double phi = std::atan2(n.dot(u.cross(v_perp)), u.dot(v_perp));
+    const double D2 = goal.distance * goal.distance;
+    if (B < 1e-12) {  // the distance does not depend on ψ
+      *travel = satisfied(p) ? 0.0 : kInf;
+    } else {
+      const double kappa = (A - D2) / B;
+      double best = kInf;
+      constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+      if (goal.displacement) {
+        // Need cos(ψ − φ) <= κ: ψ in [φ + β, φ + 2π − β] (mod 2π).
+        if (kappa >= -1.0) {
+          const double beta = kappa >= 1.0 ? 0.0 : std::acos(kappa);
+          for (int k = -2; k <= 1; ++k) {
+            best = std::min(best, MinAbsInIntersection(lo, hi, phi + beta + kTwoPi * k, phi + kTwoPi - beta + kTwoPi * k));
+          }
+        }
+      } else {
+        // Need cos(ψ − φ) >= κ: ψ in [φ − β, φ + β] (mod 2π).
+        if (kappa <= 1.0) {
+          const double beta = kappa <= -1.0 ? 3.14159265358979323846 : std::acos(kappa);
+          for (int k = -2; k <= 2; ++k) {
+            best = std::min(best, MinAbsInIntersection(lo, hi, phi - beta + kTwoPi * k, phi + beta + kTwoPi * k));
+          }
+        }
+      }
+      *travel = best * r;  // arc length
+    }
+  }
+  *max_rate = rate;
+  return true;
+}
 
 std::unique_ptr<Simulator> MakeKinematicSimulator(double step, double max_substep) {
   return std::make_unique<KinematicSimulator>(step, max_substep);

@@ -26,4 +26,28 @@ class Simulator {
 /// re-evaluated after every sub-step.
 std::unique_ptr<Simulator> MakeKinematicSimulator(double step, double max_substep = 0.005);
 
+/// The world motion of joint group `group` of `tree` by `dq` [m or rad] in
+/// state `x`: the transform its child side moves by.
+Eigen::Isometry3d CalcGroupMotion(const GkGraph& graph, const BodyTree& tree, int group, const State& x,
+                                  double dq);
+
+/// What a vertex must achieve: |p − anchor| >= distance (a displacement goal,
+/// anchor = start position) or |p − anchor| <= distance (a target position).
+struct TravelGoal {
+  bool displacement = true;
+  Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
+  double distance = 0.0;  ///< [m]
+};
+
+/// For a mechanism that carries `vertex` through a single joint group hung on
+/// the fixed body (static tree), the shortest path [m] the vertex must travel
+/// from state `x` to satisfy `goal` within the joint's range (+inf when no
+/// reachable configuration does), and the most any one of `forces` can move it
+/// per unit step: |f·n| (prismatic) or |f − (f·n)n| (revolute), maximised.
+/// A vertex on the fixed body travels 0 if it already satisfies the goal, else
+/// +inf. Returns false when the bound is unknown (state-dependent mechanism or
+/// a chain of several joints).
+bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
+                   const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate);
+
 }  // namespace gkplan

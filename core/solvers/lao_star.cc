@@ -61,7 +61,7 @@ PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination) {
     while (!stack.empty() && stop == Stop::kNone) {
       auto& [n, next] = stack.back();
       SearchNode& node = graph.nodes()[n];
-      if (node.goal) {
+      if (node.goal || node.hopeless) {
         stack.pop_back();
         continue;
       }
@@ -122,7 +122,7 @@ PlanResult SolveValueIteration(SearchGraph& graph, const Termination& terminatio
   Stop stop = Stop::kNone;
   // Enumerate everything reachable: node ids are already breadth-first.
   for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
-    if (graph.nodes()[n].goal) continue;
+    if (graph.nodes()[n].goal || graph.nodes()[n].hopeless) continue;
     stop = CheckTermination(termination, graph.stats());
     if (stop != Stop::kNone) break;
     graph.Expand(n);

@@ -18,7 +18,8 @@ std::uint32_t SearchGraph::GetOrCreate(State x, CandidateMask mask) {
   if (!inserted) return it->second;
   SearchNode node;
   node.goal = mdp_.IsGoal(x);
-  node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(x);
+  node.hopeless = !node.goal && mdp_.Hopeless(mask);
+  node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(x, mask);
   node.x = std::move(x);
   node.mask = mask;
   nodes_.push_back(std::move(node));
@@ -34,7 +35,7 @@ void SearchGraph::ForgetExpansions() {
     node.best = -1;
     node.stamp = 0;
     node.actions_begin = node.actions_end = 0;
-    node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(node.x);
+    node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(node.x, node.mask);
   }
   stats_ = PlanStats{};
 }
@@ -79,7 +80,7 @@ double SearchGraph::QValue(const SearchAction& action) const {
 double SearchGraph::Backup(std::uint32_t n, bool* best_changed) {
   ++stats_.backups;
   SearchNode& node = nodes_[n];
-  if (node.goal || !node.expanded) return 0.0;
+  if (node.goal || node.hopeless || !node.expanded) return 0.0;
   double best_q = mdp_.problem().options.dead_end_cost;
   std::int64_t best = -1;
   for (std::uint32_t a = node.actions_begin; a < node.actions_end; ++a) {
@@ -120,8 +121,8 @@ Policy SearchGraph::ExtractPolicy(std::uint32_t root, bool* reaches_goal) const 
     out.belief = mdp_.Belief(node.mask);
     out.goal = node.goal;
     out.value = node.value;
-    out.frontier = !node.goal && !node.expanded;
-    out.dead_end = node.expanded && !node.goal && node.best < 0;
+    out.frontier = !node.goal && !node.hopeless && !node.expanded;
+    out.dead_end = node.hopeless || (node.expanded && !node.goal && node.best < 0);
     *reaches_goal = *reaches_goal || node.goal;
     if (node.best >= 0) {
       const SearchAction& action = actions_[node.best];

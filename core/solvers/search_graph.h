@@ -29,6 +29,7 @@ struct SearchNode {
   CandidateMask mask = 0;
   double value = 0.0;
   bool goal = false;
+  bool hopeless = false;  ///< the goal is out of reach under every candidate in mask
   bool expanded = false;
   std::uint32_t actions_begin = 0;
   std::uint32_t actions_end = 0;
