@@ -52,9 +52,9 @@ const FamilyEntry& FindFamily(const std::string& name) {
 const Eigen::Matrix3d kFlip = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
 
 /// X_CM with +z = `n`, origin `p_C`, and +x from the tag's corners
-/// back-projected onto the plane n·p + d = 0: the two corner edges that run
-/// along the image pose's x axis, averaged, which is far steadier for a small
-/// tag than the rotation libapriltag infers from the homography.
+/// back-projected onto the plane n·p + d = 0 (the two corner edges along the
+/// tag's x, averaged), which is far steadier for a small tag than the
+/// rotation libapriltag infers from the homography.
 bool OrientOnPlane(const MarkerDetection& det, const Eigen::Vector3d& n, double d, const Intrinsics& K,
                    const Eigen::Vector3d& p_C, Eigen::Isometry3d* X_CM) {
   std::array<Eigen::Vector3d, 4> q;
@@ -64,11 +64,11 @@ bool OrientOnPlane(const MarkerDetection& det, const Eigen::Vector3d& n, double 
     if (std::abs(denom) < 1e-3) return false;
     q[k] = ray * (-d / denom);
   }
-  const Eigen::Vector3d x_img = X_CM->linear().col(0);
-  const Eigen::Vector3d e01 = (q[1] - q[0]) + (q[2] - q[3]);
-  const Eigen::Vector3d e12 = (q[2] - q[1]) + (q[3] - q[0]);
-  Eigen::Vector3d x = std::abs(e01.dot(x_img)) >= std::abs(e12.dot(x_img)) ? e01 : e12;
-  if (x.dot(x_img) < 0.0) x = -x;
+  // libapriltag's homography maps the ideal corners (−1, 1), (1, 1), (1, −1),
+  // (−1, −1) to p[0..3], and its tag x axis is the ideal +x: p0→p1 and p3→p2.
+  // Taken from the corners, not compared with the homography's rotation,
+  // which flips at oblique views of small tags.
+  Eigen::Vector3d x = (q[1] - q[0]) + (q[2] - q[3]);
   x -= n.dot(x) * n;
   if (x.norm() < 1e-9) return false;
   x.normalize();
@@ -86,28 +86,34 @@ bool OrientOnPlane(const MarkerDetection& det, const Eigen::Vector3d& n, double 
 /// (pose untouched) when there is too little valid depth.
 bool RefineWithDepth(const MarkerDetection& det, const cv::Mat& depth, const Intrinsics& K,
                      const MarkerOptions& options, Eigen::Isometry3d* X_CM) {
-  std::vector<cv::Point> quad;
-  for (const auto& c : det.corners) {
-    // Shrink toward the centre so edge pixels, which may see the background, stay out.
-    const Eigen::Vector2d p = det.center + 0.8 * (c - det.center);
-    quad.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
-  }
-  const cv::Rect box = cv::boundingRect(quad) & cv::Rect(0, 0, depth.cols, depth.rows);
-  if (box.empty()) return false;
-  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8UC1);
-  std::vector<cv::Point> local;
-  for (const auto& p : quad) local.emplace_back(p.x - box.x, p.y - box.y);
-  cv::fillConvexPoly(mask, local, cv::Scalar(255));
-
-  std::vector<Eigen::Vector3d> pts;
-  for (int v = 0; v < box.height; ++v) {
-    for (int u = 0; u < box.width; ++u) {
-      if (!mask.at<uint8_t>(v, u)) continue;
-      const uint16_t d = depth.at<uint16_t>(v + box.y, u + box.x);
-      if (d == 0) continue;
-      pts.push_back(K.Unproject(u + box.x, v + box.y, d * K.depth_scale));
+  // Depth inside the tag (shrunk, so rim pixels that may see the background
+  // stay out) and in a ring around it on the same surface (grown): a small tag
+  // at 2 m has too few pixels of its own for a steady normal.
+  auto collect = [&](double scale) {
+    std::vector<cv::Point> quad;
+    for (const auto& c : det.corners) {
+      const Eigen::Vector2d p = det.center + scale * (c - det.center);
+      quad.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
     }
-  }
+    std::vector<Eigen::Vector3d> pts;
+    const cv::Rect box = cv::boundingRect(quad) & cv::Rect(0, 0, depth.cols, depth.rows);
+    if (box.empty()) return pts;
+    cv::Mat mask = cv::Mat::zeros(box.size(), CV_8UC1);
+    std::vector<cv::Point> local;
+    for (const auto& p : quad) local.emplace_back(p.x - box.x, p.y - box.y);
+    cv::fillConvexPoly(mask, local, cv::Scalar(255));
+    for (int v = 0; v < box.height; ++v) {
+      for (int u = 0; u < box.width; ++u) {
+        if (!mask.at<uint8_t>(v, u)) continue;
+        const uint16_t d = depth.at<uint16_t>(v + box.y, u + box.x);
+        if (d == 0) continue;
+        pts.push_back(K.Unproject(u + box.x, v + box.y, d * K.depth_scale));
+      }
+    }
+    return pts;
+  };
+  const std::vector<Eigen::Vector3d> pts = collect(0.8);
+  const std::vector<Eigen::Vector3d> wide = collect(1.8);
   auto fit = [](const std::vector<Eigen::Vector3d>& p, Eigen::Vector3d* centroid, Eigen::Vector3d* normal) {
     *centroid = Eigen::Vector3d::Zero();
     for (const auto& q : p) *centroid += q;
@@ -123,7 +129,7 @@ bool RefineWithDepth(const MarkerDetection& det, const cv::Mat& depth, const Int
   // One round of outlier rejection: flying pixels at the tag's rim and
   // dropouts' neighbours.
   std::vector<Eigen::Vector3d> inliers;
-  for (const auto& q : pts) {
+  for (const auto& q : wide) {
     if (std::abs(normal.dot(q - centroid)) < options.depth_inlier) inliers.push_back(q);
   }
   if (static_cast<int>(inliers.size()) < options.min_depth_points) return false;

@@ -189,7 +189,7 @@ RgbdFrame SyntheticCamera::Render(const Scenario& scenario, const State& x, cons
   // Rays start at the optical centre; per box, its origin in the box frame.
   std::vector<Eigen::Vector3d> o_B(boxes.size());
   for (std::size_t b = 0; b < boxes.size(); ++b) o_B[b] = boxes[b].R_BW * o_W + boxes[b].p_BW;
-  constexpr int kSuper = 4;  // marker pixels are supersampled kSuper² times so tag edges are anti-aliased
+  constexpr int kSuper = 3;  // marker pixels are supersampled kSuper² times so tag edges are anti-aliased
 
   for (int v = 0; v < K_.height; ++v) {
     auto* color = frame.color.ptr<cv::Vec3b>(v);

@@ -1,0 +1,277 @@
+// SPDX-License-Identifier: Apache-2.0
+// Core planner benchmarks (docs/benchmarks.md, "Core planner"): planning
+// latency of the drawer and the cabinet, the cost of one SIM call, scaling
+// with candidates and actions, LAO* against value iteration on one MDP, and
+// planning time against the work floor solution_size × actions × candidates ×
+// one SIM call, all on one thread.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/bmdp/belief_mdp.h"
+#include "core/planner.h"
+#include "core/scenarios/scenarios.h"
+#include "core/solvers/search_graph.h"
+#include "core/solvers/solvers.h"
+
+namespace {
+
+using gkplan::Problem;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kLatencyRepetitions = 51;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double Percentile(const std::vector<double>& v, double p) {
+  std::vector<double> s = v;
+  std::sort(s.begin(), s.end());
+  const std::size_t k = static_cast<std::size_t>(std::lround(p * static_cast<double>(s.size() - 1)));
+  return s[k];
+}
+
+/// Median wall time [s] of one SIM call: every candidate of `problem` under
+/// every action, from the start state.
+double MeasureSimCall(const Problem& problem) {
+  const gkplan::BeliefMdp mdp(problem);
+  const std::size_t calls = mdp.num_candidates() * mdp.forces().size();
+  std::vector<double> per_call;
+  for (int sweep = 0; sweep < 200; ++sweep) {
+    const auto t0 = Clock::now();
+    for (const gkplan::GkGraph& graph : mdp.graphs()) {
+      for (const Eigen::Vector3d& f : mdp.forces()) {
+        benchmark::DoNotOptimize(mdp.simulator().Step(graph, mdp.start(), mdp.action_vertex(), f));
+      }
+    }
+    per_call.push_back(std::chrono::duration<double>(Clock::now() - t0).count() / static_cast<double>(calls));
+  }
+  return Median(per_call);
+}
+
+/// One SIM call on the cabinet [s], measured once per run so every work-floor
+/// ratio of the run uses the same figure.
+double CabinetSimCall() {
+  static const double seconds = MeasureSimCall(gkplan::MakeScenario("cabinet", 0).problem);
+  return seconds;
+}
+
+/// `mechanism` moved rigidly in W: every non-rigid joint's axis is rotated by
+/// `angle` [rad] about `tilt` (a unit vector in W) through `pivot` (W), and its
+/// point shifted by `offset` (W) [m]. Parallel edges keep sharing one world
+/// axis, so the variant is a valid single-joint mechanism over the same
+/// vertices.
+gkplan::Mechanism MoveMechanism(const Problem& problem, gkplan::Mechanism mechanism, const Eigen::Vector3d& tilt,
+                                double angle, const Eigen::Vector3d& pivot, const Eigen::Vector3d& offset) {
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(angle, tilt).toRotationMatrix();
+  for (gkplan::Edge& edge : mechanism.edges) {
+    const auto from = std::find_if(problem.vertices.begin(), problem.vertices.end(),
+                                   [&](const gkplan::Vertex& v) { return v.id == edge.from; });
+    const Eigen::Isometry3d& X_WI = from->pose;
+    for (gkplan::EdgeMode& mode : edge.modes) {
+      gkplan::Joint& joint = mode.joint;
+      if (joint.type == gkplan::JointType::kRigid) continue;
+      const Eigen::Vector3d axis_W = R * (X_WI.linear() * joint.axis);
+      const Eigen::Vector3d point_W = R * (X_WI * joint.point - pivot) + pivot + offset;
+      joint.axis = (X_WI.linear().transpose() * axis_W).normalized();
+      joint.point = X_WI.inverse() * point_W;
+    }
+  }
+  return mechanism;
+}
+
+/// The world axis and a point on it of the first non-rigid joint of `m`.
+bool FirstJointInWorld(const Problem& problem, const gkplan::Mechanism& m, Eigen::Vector3d* axis_W,
+                       Eigen::Vector3d* point_W) {
+  for (const gkplan::Edge& edge : m.edges) {
+    for (const gkplan::EdgeMode& mode : edge.modes) {
+      if (mode.joint.type == gkplan::JointType::kRigid) continue;
+      for (const gkplan::Vertex& v : problem.vertices) {
+        if (v.id != edge.from) continue;
+        *axis_W = v.pose.linear() * mode.joint.axis;
+        *point_W = v.pose * mode.joint.point;
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+/// The cabinet with `candidates` candidates and `actions` sphere-sampled
+/// forces. Up to 5 candidates are the scenario's own (hinge-left, -right,
+/// -top, -bottom, slide, in that order); beyond that, plausible variants of
+/// them: hinges tilted by 2°, 4°, 6°… in one of four directions about a point
+/// on their axis and moved 5 mm per level across it, slides along normals
+/// tilted the same way. The belief stays uniform.
+Problem CabinetVariants(int candidates, int actions) {
+  const Problem base = gkplan::MakeScenario("cabinet", 0).problem;
+  Problem p = base;
+  p.candidates.clear();
+  const int num_base = static_cast<int>(base.candidates.size());
+  for (int k = 0; k < candidates; ++k) {
+    const gkplan::Mechanism& original = base.candidates[static_cast<std::size_t>(k % num_base)];
+    if (k < num_base) {
+      p.candidates.push_back(original);
+      continue;
+    }
+    const int variant = k / num_base - 1;  // 0, 1, 2, …
+    const int level = variant / 4 + 1;
+    const int direction = variant % 4;
+    Eigen::Vector3d axis_W, point_W;
+    if (!FirstJointInWorld(base, original, &axis_W, &point_W)) std::abort();
+    // Two directions perpendicular to the axis, and their opposites.
+    const Eigen::Vector3d u = axis_W.unitOrthogonal();
+    const Eigen::Vector3d w = axis_W.cross(u).normalized();
+    const Eigen::Vector3d tilt = (direction % 2 == 0 ? u : w) * (direction < 2 ? 1.0 : -1.0);
+    const Eigen::Vector3d shift = axis_W.cross(tilt).normalized() * (0.005 * level);
+    gkplan::Mechanism m = MoveMechanism(base, original, tilt, 2.0 * level * kPi / 180.0, point_W, shift);
+    m.name = original.name + "-v" + std::to_string(variant + 1);
+    p.candidates.push_back(std::move(m));
+  }
+  p.belief.assign(p.candidates.size(), 1.0 / static_cast<double>(p.candidates.size()));
+  p.actions.forces.clear();
+  p.actions.sphere_samples = static_cast<std::uint32_t>(actions);
+  return p;
+}
+
+/// Plans `problem` once per iteration and reports its statistics, the median
+/// and 90th percentile planning time, and the ratio of the median to the work
+/// floor solution_size × actions × candidates × one SIM call.
+void RunPlan(benchmark::State& state, const Problem& problem) {
+  gkplan::ValidateProblem(problem);
+  const double sim_s = CabinetSimCall();
+  gkplan::PlanStats stats;
+  double cost = 0.0;
+  bool optimal = true;
+  std::vector<double> ms;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    const gkplan::PlanResult result = gkplan::Plan(problem);
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    stats = result.stats;
+    cost = result.expected_cost;
+    optimal = optimal && result.status == gkplan::PlanStatus::kOptimal;
+    benchmark::DoNotOptimize(result);
+  }
+  const double candidates = static_cast<double>(problem.candidates.size());
+  const double actions = static_cast<double>(gkplan::ResolveForces(problem.actions).size());
+  const double floor_ms = static_cast<double>(stats.solution_size) * actions * candidates * sim_s * 1e3;
+  const double median_ms = Median(ms);
+  state.counters["candidates"] = candidates;
+  state.counters["actions"] = actions;
+  state.counters["expansions"] = static_cast<double>(stats.expansions);
+  state.counters["sim_calls"] = static_cast<double>(stats.sim_calls);
+  state.counters["states"] = static_cast<double>(stats.states_generated);
+  state.counters["solution_size"] = static_cast<double>(stats.solution_size);
+  state.counters["expected_cost"] = cost;
+  state.counters["optimal"] = optimal ? 1.0 : 0.0;
+  state.counters["plan_ms_p50"] = median_ms;
+  state.counters["plan_ms_p90"] = Percentile(ms, 0.9);
+  state.counters["sim_us"] = sim_s * 1e6;
+  state.counters["floor_ms"] = floor_ms;
+  state.counters["x_floor"] = floor_ms > 0.0 ? median_ms / floor_ms : 0.0;
+  state.counters["us_per_sim"] =
+      stats.sim_calls > 0 ? median_ms * 1e3 / static_cast<double>(stats.sim_calls) : 0.0;
+}
+
+/// 1. Planning latency of a bundled scenario (5 candidates, 20 actions, 0.3 m
+/// goal, 0.05 m step). One plan per repetition, so the p50 aggregate is the
+/// median single-plan latency.
+void BM_Plan(benchmark::State& state, const char* scenario) {
+  RunPlan(state, gkplan::MakeScenario(scenario, 0).problem);
+}
+
+double P50(const std::vector<double>& v) { return Median(v); }
+
+BENCHMARK_CAPTURE(BM_Plan, drawer, "drawer")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(kLatencyRepetitions)
+    ->ComputeStatistics("p50", P50)
+    ->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(BM_Plan, cabinet, "cabinet")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(kLatencyRepetitions)
+    ->ComputeStatistics("p50", P50)
+    ->ReportAggregatesOnly(true);
+
+/// 2. One SIM call: KinematicSimulator::Step on each of the cabinet's 5
+/// candidates under each of its 20 actions, from the start state. The time
+/// reported is per sweep of 100 calls; `per_sim` is one call.
+void BM_SimCall(benchmark::State& state) {
+  const gkplan::BeliefMdp mdp(gkplan::MakeScenario("cabinet", 0).problem);
+  const double calls = static_cast<double>(mdp.num_candidates() * mdp.forces().size());
+  for (auto _ : state) {
+    for (const gkplan::GkGraph& graph : mdp.graphs()) {
+      for (const Eigen::Vector3d& f : mdp.forces()) {
+        benchmark::DoNotOptimize(mdp.simulator().Step(graph, mdp.start(), mdp.action_vertex(), f));
+      }
+    }
+  }
+  state.counters["calls"] = calls;
+  state.counters["per_sim"] =
+      benchmark::Counter(calls, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_SimCall)->Unit(benchmark::kMicrosecond);
+
+/// 3. Scaling: the cabinet with `range(0)` candidates and `range(1)` actions.
+void BM_PlanScaling(benchmark::State& state) {
+  RunPlan(state, CabinetVariants(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))));
+}
+BENCHMARK(BM_PlanScaling)
+    ->ArgNames({"candidates", "actions"})
+    ->ArgsProduct({{2, 4, 8, 16, 32, 64}, {20}})
+    ->ArgsProduct({{2, 4, 8, 16, 32, 64}, {200}})
+    ->ArgsProduct({{5}, {20, 50, 100, 200}})
+    ->ArgsProduct({{64}, {20, 50, 100, 200}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
+
+/// 4. LAO* against value iteration on one belief MDP: value iteration
+/// enumerates every reachable belief state of a SearchGraph, which then
+/// forgets its expansions and is searched by LAO*, so both face the same
+/// states. Times are for each solver on that shared graph.
+void BM_LaoVsVi(benchmark::State& state, const char* scenario) {
+  const gkplan::BeliefMdp mdp(gkplan::MakeScenario(scenario, 0).problem);
+  gkplan::PlanResult vi, lao;
+  std::vector<double> vi_ms, lao_ms;
+  for (auto _ : state) {
+    gkplan::SearchGraph graph(mdp);
+    const auto t0 = Clock::now();
+    vi = gkplan::SolveValueIteration(graph, gkplan::Termination());
+    const auto t1 = Clock::now();
+    graph.ForgetExpansions();
+    const auto t2 = Clock::now();
+    lao = gkplan::SolveLaoStar(graph, gkplan::Termination());
+    const auto t3 = Clock::now();
+    vi_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    lao_ms.push_back(std::chrono::duration<double, std::milli>(t3 - t2).count());
+  }
+  state.counters["vi_expansions"] = static_cast<double>(vi.stats.expansions);
+  state.counters["lao_expansions"] = static_cast<double>(lao.stats.expansions);
+  state.counters["lao_over_vi"] =
+      static_cast<double>(lao.stats.expansions) / static_cast<double>(std::max<std::uint64_t>(vi.stats.expansions, 1));
+  state.counters["vi_sim_calls"] = static_cast<double>(vi.stats.sim_calls);
+  state.counters["lao_sim_calls"] = static_cast<double>(lao.stats.sim_calls);
+  state.counters["vi_cost"] = vi.expected_cost;
+  state.counters["lao_cost"] = lao.expected_cost;
+  state.counters["vi_ms_p50"] = Median(vi_ms);
+  state.counters["lao_ms_p50"] = Median(lao_ms);
+}
+BENCHMARK_CAPTURE(BM_LaoVsVi, drawer, "drawer")->Unit(benchmark::kMillisecond)->MinTime(0.5);
+BENCHMARK_CAPTURE(BM_LaoVsVi, cabinet, "cabinet")->Unit(benchmark::kMillisecond)->MinTime(0.5);
+
+}  // namespace
+
+BENCHMARK_MAIN();
