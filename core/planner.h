@@ -32,7 +32,8 @@ State Simulate(const Problem& problem, std::uint32_t candidate, const Eigen::Vec
 /// Eq. 4: b'(θ) ∝ N(z | SIM(x, θ, a), Σ) b(θ), in log space over the observed
 /// vertices. `position_sigma` [m], `orientation_sigma` [rad].
 /// @throws InvalidArgument for an invalid problem, an unknown observed vertex
-///   (path `observed[k].id`) or a non-positive sigma.
+///   (path `observed[k].id`), a non-finite force (path `force`) or a
+///   non-positive sigma.
 BeliefUpdate UpdateBelief(const Problem& problem, const Eigen::Vector3d& force,
                           const std::vector<Observation>& observed, double position_sigma = 0.01,
                           double orientation_sigma = 0.05);

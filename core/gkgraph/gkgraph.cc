@@ -11,9 +11,13 @@ namespace gkplan {
 namespace {
 
 // Parallel edges agree when their world axes are parallel within this angle
-// [rad] and (revolute) their axis lines are within this distance [m].
-constexpr double kAxisAngleTolerance = 1e-3;
-constexpr double kAxisDistanceTolerance = 1e-3;
+// [rad] and (revolute) their axis lines are within this distance [m]. Each
+// edge carries its axis in its own `from` vertex frame, so marker noise moves
+// the axes apart: the tolerances are at the scale of perception noise (a few
+// mm, a degree), far below the gap between genuinely different axes (another
+// side of a door, a slide versus a hinge).
+constexpr double kAxisAngleTolerance = 0.05;
+constexpr double kAxisDistanceTolerance = 0.02;
 constexpr double kUnitTolerance = 1e-6;
 
 bool Finite(const Eigen::Vector3d& v) { return v.allFinite(); }

@@ -7,6 +7,7 @@
 
 #include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
+#include "core/scenarios/scenarios.h"
 #include "test_problems.h"
 
 namespace gkplan {
@@ -188,6 +189,18 @@ TEST(KinematicSim, LatchReleasedMidActionLetsTheRestOfTheActionMoveTheDoor) {
   EXPECT_GT(slide, 0.02);
   EXPECT_GT(door_x, 0.01);
   EXPECT_LT(door_x, 0.05);  // not the whole action: the first part went into the latch
+}
+
+// Regression: parallel hinge edges carry their axes in their own frame
+// markers' frames, and 2 mm of marker noise used to make them disagree, which
+// locked the door (the grasp moved 0 m instead of 0.049 m).
+TEST(KinematicSim, MarkerNoiseDoesNotLockParallelHingeEdges) {
+  Scenario s = MakeScenario("cabinet", 0);
+  s.problem.vertices[0].pose.translation().y() += 0.002;
+  const int grasp = VertexTable(s.problem.vertices).Find(s.problem.goal.vertex);
+  const State y = Simulate(s.problem, s.truth, Eigen::Vector3d(1, 0, 0));
+  const double moved = (y[grasp].translation() - s.problem.vertices[grasp].pose.translation()).norm();
+  EXPECT_GT(moved, 0.03);
 }
 
 }  // namespace
