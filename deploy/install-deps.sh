@@ -18,6 +18,7 @@ packages=(
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
+  gnuplot-nox jq
   libssl-dev openssl
 )
 

@@ -10,6 +10,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -34,11 +36,12 @@ double Median(std::vector<double> v) {
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-double Percentile(const std::vector<double>& v, double p) {
-  std::vector<double> s = v;
-  std::sort(s.begin(), s.end());
-  const std::size_t k = static_cast<std::size_t>(std::lround(p * static_cast<double>(s.size() - 1)));
-  return s[k];
+/// CPU time of this thread [ms]: the machine is shared, so wall time also
+/// counts the time other processes hold the core.
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
 /// Median wall time [s] of one SIM call: every candidate of `problem` under
@@ -145,18 +148,21 @@ Problem CabinetVariants(int candidates, int actions) {
 }
 
 /// Plans `problem` once per iteration and reports its statistics, the median
-/// and 90th percentile planning time, and the ratio of the median to the work
-/// floor solution_size × actions × candidates × one SIM call.
+/// planning time (wall and thread CPU), and the ratio of the median CPU time
+/// to the work floor solution_size × actions × candidates × one SIM call
+/// (`x_floor`) and to the SIM calls the plan actually made (`x_sim`).
 void RunPlan(benchmark::State& state, const Problem& problem) {
   gkplan::ValidateProblem(problem);
   const double sim_s = CabinetSimCall();
   gkplan::PlanStats stats;
   double cost = 0.0;
   bool optimal = true;
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   for (auto _ : state) {
     const auto t0 = Clock::now();
+    const double c0 = ThreadCpuMs();
     const gkplan::PlanResult result = gkplan::Plan(problem);
+    cpu_ms.push_back(ThreadCpuMs() - c0);
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     stats = result.stats;
     cost = result.expected_cost;
@@ -166,7 +172,8 @@ void RunPlan(benchmark::State& state, const Problem& problem) {
   const double candidates = static_cast<double>(problem.candidates.size());
   const double actions = static_cast<double>(gkplan::ResolveForces(problem.actions).size());
   const double floor_ms = static_cast<double>(stats.solution_size) * actions * candidates * sim_s * 1e3;
-  const double median_ms = Median(ms);
+  const double median_cpu_ms = Median(cpu_ms);
+  const double sim_work_ms = static_cast<double>(stats.sim_calls) * sim_s * 1e3;
   state.counters["candidates"] = candidates;
   state.counters["actions"] = actions;
   state.counters["expansions"] = static_cast<double>(stats.expansions);
@@ -175,13 +182,12 @@ void RunPlan(benchmark::State& state, const Problem& problem) {
   state.counters["solution_size"] = static_cast<double>(stats.solution_size);
   state.counters["expected_cost"] = cost;
   state.counters["optimal"] = optimal ? 1.0 : 0.0;
-  state.counters["plan_ms_p50"] = median_ms;
-  state.counters["plan_ms_p90"] = Percentile(ms, 0.9);
+  state.counters["plan_ms"] = Median(ms);
+  state.counters["plan_cpu_ms"] = median_cpu_ms;
   state.counters["sim_us"] = sim_s * 1e6;
   state.counters["floor_ms"] = floor_ms;
-  state.counters["x_floor"] = floor_ms > 0.0 ? median_ms / floor_ms : 0.0;
-  state.counters["us_per_sim"] =
-      stats.sim_calls > 0 ? median_ms * 1e3 / static_cast<double>(stats.sim_calls) : 0.0;
+  state.counters["x_floor"] = floor_ms > 0.0 ? median_cpu_ms / floor_ms : 0.0;
+  state.counters["x_sim"] = sim_work_ms > 0.0 ? median_cpu_ms / sim_work_ms : 0.0;
 }
 
 /// 1. Planning latency of a bundled scenario (5 candidates, 20 actions, 0.3 m
@@ -192,18 +198,25 @@ void BM_Plan(benchmark::State& state, const char* scenario) {
 }
 
 double P50(const std::vector<double>& v) { return Median(v); }
+double P90(const std::vector<double>& v) {
+  std::vector<double> s = v;
+  std::sort(s.begin(), s.end());
+  return s[static_cast<std::size_t>(std::lround(0.9 * static_cast<double>(s.size() - 1)))];
+}
 
 BENCHMARK_CAPTURE(BM_Plan, drawer, "drawer")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
     ->Repetitions(kLatencyRepetitions)
     ->ComputeStatistics("p50", P50)
+    ->ComputeStatistics("p90", P90)
     ->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Plan, cabinet, "cabinet")
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
     ->Repetitions(kLatencyRepetitions)
     ->ComputeStatistics("p50", P50)
+    ->ComputeStatistics("p90", P90)
     ->ReportAggregatesOnly(true);
 
 /// 2. One SIM call: KinematicSimulator::Step on each of the cabinet's 5
@@ -229,12 +242,22 @@ BENCHMARK(BM_SimCall)->Unit(benchmark::kMicrosecond);
 void BM_PlanScaling(benchmark::State& state) {
   RunPlan(state, CabinetVariants(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))));
 }
+/// Candidate curves at 20 and 200 actions, action curves at 5 and 64
+/// candidates; 64 × 200 is the headline.
+void ScalingArgs(benchmark::internal::Benchmark* b) {
+  for (const int actions : {20, 200}) {
+    for (const int candidates : {2, 4, 8, 16, 32, 64}) b->Args({candidates, actions});
+  }
+  for (const int candidates : {5, 64}) {
+    for (const int actions : {20, 50, 100, 200}) {
+      if (candidates == 64 && (actions == 20 || actions == 200)) continue;
+      b->Args({candidates, actions});
+    }
+  }
+}
 BENCHMARK(BM_PlanScaling)
     ->ArgNames({"candidates", "actions"})
-    ->ArgsProduct({{2, 4, 8, 16, 32, 64}, {20}})
-    ->ArgsProduct({{2, 4, 8, 16, 32, 64}, {200}})
-    ->ArgsProduct({{5}, {20, 50, 100, 200}})
-    ->ArgsProduct({{64}, {20, 50, 100, 200}})
+    ->Apply(ScalingArgs)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(0.5);
 
