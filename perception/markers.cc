@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <functional>
+#include <map>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -192,16 +193,30 @@ std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOpt
     cv::cvtColor(image, gray, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
   }
 
-  std::unique_ptr<apriltag_family_t, void (*)(apriltag_family_t*)> family(entry.create(), entry.destroy);
-  std::unique_ptr<apriltag_detector_t, void (*)(apriltag_detector_t*)> detector(
-      apriltag_detector_create(), apriltag_detector_destroy);
-  apriltag_detector_add_family_bits(detector.get(), family.get(), std::max(options.max_hamming, 0));
+  // Adding a family with 2 correctable bits builds libapriltag's decode
+  // table, which costs far more than detecting in a 640×480 frame: keep one
+  // detector per thread and family (a detector is not safe to share).
+  struct Detector {
+    std::unique_ptr<apriltag_family_t, void (*)(apriltag_family_t*)> family;
+    std::unique_ptr<apriltag_detector_t, void (*)(apriltag_detector_t*)> detector;
+    int bits = 0;
+  };
+  thread_local std::map<std::string, Detector> cache;
+  auto it = cache.find(entry.name);
+  const int bits = std::clamp(options.max_hamming, 0, 2);
+  if (it == cache.end() || it->second.bits != bits) {
+    Detector d{{entry.create(), entry.destroy}, {apriltag_detector_create(), apriltag_detector_destroy}, bits};
+    apriltag_detector_add_family_bits(d.detector.get(), d.family.get(), bits);
+    cache.erase(entry.name);
+    it = cache.emplace(entry.name, std::move(d)).first;
+  }
+  apriltag_detector_t* detector = it->second.detector.get();
   detector->quad_decimate = static_cast<float>(options.quad_decimate);
   detector->refine_edges = options.refine_edges;
   detector->nthreads = 1;
 
   image_u8_t im{gray.cols, gray.rows, static_cast<int32_t>(gray.step[0]), gray.data};
-  std::unique_ptr<zarray_t, void (*)(zarray_t*)> found(apriltag_detector_detect(detector.get(), &im),
+  std::unique_ptr<zarray_t, void (*)(zarray_t*)> found(apriltag_detector_detect(detector, &im),
                                                        apriltag_detections_destroy);
 
   std::vector<MarkerDetection> out;

@@ -22,9 +22,9 @@ struct PlaneOptions {
   /// far readings (σ ≈ 6 mm at 2 m) still do.
   double label_distance = 0.012;
   int max_iterations = 300;       ///< RANSAC iterations per round
-  int stride = 2;                 ///< [px] use every stride-th pixel in u and v
+  int stride = 3;                 ///< [px] RANSAC samples every stride-th pixel in u and v (labels are full resolution)
   double max_depth = 4.0;         ///< [m] ignore readings beyond (Kinect-class range)
-  int min_inliers = 800;          ///< stop when a plane has fewer sampled points
+  int min_inliers = 350;          ///< stop when a plane has fewer sampled points
   int min_segment_pixels = 400;   ///< [px at full resolution] drop smaller connected pieces
   /// [m] neighbouring pixels whose depth differs more are not connected, so two
   /// coplanar surfaces with a step between them (a door in its frame) split.
