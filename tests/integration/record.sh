@@ -69,23 +69,18 @@ def target(name, solver):
     d["requestId"] = f"{name}-target-{solver.lower()}"
     return d
 
-# --- Plan: every scenario, both solvers, both goal kinds
-write("drawer-lao", small("drawer"))
-write("drawer-vi", small("drawer", "VALUE_ITERATION"))
-write("cabinet-lao", small("cabinet"))
-write("cabinet-vi", small("cabinet", "VALUE_ITERATION", samples=6, displacement=0.05))
-d = scenario("latched-door"); d["problem"]["actions"]["sphereSamples"] = 8
-write("latched-door-lao", d)
-d = scenario("latched-door"); d["problem"]["actions"]["sphereSamples"] = 6
-d["problem"]["goal"]["displacement"] = 0.1; d["problem"]["options"]["solver"] = "VALUE_ITERATION"
-write("latched-door-vi", d)
-write("fridge-lao", small("fridge", displacement=0.05))
-write("fridge-vi", small("fridge", "VALUE_ITERATION", samples=6, displacement=0.05))
-write("locked-cabinet-lao", scenario("locked-cabinet"))
-d = scenario("locked-cabinet"); d["problem"]["options"]["solver"] = "VALUE_ITERATION"
-write("locked-cabinet-vi", d)
-write("maybe-locked-cabinet-lao", scenario("maybe-locked-cabinet"))
-write("maybe-locked-cabinet-vi", small("maybe-locked-cabinet", "VALUE_ITERATION"))
+# --- Plan: every scenario as `gkplan scenario` writes it, both solvers, both goal kinds
+def solver(name, solver):
+    d = scenario(name); d["problem"]["options"]["solver"] = solver
+    d["requestId"] = f"{name}-{solver.lower()}"
+    return d
+for name in ("drawer", "cabinet", "latched-door", "fridge", "locked-cabinet", "maybe-locked-cabinet"):
+    write(f"{name}-lao", solver(name, "LAO_STAR"))
+    if name != "latched-door":
+        write(f"{name}-vi", solver(name, "VALUE_ITERATION"))
+# Value iteration over the latched door's whole reachable belief space takes
+# minutes: a shorter goal with fewer actions.
+write("latched-door-vi", small("latched-door", "VALUE_ITERATION", samples=6))
 write("drawer-target-lao", target("drawer", "LAO_STAR"))
 write("cabinet-target-vi", target("cabinet", "VALUE_ITERATION"))
 write("cabinet-target-lao", target("cabinet", "LAO_STAR"))
