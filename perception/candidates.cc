@@ -6,6 +6,7 @@
 #include <boost/graph/boykov_kolmogorov_max_flow.hpp>
 #include <boost/pending/disjoint_sets.hpp>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <set>
 
@@ -125,6 +126,15 @@ EdgeMode Always(const Joint& joint) {
   return m;
 }
 
+/// Whether p lies over the rectangle: inside its outline (grown by margin)
+/// and at most `standoff` [m] in front of it, as a handle on a panel does.
+bool Over(const Rectangle& rect, const Eigen::Vector3d& p, const CandidateOptions& o) {
+  const Eigen::Vector3d r = p - rect.center;
+  const double height = r.dot(rect.normal);
+  return std::abs(r.dot(rect.u)) <= rect.half_u + o.margin && std::abs(r.dot(rect.v)) <= rect.half_v + o.margin &&
+         height > -o.plane_tolerance && height < o.grasp_standoff;
+}
+
 }  // namespace
 
 std::vector<Axis> ProposeAxes(const Rectangle& rect, int index, const AxisOptions& options) {
@@ -188,6 +198,20 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
   out.vertices.push_back(g);
 
   const std::vector<Pair> pairs = ConnectVertices(markers, options.radius);
+  // A grasp over a panel says which panel the task moves: only its axes are
+  // candidates then (otherwise a strip of frame beside the door proposes
+  // hinges that swing the frame and the handle with it).
+  // When it is over several (a door and the frame ring around it), the
+  // frontmost one — the grasp's height above it is smallest — is the panel.
+  int grasped = -1;
+  double lowest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < rects.size(); ++i) {
+    const double height = (grasp - rects[i].center).dot(rects[i].normal);
+    if (Over(rects[i], grasp, options) && height < lowest) {
+      lowest = height;
+      grasped = static_cast<int>(i);
+    }
+  }
   struct Kept {
     std::vector<bool> moving;
     int attach;
@@ -197,6 +221,7 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
   for (std::size_t a = 0; a < axes.size(); ++a) {
     const Axis& axis = axes[a];
     if (axis.rectangle < 0 || axis.rectangle >= static_cast<int>(rects.size())) continue;
+    if (grasped >= 0 && axis.rectangle != grasped) continue;
     const Rectangle& rect = rects[static_cast<std::size_t>(axis.rectangle)];
     // Source: off the rectangle's plane (the fixed side); sink: on the
     // rectangle; the cut settles the rest (coplanar, outside the rectangle).
@@ -217,10 +242,7 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
     // panel (a handle stands a few cm proud of it) belongs to the panel even
     // when a frame marker happens to be nearer.
     int attach = nearest;
-    const Eigen::Vector3d rg = grasp - rect.center;
-    const double height = rg.dot(rect.normal);
-    if (std::abs(rg.dot(rect.u)) <= rect.half_u + options.margin && std::abs(rg.dot(rect.v)) <= rect.half_v + options.margin &&
-        height > -options.plane_tolerance && height < options.grasp_standoff) {
+    if (Over(rect, grasp, options)) {
       attach = -1;
       for (int i = 0; i < n; ++i) {
         if (moving[i] && (attach < 0 || (markers[i].pose.translation() - grasp).norm() <
@@ -268,12 +290,36 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
     out.axis_of.push_back(static_cast<int>(a));
   }
   // Fixed: on the fixed side of every candidate, so that no candidate moves a
-  // vertex the planner holds still.
-  for (int i = 0; i < n; ++i) {
-    bool fixed = !kept.empty();
-    for (const Kept& k : kept) fixed = fixed && !k.moving[i];
-    out.vertices[static_cast<std::size_t>(i)].fixed = fixed;
+  // vertex the planner holds still. When no vertex is, the first candidate's
+  // fixed side wins and the candidates that would move it go: the planner
+  // needs one fixed body shared by all of them.
+  auto fixed_in_all = [&]() {
+    std::vector<bool> f(static_cast<std::size_t>(n), !kept.empty());
+    for (const Kept& k : kept) {
+      for (int i = 0; i < n; ++i) f[i] = f[i] && !k.moving[i];
+    }
+    return f;
+  };
+  std::vector<bool> fixed = fixed_in_all();
+  if (!kept.empty() && std::find(fixed.begin(), fixed.end(), true) == fixed.end()) {
+    const std::vector<bool> anchor = kept.front().moving;
+    std::vector<Kept> keep;
+    std::vector<Mechanism> mechanisms;
+    std::vector<int> axis_of;
+    for (std::size_t c = 0; c < kept.size(); ++c) {
+      bool moves_anchor = false;
+      for (int i = 0; i < n; ++i) moves_anchor = moves_anchor || (!anchor[i] && kept[c].moving[i]);
+      if (moves_anchor) continue;
+      keep.push_back(kept[c]);
+      mechanisms.push_back(std::move(out.candidates[c]));
+      axis_of.push_back(out.axis_of[c]);
+    }
+    kept = std::move(keep);
+    out.candidates = std::move(mechanisms);
+    out.axis_of = std::move(axis_of);
+    fixed = fixed_in_all();
   }
+  for (int i = 0; i < n; ++i) out.vertices[static_cast<std::size_t>(i)].fixed = fixed[i];
   return out;
 }
 

@@ -69,7 +69,10 @@ struct CandidateSet {
 /// fixed = true (none when there is no candidate). Cut edges get the axis (expressed in
 /// the edge's `from` vertex frame, `from` on the fixed side), others are
 /// rigid. The grasp vertex at p_C `grasp` [m] joins its nearest marker
-/// rigidly — its nearest moving marker when it lies over the rectangle. Candidates that cannot move the grasp (it hangs on the fixed
+/// rigidly — its nearest moving marker when it lies over the rectangle. A
+/// grasp over a rectangle (inside it, at most grasp_standoff in front) names
+/// the panel to move: only that rectangle's axes are used (the frontmost, if
+/// it is over several). Candidates that cannot move the grasp (it hangs on the fixed
 /// side) and duplicates are dropped. Vertices farther than `radius` from all
 /// others are joined to their nearest one so that every vertex is reachable.
 /// The grasp vertex gets id "grasp" and the camera's orientation.

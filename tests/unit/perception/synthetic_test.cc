@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "core/planner.h"
 #include "core/scenarios/scenarios.h"
 #include "perception/pipeline.h"
 #include "robot_bridge/simworld/camera.h"
@@ -140,6 +141,15 @@ TEST(SyntheticScenes, MarkersAreAccurateAndTheTrueMechanismIsProposed) {
     std::vector<int> per_rect(r.rectangles.size(), 0);
     for (int a : r.axis_of) ++per_rect[static_cast<std::size_t>(r.axes[static_cast<std::size_t>(a)].rectangle)];
     for (int n : per_rect) EXPECT_LE(n, 5);
+
+    // What perception hands the planner must be a valid problem.
+    if (!r.problem.candidates.empty()) {
+      try {
+        ValidateProblem(r.problem);
+      } catch (const InvalidArgument& e) {
+        ADD_FAILURE() << name << " scene " << k << ": invalid problem: " << e.what();
+      }
+    }
 
     const WorldAxis want = AxisOf(s.problem.candidates[s.truth], s.problem.vertices);
     bool ok = false;
