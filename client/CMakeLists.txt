@@ -7,6 +7,8 @@ set(GKPLAN_CLIENT_SRCS
   backend.cc
   cli.cc
   plan_commands.cc
+  render.cc
+  render_commands.cc
   scenario_commands.cc
   show_commands.cc)
 # The remote (gRPC) backend is the server engineer's; it joins when it exists.

@@ -3,6 +3,7 @@
 // gkplan-server, write bundled scenarios, render policies.
 #include "client/cli.h"
 #include "client/remote.h"
+#include "client/render.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"gkplan: task-oriented planning for articulated mechanisms"};
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   gkplan::client::RegisterPlanCommands(app, ctx);
   gkplan::client::RegisterScenarioCommands(app, ctx);
   gkplan::client::RegisterShowCommands(app, ctx);
+  gkplan::client::RegisterRenderCommands(app, ctx);
   gkplan::client::RegisterRecordReplayCommands(app, ctx);  // record, replay
   gkplan::client::RegisterBenchServerCommand(app, ctx);
   return gkplan::client::RunCli(app, ctx, argc, argv);

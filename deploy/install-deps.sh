@@ -19,6 +19,7 @@ packages=(
   libgtest-dev libgmock-dev
   libbenchmark-dev
   gnuplot-nox jq
+  librsvg2-bin
   libssl-dev openssl
 )
 

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-# The gkplan CLI, run as a real process, and its policy summary.
+# The gkplan CLI, run as a real process, its policy summary and its policy drawing.
 if(TARGET gkplan)
   add_executable(client_cli_test cli_test.cc)
   target_link_libraries(client_cli_test
@@ -13,4 +13,11 @@ if(TARGET gkplan)
   target_link_libraries(client_show_test
     PRIVATE gkplan_client GTest::gmock GTest::gtest GTest::gtest_main gkplan_warnings)
   gtest_discover_tests(client_show_test DISCOVERY_TIMEOUT 60)
+
+  add_executable(client_render_test render_test.cc)
+  target_link_libraries(client_render_test
+    PRIVATE gkplan_client GTest::gmock GTest::gtest GTest::gtest_main gkplan_warnings)
+  target_compile_definitions(client_render_test PRIVATE GKPLAN_CLI_PATH="$<TARGET_FILE:gkplan>")
+  add_dependencies(client_render_test gkplan)
+  gtest_discover_tests(client_render_test DISCOVERY_TIMEOUT 60)
 endif()
