@@ -132,7 +132,7 @@ class SvgRenderer {
     graph_top_ = legend_bottom + 24.0;
     graph_left_ = (width - graph_width) / 2.0;
     const double height = has_start ? graph_top_ + layers_ * kLayer - (kLayer - kBoxH) +
-                                          (cut_any_ ? 56.0 : 0.0) + kMargin
+                                          (below_last_layer_ ? 56.0 : 0.0) + kMargin
                                     : graph_top_ + 40.0;
 
     out_ << R"(<?xml version="1.0" encoding="UTF-8"?>)" << '\n'
@@ -205,11 +205,11 @@ class SvgRenderer {
         }
         Placed child;
         child.depth = here.depth + 1;
-        placed_[id].children.push_back(next);
+        here.children.push_back(next);
         placed_.emplace(next, std::move(child));
         queue.push_back(next);
       }
-      if (placed_[id].cut > 0 || !placed_[id].missing.empty()) cut_any_ = true;
+      if (here.cut > 0 || !here.missing.empty()) below_last_layer_ = true;
     }
     // Room for the arcs that leave the layers: same-layer arcs dip under the
     // last layer, back edges bulge right of the rightmost column.
@@ -218,7 +218,7 @@ class SvgRenderer {
         const auto it = placed_.find(outcome.node());
         if (it == placed_.end() || it->second.depth == placed_[id].depth + 1) continue;
         if (it->second.depth == placed_[id].depth && outcome.node() != id) {
-          cut_any_ = cut_any_ || it->second.depth == layers_ - 1;
+          below_last_layer_ = below_last_layer_ || it->second.depth == layers_ - 1;
         } else {
           back_edges_ = true;
         }
@@ -571,8 +571,8 @@ class SvgRenderer {
   std::vector<std::uint32_t> order_;  // BFS order of the drawn nodes
   int layers_ = 0;
   int columns_ = 0;
-  bool cut_any_ = false;     // something is drawn under the last layer
-  bool back_edges_ = false;  // some arrow bulges right of its boxes
+  bool below_last_layer_ = false;  // something is drawn under the last layer
+  bool back_edges_ = false;        // some arrow bulges right of its boxes
   double graph_top_ = 0.0;
   double graph_left_ = 0.0;
   std::ostringstream out_;
