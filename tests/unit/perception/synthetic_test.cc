@@ -5,12 +5,14 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <string>
 
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "perception/io.h"
 #include "perception/pipeline.h"
 #include "robot_bridge/simworld/camera.h"
 
@@ -181,6 +183,45 @@ TEST(SyntheticScenes, MarkersAreAccurateAndTheTrueMechanismIsProposed) {
   std::printf("true mechanism proposed in %d of %d scenes; %d of %d markers in view detected, %d of them within 1 cm "
               "and 3 degrees\n",
               found_truth, scenes, markers_seen, markers_placed, markers_accurate);
+}
+
+}  // namespace
+}  // namespace gkplan::perception
+
+namespace gkplan::perception {
+namespace {
+
+// The node reads frames from files: PNG colour, 16-bit PNG depth, JSON
+// intrinsics must give the same result as the frame in memory.
+TEST(SyntheticScenes, FramesRoundTripThroughFiles) {
+  const Scenario s = MakeScenario("cabinet", 5);
+  const Eigen::Vector3d target(0.0, 0.0, 0.75);
+  const simworld::RgbdFrame frame =
+      simworld::SyntheticCamera().Render(s, simworld::LookAt(target + Eigen::Vector3d(1.3, -0.3, 0.3), target), 3);
+  const char* dump = std::getenv("GKPLAN_PERCEPTION_DUMP");
+  const std::string dir = dump ? dump : ::testing::TempDir();
+  ASSERT_TRUE(cv::imwrite(dir + "/cabinet_rgb.png", frame.color));
+  ASSERT_TRUE(cv::imwrite(dir + "/cabinet_depth.png", frame.depth));
+  {
+    std::ofstream k(dir + "/cabinet_k.json");
+    k << "{\"fx\": " << frame.K.fx << ", \"fy\": " << frame.K.fy << ", \"cx\": " << frame.K.cx << ", \"cy\": " << frame.K.cy
+      << ", \"depthScale\": " << frame.K.depth_scale << "}\n";
+  }
+  const Eigen::Vector3d grasp_W = s.problem.vertices.back().pose.translation();
+  const Eigen::Vector3d grasp_C = frame.X_WC.inverse() * grasp_W;
+  std::ofstream(dir + "/cabinet_grasp.txt") << grasp_C.x() << "," << grasp_C.y() << "," << grasp_C.z() << "\n";
+
+  GraspInput g;
+  g.p_C = grasp_C;
+  const PerceptionResult direct = RunPipeline(frame.color, frame.depth, frame.K, g);
+  const PerceptionResult loaded = RunPipeline(LoadColor(dir + "/cabinet_rgb.png"), LoadDepth(dir + "/cabinet_depth.png"),
+                                              LoadIntrinsics(dir + "/cabinet_k.json"), g);
+  EXPECT_EQ(loaded.markers.size(), direct.markers.size());
+  ASSERT_EQ(loaded.problem.candidates.size(), direct.problem.candidates.size());
+  EXPECT_GT(loaded.problem.candidates.size(), 0u);
+  for (std::size_t i = 0; i < loaded.problem.candidates.size(); ++i) {
+    EXPECT_EQ(loaded.problem.candidates[i].name, direct.problem.candidates[i].name);
+  }
 }
 
 }  // namespace
