@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "client/remote.h"
+#include "proto/convert/convert.h"
 #include "tests/integration/server_process.h"
 #include "tests/integration/test_requests.h"
 
@@ -144,6 +145,34 @@ TEST_F(Security, BearerTokensAreCheckedOnEveryCall) {
   EXPECT_EQ(server.Stop(), 0);
   // The log names the robot a token belongs to.
   EXPECT_NE(server.log().find("robot=robot-1 status=OK"), std::string::npos) << server.log();
+}
+
+TEST_F(Security, CliPlansThroughMutualTlsWithATokenFile) {
+  auto flags = TlsFlags();
+  flags.insert(flags.end(), {"--client-ca", pki_.File("ca.crt"), "--tokens", pki_.File("tokens")});
+  ServerProcess server(flags);
+  TempDir dir;
+  WriteFile(dir.File("request.json"), convert::ToJson(SmallPlan("drawer")));
+  // The server's tokens file works as the client's: its first token is used.
+  const std::vector<std::string> command = {
+      GKPLAN_CLI_BIN, "plan", "--request", dir.File("request.json"), "--out",
+      dir.File("response.json"), "--server", server.address(), "--tls-ca", pki_.File("ca.crt"),
+      "--tls-cert", pki_.File("client.crt"), "--tls-key", pki_.File("client.key"),
+      "--token-file", pki_.File("tokens"), "--timeout", "60"};
+  const ProcessResult result = RunProcess(command);
+  EXPECT_EQ(result.exit_code, 0) << result.output;
+  v1::PlanResponse response;
+  convert::ParseJson(ReadFile(dir.File("response.json")), &response, "response.json");
+  EXPECT_EQ(response.request_id(), "drawer-small");
+  EXPECT_EQ(response.status(), v1::OPTIMAL);
+
+  // Without the token the CLI reports the server's refusal, exit 1.
+  std::vector<std::string> no_token(command.begin(), command.end() - 4);
+  const ProcessResult refused = RunProcess(no_token);
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("UNAUTHENTICATED: missing bearer token"), std::string::npos)
+      << refused.output;
+  EXPECT_EQ(server.Stop(), 0);
 }
 
 TEST_F(Security, TokensWithoutTlsAreRefusedAtStartup) {
