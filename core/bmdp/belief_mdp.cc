@@ -191,7 +191,14 @@ double BeliefMdp::CalcCost(const State& x, const State& next) const {
 
 StateKey BeliefMdp::MakeKey(const State& x, CandidateMask mask) const {
   StateKey key;
+  MakeKeyInto(x, mask, &key);
+  return key;
+}
+
+void BeliefMdp::MakeKeyInto(const State& x, CandidateMask mask, StateKey* out) const {
+  StateKey& key = *out;
   key.mask = mask;
+  key.cells.clear();
   key.cells.reserve(x.size() * 7);
   const double pos_cell = problem_.options.state_tolerance;
   // A quaternion component changes by about half the rotation angle.
@@ -212,7 +219,6 @@ StateKey BeliefMdp::MakeKey(const State& x, CandidateMask mask) const {
     }
   }
   key.hash = h;
-  return key;
 }
 
 std::vector<double> BeliefMdp::Belief(CandidateMask mask) const {

@@ -74,6 +74,8 @@ class BeliefMdp {
   /// per_action + per_meter × distance the action vertex moved.
   double CalcCost(const State& x, const State& next) const;
   StateKey MakeKey(const State& x, CandidateMask mask) const;
+  /// MakeKey into `key`, reusing its storage (lookups are mostly hits).
+  void MakeKeyInto(const State& x, CandidateMask mask, StateKey* key) const;
   /// The prior restricted to `mask` and renormalised.
   std::vector<double> Belief(CandidateMask mask) const;
 

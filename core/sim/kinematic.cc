@@ -85,8 +85,11 @@ class KinematicSimulator final : public Simulator {
     const BodyTree* fixed_tree = graph.static_tree();
     BodyTreeResult dynamic;
     std::vector<int> modes;
-    std::vector<ChainJoint> chain;
-    std::vector<char> blocked;
+    // Per-thread scratch: Step runs millions of times per plan and is called
+    // from several solver threads at once.
+    thread_local std::vector<ChainJoint> chain;
+    thread_local std::vector<char> blocked;
+    chain.clear();
 
     for (int s = 0; s < substeps; ++s) {
       const BodyTree* tree = fixed_tree;
@@ -120,6 +123,10 @@ class KinematicSimulator final : public Simulator {
         }
       }
       if (chain.empty()) break;
+      if (fixed_tree != nullptr && chain.size() == 1) {
+        SingleJointStep(*tree, chain[0], vertex, force, h, substeps - s, &y);
+        break;
+      }
 
       const int m = static_cast<int>(chain.size());
       const Eigen::Vector3d& p = y[vertex].translation();
@@ -181,6 +188,33 @@ class KinematicSimulator final : public Simulator {
   }
 
  private:
+  // One joint on the fixed body, static tree: its world axis never moves, so
+  // the sub-step motions compose into one motion about (or along) it. Only the
+  // action vertex is tracked per sub-step; the subtree moves once at the end.
+  static void SingleJointStep(const BodyTree& tree, ChainJoint cj, int vertex, const Eigen::Vector3d& force,
+                              double h, int substeps, State* y) {
+    const JointGroup& group = tree.groups[cj.group];
+    const bool prismatic = group.type == JointType::kPrismatic;
+    Eigen::Vector3d p = (*y)[vertex].translation();
+    double total = 0.0;
+    for (int s = 0; s < substeps; ++s) {
+      const Eigen::Vector3d col =
+          group.sign * (prismatic ? cj.axis : Eigen::Vector3d(cj.axis.cross(p - cj.point)));
+      const double jj = col.squaredNorm();
+      if (jj <= 1e-18) break;
+      const double dq = col.dot(force) * h / jj;
+      const double d = std::clamp(dq, std::min(0.0, cj.lo), std::max(0.0, cj.hi));
+      if (d == 0.0) break;
+      total += d;
+      cj.lo -= d;
+      cj.hi -= d;
+      p = GroupMotion(group, cj, d) * p;
+    }
+    if (total == 0.0) return;
+    const Eigen::Isometry3d T = GroupMotion(group, cj, total);
+    for (int v : tree.subtree_vertices[cj.group]) (*y)[v] = T * (*y)[v];
+  }
+
   double step_;
   double max_substep_;
 };

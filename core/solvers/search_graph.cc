@@ -13,9 +13,9 @@ constexpr double kTie = 1e-12;
 SearchGraph::SearchGraph(const BeliefMdp& mdp) : mdp_(mdp) {}
 
 std::uint32_t SearchGraph::GetOrCreate(State x, CandidateMask mask) {
-  StateKey key = mdp_.MakeKey(x, mask);
-  const auto [it, inserted] = index_.try_emplace(std::move(key), static_cast<std::uint32_t>(nodes_.size()));
-  if (!inserted) return it->second;
+  mdp_.MakeKeyInto(x, mask, &scratch_key_);
+  if (const auto found = index_.find(scratch_key_); found != index_.end()) return found->second;
+  const auto it = index_.emplace(scratch_key_, static_cast<std::uint32_t>(nodes_.size())).first;
   SearchNode node;
   node.goal = mdp_.IsGoal(x);
   node.hopeless = !node.goal && mdp_.Hopeless(mask);

@@ -77,6 +77,7 @@ class SearchGraph {
   std::vector<SearchArc> arcs_;
   std::unordered_map<StateKey, std::uint32_t, StateKeyHash> index_;
   std::vector<SuccessorGroup> scratch_;
+  StateKey scratch_key_;
   PlanStats stats_;
 };
 
