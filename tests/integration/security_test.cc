@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 // TLS, mutual TLS and bearer tokens, with a throwaway CA made by openssl at
 // test time: the right credentials work, wrong or missing ones are refused.
+#include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 
 #include "client/remote.h"
+#include "grpc/health/v1/health.grpc.pb.h"
 #include "proto/convert/convert.h"
 #include "tests/integration/server_process.h"
 #include "tests/integration/test_requests.h"
@@ -141,6 +143,17 @@ TEST_F(Security, BearerTokensAreCheckedOnEveryCall) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_EQ(status.error_message(),
             "missing bearer token: send metadata 'authorization: Bearer TOKEN'");
+
+  // The standard services are behind the tokens too.
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = ReadFile(pki_.File("ca.crt"));
+  auto health = grpc::health::v1::Health::NewStub(
+      grpc::CreateChannel(server.address(), grpc::SslCredentials(ssl)));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  grpc::health::v1::HealthCheckResponse serving;
+  EXPECT_EQ(health->Check(&context, {}, &serving).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
 
   EXPECT_EQ(server.Stop(), 0);
   // The log names the robot a token belongs to.
