@@ -214,7 +214,9 @@ void CompareUpdateBelief(const v1::UpdateBeliefResponse& want,
   diff.NearAll("belief", want.belief(), got.belief());
   diff.NearAll("log_likelihood", want.log_likelihood(), got.log_likelihood());
   diff.Equal("explained", want.explained(), got.explained());
-  diff.Equal("worst_vertex", want.worst_vertex(), got.worst_vertex());
+  // Only an unexplained observation has a meaningful worst vertex; when every
+  // vertex agrees (error ~0) which one is "worst" is a rounding tie.
+  if (!want.explained()) diff.Equal("worst_vertex", want.worst_vertex(), got.worst_vertex());
 }
 
 void CompareSimulate(const v1::SimulateResponse& want, const v1::SimulateResponse& got,
