@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <regex>
 #include <string>
@@ -163,7 +164,11 @@ TEST_F(KinectLaptop, FindsFloorAndLidAndProposesTheLidHinge) {
   for (const auto& axis : r.axes) {
     if (axis.rectangle != lid_rect || axis.type != JointType::kRevolute) continue;
     const double angle = std::acos(std::min(1.0, std::abs(axis.direction.dot(hinge_dir))));
-    if (angle < 10.0 * M_PI / 180.0 && distance_to_hinge(axis.point) < 0.05) ++hinges;
+    if (angle < 10.0 * M_PI / 180.0 && distance_to_hinge(axis.point) < 0.05) {
+      ++hinges;
+      std::printf("lid hinge %s: %.1f deg, %.3f m from the reference\n", axis.name.c_str(), angle * 180.0 / M_PI,
+                  distance_to_hinge(axis.point));
+    }
   }
   EXPECT_EQ(hinges, 1);
 }

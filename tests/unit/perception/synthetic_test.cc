@@ -226,3 +226,44 @@ TEST(SyntheticScenes, FramesRoundTripThroughFiles) {
 
 }  // namespace
 }  // namespace gkplan::perception
+
+namespace gkplan::simworld {
+namespace {
+
+// A box attached to a vertex moves rigidly with it: pull every door vertex
+// 0.1 m toward a camera straight in front, and the door's depth drops by 0.1 m
+// while the frame's stays.
+TEST(SyntheticCamera, BoxesMoveWithTheirVertex) {
+  const Scenario s = MakeScenario("cabinet", 2);
+  CameraNoise quiet;
+  quiet.enabled = false;
+  const SyntheticCamera camera(perception::KinectIntrinsics(), quiet);
+  const Eigen::Vector3d target(0.0, 0.0, 0.75);
+  const Eigen::Isometry3d X_WC = LookAt(target + Eigen::Vector3d(1.5, 0, 0), target);
+  State moved;
+  for (const Vertex& v : s.problem.vertices) {
+    Eigen::Isometry3d X = v.pose;
+    if (!v.fixed) X.translation().x() += 0.1;
+    moved.push_back(X);
+  }
+  const RgbdFrame before = camera.Render(s, X_WC);
+  const RgbdFrame after = camera.Render(s, moved, X_WC);
+  ASSERT_EQ(before.depth.type(), CV_16UC1);
+  ASSERT_EQ(before.color.type(), CV_8UC3);
+  const int u = static_cast<int>(before.K.cx), v = static_cast<int>(before.K.cy);  // the door's middle
+  EXPECT_NEAR(static_cast<double>(before.depth.at<uint16_t>(v, u)) - after.depth.at<uint16_t>(v, u), 100.0, 2.0);
+  EXPECT_EQ(before.depth.at<uint16_t>(5, 5), after.depth.at<uint16_t>(5, 5));  // the wall behind
+}
+
+TEST(SyntheticCamera, StateOfTheWrongSizeIsRejected) {
+  const Scenario s = MakeScenario("drawer", 1);
+  try {
+    SyntheticCamera().Render(s, State(2), Eigen::Isometry3d::Identity());
+    ADD_FAILURE() << "no InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(std::string(e.what()), "x: 2 poses, expected one per vertex (" + std::to_string(s.problem.vertices.size()) + ")");
+  }
+}
+
+}  // namespace
+}  // namespace gkplan::simworld
