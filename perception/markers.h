@@ -45,8 +45,9 @@ struct MarkerDetection {
 /// Detects markers in `image` (8UC1 or 8UC3/8UC4). With `K`, estimates each
 /// pose with libapriltag's estimate_tag_pose; with `depth` (16UC1, registered
 /// to the colour image) too, replaces the position and the normal with a
-/// plane fitted to the depth inside the tag, which is far more accurate for
-/// small tags at 1–2 m, and keeps the image for the in-plane rotation.
+/// plane fitted to the depth inside the tag and in a ring around it (outliers
+/// beyond `depth_inlier` dropped), far more accurate for small tags at 1–2 m,
+/// and takes +x from the corners back-projected onto that plane.
 /// Results are sorted by id, then by centre x.
 /// @throws InvalidArgument for an empty image or wrong type, an unknown
 ///   family (listing the known ones), a non-positive tag size, or a depth

@@ -55,7 +55,9 @@ struct PerceptionResult {
 ///   valid depth around it.
 Eigen::Vector3d GraspFromPixel(const Eigen::Vector2d& pixel, const cv::Mat& depth, const Intrinsics& K);
 
-/// Runs markers → planes → rectangles → axes → candidates.
+/// Runs markers → planes → rectangles → axes → candidates. A marker whose
+/// centre lies on a plane segment is snapped to that segment's plane
+/// (SnapToPlane). The problem is expressed in W via options.X_WC.
 /// Markers that repeat an id keep only the first; no markers or no rectangles
 /// give a problem without candidates and a warning, not an exception.
 /// @throws InvalidArgument for frames that do not match the intrinsics
