@@ -94,21 +94,7 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
       ClientOptions options = ClientOptionsFrom(ctx.backend);
       options.max_attempts = 1;
       options.cancel = nullptr;
-      struct Remote final : PlannerBackend {
-        explicit Remote(ClientOptions o) : client(std::move(o)) {}
-        grpc::Status Plan(const v1::PlanRequest& q, v1::PlanResponse* r) override {
-          return client.Plan(q, r);
-        }
-        grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& q,
-                                  v1::UpdateBeliefResponse* r) override {
-          return client.UpdateBelief(q, r);
-        }
-        grpc::Status Simulate(const v1::SimulateRequest& q, v1::SimulateResponse* r) override {
-          return client.Simulate(q, r);
-        }
-        PlannerClient client;
-      };
-      backend = std::make_unique<Remote>(std::move(options));
+      backend = MakeRemoteBackend(std::move(options));
     }
 
     const auto to_duration = [](double s) {

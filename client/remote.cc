@@ -227,7 +227,11 @@ ClientOptions ClientOptionsFrom(const BackendOptions& options) {
 }
 
 std::unique_ptr<PlannerBackend> MakeRemoteBackend(const BackendOptions& options) {
-  return std::make_unique<RemoteBackend>(ClientOptionsFrom(options));
+  return MakeRemoteBackend(ClientOptionsFrom(options));
+}
+
+std::unique_ptr<PlannerBackend> MakeRemoteBackend(ClientOptions options) {
+  return std::make_unique<RemoteBackend>(std::move(options));
 }
 
 }  // namespace gkplan::client

@@ -85,6 +85,9 @@ ClientOptions ClientOptionsFrom(const BackendOptions& options);
 /// per-request deadline (`timeout_s`) when given.
 /// @throws InvalidArgument for unusable options (e.g. an unreadable PEM file).
 std::unique_ptr<PlannerBackend> MakeRemoteBackend(const BackendOptions& options);
+/// The same from full client options (e.g. `max_attempts = 1` for a benchmark).
+/// @throws InvalidArgument as PlannerClient's constructor.
+std::unique_ptr<PlannerBackend> MakeRemoteBackend(ClientOptions options);
 
 /// `record` and `replay` (client/record_replay.cc): store requests with the
 /// answers a server gave, and check that a server still gives them.

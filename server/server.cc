@@ -24,7 +24,6 @@
 #include <exception>
 #include <fstream>
 #include <functional>
-#include <iostream>
 #include <sstream>
 
 #include "proto/convert/convert.h"
