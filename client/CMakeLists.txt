@@ -7,6 +7,7 @@ set(GKPLAN_CLIENT_SRCS
   backend.cc
   cli.cc
   plan_commands.cc
+  policy_view.cc
   render.cc
   render_commands.cc
   scenario_commands.cc

@@ -4,7 +4,6 @@
 // boxes never overlap), the other outcomes drawn over it.
 #include "client/render.h"
 
-#include <Eigen/Core>
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -13,6 +12,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "client/policy_view.h"
 #include "core/util/format.h"
 
 namespace gkplan::client {
@@ -35,14 +35,6 @@ constexpr double kBackEdgeRoom = 110.0;  // right of the graph for back-edge cur
 constexpr std::array<const char*, 10> kPalette = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2",
                                                   "#59a14f", "#edc948", "#b07aa1", "#ff9da7",
                                                   "#9c755f", "#bab0ac"};
-
-std::string Fixed(double value, int digits) {
-  std::ostringstream out;
-  out.setf(std::ios::fixed);
-  out.precision(digits);
-  out << value;
-  return out.str();
-}
 
 /// A coordinate for an attribute.
 std::string Px(double value) { return Fixed(value, 1); }
@@ -89,11 +81,6 @@ double TextWidth(std::size_t chars, double font, double advance) {
   return static_cast<double>(chars) * font * advance;
 }
 
-Eigen::Vector3d Position(const v1::Vertex& vertex) {
-  const v1::Vec3& p = vertex.pose().position();
-  return {p.x(), p.y(), p.z()};
-}
-
 const char* Kind(const v1::PolicyNode& node) {
   if (node.goal()) return "goal";
   if (node.dead_end()) return "dead-end";
@@ -105,22 +92,16 @@ class SvgRenderer {
  public:
   SvgRenderer(const v1::PlanResponse& response, const v1::PlanRequest* request,
               const RenderOptions& options)
-      : response_(response), request_(request), max_depth_(std::max(0, options.max_depth)) {
-    const auto& nodes = response_.policy().nodes();
-    for (int k = 0; k < nodes.size(); ++k) index_.emplace(nodes[k].id(), k);
-    if (request_ != nullptr) {
-      goal_vertex_ = request_->problem().goal().vertex();
-      candidates_ = request_->problem().candidates_size();
-    }
-    for (const v1::PolicyNode& node : nodes)
+      : response_(response),
+        view_(response, request),
+        max_depth_(std::max(0, options.max_depth)) {
+    if (request != nullptr) candidates_ = request->problem().candidates_size();
+    for (const v1::PolicyNode& node : response_.policy().nodes())
       candidates_ = std::max(candidates_, node.belief_size());
-    if (const v1::PolicyNode* start = Find(0)) {
-      for (const v1::Vertex& vertex : start->vertices()) start_.push_back(Position(vertex));
-    }
   }
 
   std::string Render() {
-    const bool has_start = Find(0) != nullptr;
+    const bool has_start = view_.Find(0) != nullptr;
     if (has_start) Layout();
     const std::vector<std::string> title = TitleLines(has_start);
     const double graph_width = std::max(0.0, columns_ * kColumn - (kColumn - kBoxW));
@@ -168,19 +149,6 @@ class SvgRenderer {
     std::vector<std::uint32_t> missing;   // outcome targets not in the policy
   };
 
-  const v1::PolicyNode* Find(std::uint32_t id) const {
-    const auto it = index_.find(id);
-    return it == index_.end() ? nullptr : &response_.policy().nodes(it->second);
-  }
-
-  std::string CandidateName(std::uint32_t c) const {
-    if (request_ != nullptr && static_cast<int>(c) < request_->problem().candidates_size()) {
-      const std::string& name = request_->problem().candidates(static_cast<int>(c)).name();
-      if (!name.empty()) return name;
-    }
-    return "#" + std::to_string(c);
-  }
-
   /// BFS from node 0 to `max_depth_`, then columns: a leaf of the BFS tree
   /// takes one column, an inner node centres over its children's band.
   void Layout() {
@@ -192,9 +160,9 @@ class SvgRenderer {
       order_.push_back(id);
       Placed& here = placed_[id];
       layers_ = std::max(layers_, here.depth + 1);
-      for (const v1::Outcome& outcome : Find(id)->outcomes()) {
+      for (const v1::Outcome& outcome : view_.Find(id)->outcomes()) {
         const std::uint32_t next = outcome.node();
-        if (Find(next) == nullptr) {
+        if (view_.Find(next) == nullptr) {
           here.missing.push_back(next);
           continue;
         }
@@ -214,7 +182,7 @@ class SvgRenderer {
     // Room for the arcs that leave the layers: same-layer arcs dip under the
     // last layer, back edges bulge right of the rightmost column.
     for (std::uint32_t id : order_) {
-      for (const v1::Outcome& outcome : Find(id)->outcomes()) {
+      for (const v1::Outcome& outcome : view_.Find(id)->outcomes()) {
         const auto it = placed_.find(outcome.node());
         if (it == placed_.end() || it->second.depth == placed_[id].depth + 1) continue;
         if (it->second.depth == placed_[id].depth && outcome.node() != id) {
@@ -263,8 +231,8 @@ class SvgRenderer {
     if (has_start) {
       second += Format("  |  {} of {} nodes drawn, depth limit {}  |  moved = {} from node 0 [m]",
                        placed_.size(), response_.policy().nodes_size(), max_depth_,
-                       goal_vertex_.empty() ? std::string("largest vertex move")
-                                            : "goal vertex " + goal_vertex_);
+                       view_.goal_vertex().empty() ? std::string("largest vertex move")
+                                                   : "goal vertex " + view_.goal_vertex());
     }
     return {first, second};
   }
@@ -277,7 +245,7 @@ class SvgRenderer {
   std::vector<LegendItem> LegendItems() const {
     std::vector<LegendItem> items;
     for (int c = 0; c < candidates_; ++c) {
-      const std::string name = Fit(CandidateName(static_cast<std::uint32_t>(c)), 40);
+      const std::string name = Fit(view_.CandidateName(static_cast<std::uint32_t>(c)), 40);
       items.push_back({name, 22.0 + TextWidth(name.size(), kNodeFont, kMonoAdvance) + 20.0});
     }
     return items;
@@ -365,7 +333,7 @@ class SvgRenderer {
     std::string names;
     const int n = outcome.candidates_size();
     for (int k = 0; k < std::min(n, kShownNames); ++k) {
-      names += (k == 0 ? "" : ", ") + CandidateName(outcome.candidates(k));
+      names += (k == 0 ? "" : ", ") + view_.CandidateName(outcome.candidates(k));
     }
     if (n > kShownNames) names += Format(" +{}", n - kShownNames);
     const auto max_chars = static_cast<std::size_t>((kColumn - 16.0) / (kEdgeFont * kMonoAdvance));
@@ -383,7 +351,7 @@ class SvgRenderer {
 
   void WriteEdges(std::uint32_t id) {
     const Placed& here = placed_.at(id);
-    const v1::PolicyNode& node = *Find(id);
+    const v1::PolicyNode& node = *view_.Find(id);
     const double ux = CentreX(id);
     const double uy = TopY(id);
     int down = 0;  // outcomes one layer down: their arrows leave spread along the bottom
@@ -450,24 +418,11 @@ class SvgRenderer {
     }
   }
 
-  /// "goal moved 0.150 m" or "max moved 0.150 m (tag3)".
+  /// The node's displacement (PolicyView::Displacement), with its own text
+  /// for a node that carries no vertices.
   std::string Displacement(const v1::PolicyNode& node) const {
-    const auto& vertices = node.vertices();
-    if (vertices.empty()) return "moved ? (no vertices)";
-    if (vertices.size() != static_cast<int>(start_.size())) return "moved ?";
-    double largest = 0.0;
-    std::string largest_id;
-    for (int k = 0; k < vertices.size(); ++k) {
-      const double d = (Position(vertices[k]) - start_[static_cast<std::size_t>(k)]).norm();
-      if (!goal_vertex_.empty() && vertices[k].id() == goal_vertex_) {
-        return "goal moved " + Fixed(d, 3) + " m";
-      }
-      if (d > largest || largest_id.empty()) {
-        largest = d;
-        largest_id = vertices[k].id().empty() ? "#" + std::to_string(k) : vertices[k].id();
-      }
-    }
-    return Format("max moved {} m ({})", Fixed(largest, 3), largest_id);
+    if (node.vertices().empty()) return "moved ? (no vertices)";
+    return view_.Displacement(node);
   }
 
   void WriteText(double x, double y, const std::string& text, const char* extra = "") {
@@ -477,7 +432,7 @@ class SvgRenderer {
 
   void WriteNode(std::uint32_t id) {
     const Placed& here = placed_.at(id);
-    const v1::PolicyNode& node = *Find(id);
+    const v1::PolicyNode& node = *view_.Find(id);
     const double x0 = CentreX(id) - kBoxW / 2.0;
     const double y0 = TopY(id);
     const double pad = 10.0;
@@ -529,7 +484,7 @@ class SvgRenderer {
         out_ << R"(<rect x=")" << Px(at) << R"(" y=")" << Px(y) << R"(" width=")" << Fixed(w, 2)
              << R"(" height=")" << Px(kBarH) << R"(" fill=")"
              << kPalette[static_cast<std::size_t>(c) % kPalette.size()] << R"("><title>)"
-             << Escape(CandidateName(static_cast<std::uint32_t>(c))) << ' ' << Fixed(b, 3)
+             << Escape(view_.CandidateName(static_cast<std::uint32_t>(c))) << ' ' << Fixed(b, 3)
              << "</title></rect>";
         at += w;
       }
@@ -561,11 +516,8 @@ class SvgRenderer {
   }
 
   const v1::PlanResponse& response_;
-  const v1::PlanRequest* request_;
+  PolicyView view_;
   int max_depth_;
-  std::unordered_map<std::uint32_t, int> index_;
-  std::vector<Eigen::Vector3d> start_;
-  std::string goal_vertex_;
   int candidates_ = 0;
   std::unordered_map<std::uint32_t, Placed> placed_;
   std::vector<std::uint32_t> order_;  // BFS order of the drawn nodes

@@ -1,42 +1,21 @@
 // SPDX-License-Identifier: Apache-2.0
 // `gkplan show FILE`: a PlanResponse JSON as a readable policy tree.
-#include <Eigen/Core>
 #include <memory>
 #include <sstream>
-#include <unordered_map>
 #include <unordered_set>
 
 #include "client/cli.h"
+#include "client/policy_view.h"
 #include "client/show.h"
 #include "core/util/format.h"
 
 namespace gkplan::client {
 namespace {
 
-std::string Fixed(double value, int digits) {
-  std::ostringstream out;
-  out.setf(std::ios::fixed);
-  out.precision(digits);
-  out << value;
-  return out.str();
-}
-
-Eigen::Vector3d Position(const v1::Vertex& vertex) {
-  const v1::Vec3& p = vertex.pose().position();
-  return {p.x(), p.y(), p.z()};
-}
-
 class PolicyPrinter {
  public:
   PolicyPrinter(const v1::PlanResponse& response, const v1::PlanRequest* request, int max_depth)
-      : response_(response), request_(request), max_depth_(max_depth) {
-    const auto& nodes = response_.policy().nodes();
-    for (int k = 0; k < nodes.size(); ++k) index_.emplace(nodes[k].id(), k);
-    if (request_ != nullptr) goal_vertex_ = request_->problem().goal().vertex();
-    if (const v1::PolicyNode* start = Find(0)) {
-      for (const v1::Vertex& vertex : start->vertices()) start_.push_back(Position(vertex));
-    }
-  }
+      : response_(response), view_(response, request), max_depth_(max_depth) {}
 
   std::string Print() {
     const v1::PlanStats& stats = response_.stats();
@@ -48,58 +27,26 @@ class PolicyPrinter {
          << Fixed(stats.planning_ms(), 1) << " ms (" << stats.iterations() << " iterations, "
          << stats.backups() << " backups, " << stats.states_generated()
          << " states generated)\n";
-    if (Find(0) == nullptr) {
+    if (view_.Find(0) == nullptr) {
       out_ << "policy: no start node\n";
       return out_.str();
     }
     out_ << "policy: " << response_.policy().nodes_size() << " nodes; tree from node 0, depth "
          << max_depth_ << "; displacement = "
-         << (goal_vertex_.empty() ? std::string("largest vertex move")
-                                  : "goal vertex " + goal_vertex_)
+         << (view_.goal_vertex().empty() ? std::string("largest vertex move")
+                                         : "goal vertex " + view_.goal_vertex())
          << " from its start [m]\n";
     PrintNode(0, 0, "");
     return out_.str();
   }
 
  private:
-  const v1::PolicyNode* Find(std::uint32_t id) const {
-    const auto it = index_.find(id);
-    return it == index_.end() ? nullptr : &response_.policy().nodes(it->second);
-  }
-
-  std::string CandidateName(std::uint32_t c) const {
-    if (request_ != nullptr && static_cast<int>(c) < request_->problem().candidates_size()) {
-      const std::string& name = request_->problem().candidates(static_cast<int>(c)).name();
-      if (!name.empty()) return name;
-    }
-    return "#" + std::to_string(c);
-  }
-
-  /// "goal moved 0.150 m" or "max moved 0.150 m (tag3)".
-  std::string Displacement(const v1::PolicyNode& node) const {
-    const auto& vertices = node.vertices();
-    if (vertices.size() != static_cast<int>(start_.size())) return "moved ?";
-    double largest = 0.0;
-    std::string largest_id;
-    for (int k = 0; k < vertices.size(); ++k) {
-      const double d = (Position(vertices[k]) - start_[static_cast<std::size_t>(k)]).norm();
-      if (!goal_vertex_.empty() && vertices[k].id() == goal_vertex_) {
-        return "goal moved " + Fixed(d, 3) + " m";
-      }
-      if (d > largest || largest_id.empty()) {
-        largest = d;
-        largest_id = vertices[k].id().empty() ? "#" + std::to_string(k) : vertices[k].id();
-      }
-    }
-    return Format("max moved {} m ({})", Fixed(largest, 3), largest_id);
-  }
-
   std::string Belief(const v1::PolicyNode& node) const {
     std::string text;
     for (int c = 0; c < node.belief_size(); ++c) {
       if (node.belief(c) <= 0.0) continue;
       if (!text.empty()) text += ", ";
-      text += CandidateName(static_cast<std::uint32_t>(c)) + ": " + Fixed(node.belief(c), 3);
+      text += view_.CandidateName(static_cast<std::uint32_t>(c)) + ": " + Fixed(node.belief(c), 3);
     }
     return "belief {" + text + "}";
   }
@@ -114,12 +61,13 @@ class PolicyPrinter {
       line += Format(" action {} force ({}, {}, {});", node.action(), Fixed(f.x(), 2),
                      Fixed(f.y(), 2), Fixed(f.z(), 2));
     }
-    line += Format(" {}; value {}; {}", Displacement(node), Fixed(node.value(), 3), Belief(node));
+    line += Format(" {}; value {}; {}", view_.Displacement(node), Fixed(node.value(), 3),
+                   Belief(node));
     return line;
   }
 
   void PrintNode(std::uint32_t id, int depth, const std::string& indent) {
-    const v1::PolicyNode* node = Find(id);
+    const v1::PolicyNode* node = view_.Find(id);
     if (node == nullptr) {
       out_ << "node " << id << ": missing from the policy\n";
       return;
@@ -139,7 +87,7 @@ class PolicyPrinter {
     for (const v1::Outcome& outcome : node->outcomes()) {
       std::string candidates;
       for (std::uint32_t c : outcome.candidates()) {
-        candidates += (candidates.empty() ? "" : ", ") + CandidateName(c);
+        candidates += (candidates.empty() ? "" : ", ") + view_.CandidateName(c);
       }
       out_ << child_indent << "p=" << Fixed(outcome.probability(), 3) << " [" << candidates
            << "] -> ";
@@ -148,11 +96,8 @@ class PolicyPrinter {
   }
 
   const v1::PlanResponse& response_;
-  const v1::PlanRequest* request_;
+  PolicyView view_;
   int max_depth_;
-  std::unordered_map<std::uint32_t, int> index_;
-  std::vector<Eigen::Vector3d> start_;
-  std::string goal_vertex_;
   std::unordered_set<std::uint32_t> shown_;
   std::ostringstream out_;
 };

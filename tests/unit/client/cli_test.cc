@@ -1,48 +1,28 @@
 // SPDX-License-Identifier: Apache-2.0
 // Runs the real gkplan binary (GKPLAN_CLI_PATH) as a child process and checks
 // how it exits, what it prints on stdout and what one line it prints on stderr.
-#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
 #include "proto/convert/convert.h"
-
-extern char** environ;
+#include "tests/unit/client/run_process.h"
 
 namespace gkplan::client {
 namespace {
 
+using ::gkplan::testing::ProcessResult;
+using ::gkplan::testing::ReadFile;
+using ::gkplan::testing::RunOptions;
+using ::gkplan::testing::RunProcess;
+using ::gkplan::testing::WriteFile;
 using ::testing::HasSubstr;
 using ::testing::MatchesRegex;
 using ::testing::StartsWith;
-
-struct ProcessResult {
-  bool exited = false;  ///< a normal exit, not a signal
-  int code = -1;        ///< exit code when `exited`
-  int signal = 0;       ///< terminating signal otherwise
-  std::string out;
-  std::string err;
-};
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void WriteFile(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
 
 /// The number of lines of `text` (a last line without '\n' counts).
 std::size_t Lines(const std::string& text) {
@@ -66,38 +46,11 @@ class CliTest : public ::testing::Test {
   std::string Path(const std::string& name) const { return dir_ + "/" + name; }
 
   /// Runs `gkplan args...` with stdin from `stdin_file` (default /dev/null).
-  ProcessResult Gkplan(const std::vector<std::string>& args, const std::string& stdin_file = "/dev/null") {
-    const std::string out = Path("stdout.txt");
-    const std::string err = Path("stderr.txt");
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, stdin_file.c_str(), O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<std::string> argv_storage{GKPLAN_CLI_PATH};
-    argv_storage.insert(argv_storage.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& arg : argv_storage) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    pid_t pid = 0;
-    const int spawned = posix_spawn(&pid, GKPLAN_CLI_PATH, &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    ProcessResult run;
-    if (spawned != 0) {
-      ADD_FAILURE() << "posix_spawn " << GKPLAN_CLI_PATH << ": " << std::strerror(spawned);
-      return run;
-    }
-    int status = 0;
-    if (waitpid(pid, &status, 0) != pid) {
-      ADD_FAILURE() << "waitpid failed";
-      return run;
-    }
-    run.exited = WIFEXITED(status);
-    if (run.exited) run.code = WEXITSTATUS(status);
-    if (WIFSIGNALED(status)) run.signal = WTERMSIG(status);
-    run.out = ReadFile(out);
-    run.err = ReadFile(err);
-    return run;
+  ProcessResult Gkplan(const std::vector<std::string>& args,
+                       const std::string& stdin_file = "/dev/null") {
+    RunOptions options;
+    options.stdin_file = stdin_file;
+    return RunProcess(GKPLAN_CLI_PATH, args, dir_, options);
   }
 
   std::string dir_;

@@ -3,18 +3,11 @@
 // `gkplan render` run as a real process (GKPLAN_CLI_PATH).
 #include "client/render.h"
 
-#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cstring>
 #include <deque>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <regex>
 #include <set>
@@ -24,10 +17,16 @@
 
 #include "core/scenarios/scenarios.h"
 #include "proto/convert/convert.h"
+#include "tests/unit/client/run_process.h"
 
 namespace gkplan::client {
 namespace {
 
+using ::gkplan::testing::ProcessResult;
+using ::gkplan::testing::ReadFile;
+using ::gkplan::testing::RunOptions;
+using ::gkplan::testing::RunProcess;
+using ::gkplan::testing::WriteFile;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::StartsWith;
@@ -359,20 +358,6 @@ TEST(RenderPolicySvg, EmptyPolicyHasNoStartNode) {
 
 // ------------------------------------------------------------ the CLI path
 
-struct ProcessResult {
-  int code = -1;  ///< exit code, -1 when killed by a signal
-  std::string err;
-};
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void WriteFile(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
-
 class RenderCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -389,39 +374,11 @@ class RenderCliTest : public ::testing::Test {
 
   std::string Path(const std::string& name) const { return dir_ + "/" + name; }
 
-  /// Runs `gkplan args...` with PATH = `path` (stdout discarded).
+  /// Runs `gkplan args...` with PATH = `path` as its whole environment.
   ProcessResult Gkplan(const std::vector<std::string>& args, const std::string& path) {
-    const std::string err = Path("stderr.txt");
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, Path("stdout.txt").c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<std::string> argv_storage{GKPLAN_CLI_PATH};
-    argv_storage.insert(argv_storage.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& arg : argv_storage) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    std::string path_env = "PATH=" + path;
-    std::vector<char*> envp{path_env.data(), nullptr};
-    pid_t pid = 0;
-    const int spawned =
-        posix_spawn(&pid, GKPLAN_CLI_PATH, &actions, nullptr, argv.data(), envp.data());
-    posix_spawn_file_actions_destroy(&actions);
-    ProcessResult run;
-    if (spawned != 0) {
-      ADD_FAILURE() << "posix_spawn " << GKPLAN_CLI_PATH << ": " << std::strerror(spawned);
-      return run;
-    }
-    int status = 0;
-    if (waitpid(pid, &status, 0) != pid) {
-      ADD_FAILURE() << "waitpid failed";
-      return run;
-    }
-    if (WIFEXITED(status)) run.code = WEXITSTATUS(status);
-    run.err = ReadFile(err);
-    return run;
+    RunOptions options;
+    options.environment = std::vector<std::string>{"PATH=" + path};
+    return RunProcess(GKPLAN_CLI_PATH, args, dir_, options);
   }
 
   std::string dir_;
