@@ -234,25 +234,26 @@ std::vector<double> BeliefMdp::Belief(CandidateMask mask) const {
   return b;
 }
 
-bool BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int action,
-                               std::vector<SuccessorGroup>* groups, std::uint64_t* sim_calls) const {
-  groups->clear();
+std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int action,
+                                      std::vector<SuccessorGroup>* groups, std::uint64_t* sim_calls) const {
   const Eigen::Vector3d& force = forces_[action];
   const double pos_tol = problem_.options.state_tolerance;
   const double ang_tol = problem_.options.orientation_tolerance;
+  thread_local State next;
+  std::size_t used = 0;
   double total = 0.0;
   bool all_still = true;
   for (std::size_t k = 0; k < graphs_.size(); ++k) {
     const CandidateMask bit = CandidateMask{1} << k;
     if (!(mask & bit)) continue;
-    State next = simulator_->Step(graphs_[k], x, action_vertex_, force);
+    simulator_->StepInto(graphs_[k], x, action_vertex_, force, &next);
     ++*sim_calls;
     total += prior_[k];
     // Group by the same tolerance that identifies states.
     SuccessorGroup* match = nullptr;
-    for (SuccessorGroup& g : *groups) {
-      if (SameState(g.x, next, pos_tol, ang_tol)) {
-        match = &g;
+    for (std::size_t g = 0; g < used; ++g) {
+      if (SameState((*groups)[g].x, next, pos_tol, ang_tol)) {
+        match = &(*groups)[g];
         break;
       }
     }
@@ -262,19 +263,16 @@ bool BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int action,
       continue;
     }
     if (all_still && !SameState(x, next, pos_tol, ang_tol)) all_still = false;
-    SuccessorGroup g;
+    if (used == groups->size()) groups->emplace_back();
+    SuccessorGroup& g = (*groups)[used++];
     g.cost = CalcCost(x, next);
-    g.x = std::move(next);
+    g.x = next;
     g.mask = bit;
     g.probability = prior_[k];
-    groups->push_back(std::move(g));
   }
-  if (all_still) {
-    groups->clear();
-    return false;
-  }
-  for (SuccessorGroup& g : *groups) g.probability /= total;
-  return true;
+  if (all_still) return 0;
+  for (std::size_t g = 0; g < used; ++g) (*groups)[g].probability /= total;
+  return used;
 }
 
 }  // namespace gkplan

@@ -80,10 +80,11 @@ class BeliefMdp {
   std::vector<double> Belief(CandidateMask mask) const;
 
   /// Algorithm 2 for one action: simulate every model in `mask`, group equal
-  /// outcomes. Returns false (and no groups) for a no-op: every model leaves x
-  /// where it is. `sim_calls` is incremented per SIM call.
-  bool CalcSuccessors(const State& x, CandidateMask mask, int action, std::vector<SuccessorGroup>* groups,
-                      std::uint64_t* sim_calls) const;
+  /// outcomes into the first entries of `*groups` (their storage is reused
+  /// across calls) and return how many there are; 0 for a no-op (every model
+  /// leaves x where it is). `sim_calls` is incremented per SIM call.
+  std::size_t CalcSuccessors(const State& x, CandidateMask mask, int action, std::vector<SuccessorGroup>* groups,
+                             std::uint64_t* sim_calls) const;
 
  private:
   Problem problem_;

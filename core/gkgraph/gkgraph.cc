@@ -380,11 +380,16 @@ BodyTreeResult GkGraph::BuildBodyTree(const State& x, const std::vector<int>& mo
 
 bool SameState(const State& a, const State& b, double position_tolerance, double orientation_tolerance) {
   if (a.size() != b.size()) return false;
+  // Positions first: they reject almost every pair, and cheaply.
+  const double pos2 = position_tolerance * position_tolerance;
   for (std::size_t k = 0; k < a.size(); ++k) {
-    if ((a[k].translation() - b[k].translation()).norm() > position_tolerance) return false;
-    const Eigen::Quaterniond qa(a[k].linear());
-    const Eigen::Quaterniond qb(b[k].linear());
-    if (qa.angularDistance(qb) > orientation_tolerance) return false;
+    if ((a[k].translation() - b[k].translation()).squaredNorm() > pos2) return false;
+  }
+  // The angle θ between two rotations satisfies trace(R_aᵀ R_b) = 1 + 2 cos θ.
+  const double min_trace = 1.0 + 2.0 * std::cos(std::min(orientation_tolerance, 3.14159265358979323846));
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const double trace = (a[k].linear().transpose() * b[k].linear()).trace();
+    if (trace < min_trace - 1e-12) return false;
   }
   return true;
 }

@@ -75,10 +75,12 @@ class KinematicSimulator final : public Simulator {
  public:
   KinematicSimulator(double step, double max_substep) : step_(step), max_substep_(max_substep) {}
 
-  State Step(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force) const override {
-    State y = x;
+  void StepInto(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force,
+                State* out) const override {
+    State& y = *out;
+    y = x;
     const double magnitude = force.norm();
-    if (magnitude == 0.0) return y;
+    if (magnitude == 0.0) return;
     const int substeps = std::max(1, static_cast<int>(std::ceil(step_ * magnitude / max_substep_ - 1e-9)));
     const double h = step_ / substeps;
 
@@ -124,7 +126,7 @@ class KinematicSimulator final : public Simulator {
       }
       if (chain.empty()) break;
       if (fixed_tree != nullptr && chain.size() == 1) {
-        SingleJointStep(*tree, chain[0], vertex, force, h, substeps - s, &y);
+        SingleJointStep(*tree, chain[0], vertex, force, h, substeps - s, out);
         break;
       }
 
@@ -184,7 +186,6 @@ class KinematicSimulator final : public Simulator {
       }
       if (!moved) break;
     }
-    return y;
   }
 
  private:

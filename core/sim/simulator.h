@@ -14,9 +14,15 @@ class Simulator {
  public:
   virtual ~Simulator() = default;
   /// The state after applying `force` (W frame, unit-force units) at vertex
-  /// `vertex` of state `x` under mechanism `graph`.
-  virtual State Step(const GkGraph& graph, const State& x, int vertex,
-                     const Eigen::Vector3d& force) const = 0;
+  /// `vertex` of state `x` under mechanism `graph`, written to `*y` (its
+  /// storage is reused: the planner calls this millions of times).
+  virtual void StepInto(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force,
+                        State* y) const = 0;
+  State Step(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force) const {
+    State y;
+    StepInto(graph, x, vertex, force, &y);
+    return y;
+  }
 };
 
 /// Quasi-static kinematic backend: the joints of the chain from the fixed body

@@ -47,16 +47,18 @@ void SearchGraph::Expand(std::uint32_t n) {
   for (int a = 0; a < num_actions; ++a) {
     // nodes_ may grow below: copy what is needed first.
     const CandidateMask mask = nodes_[n].mask;
-    if (!mdp_.CalcSuccessors(nodes_[n].x, mask, a, &scratch_, &stats_.sim_calls)) continue;
+    const std::size_t num_groups = mdp_.CalcSuccessors(nodes_[n].x, mask, a, &scratch_, &stats_.sim_calls);
+    if (num_groups == 0) continue;
     SearchAction action;
     action.action = a;
     action.arcs_begin = static_cast<std::uint32_t>(arcs_.size());
-    for (SuccessorGroup& g : scratch_) {
+    for (std::size_t k = 0; k < num_groups; ++k) {
+      const SuccessorGroup& g = scratch_[k];
       SearchArc arc;
       arc.probability = g.probability;
       arc.cost = g.cost;
       arc.mask = g.mask;
-      arc.child = GetOrCreate(std::move(g.x), g.mask);
+      arc.child = GetOrCreate(g.x, g.mask);
       arcs_.push_back(arc);
     }
     action.arcs_end = static_cast<std::uint32_t>(arcs_.size());
