@@ -68,9 +68,6 @@ class BeliefMdp {
   /// True when the goal is out of reach under every candidate in `mask`: no
   /// policy can reach it, so the state is a dead end without search.
   bool Hopeless(CandidateMask mask) const { return (mask & ~unreachable_) == 0; }
-  /// Candidates under which the goal vertex can never reach the goal (it is
-  /// on the fixed body, or its one joint's whole range falls short).
-  CandidateMask unreachable() const { return unreachable_; }
   /// per_action + per_meter × distance the action vertex moved.
   double CalcCost(const State& x, const State& next) const;
   StateKey MakeKey(const State& x, CandidateMask mask) const;
@@ -98,6 +95,8 @@ class BeliefMdp {
   CandidateMask full_mask_ = 0;
   State start_;
   double max_force_ = 0.0;
+  /// Candidates under which the goal vertex can never reach the goal (it is
+  /// on the fixed body, or its one joint's whole range falls short).
   CandidateMask unreachable_ = 0;
   TravelGoal travel_goal_;
 };

@@ -220,15 +220,6 @@ class KinematicSimulator final : public Simulator {
   double max_substep_;
 };
 
-}  // namespace
-
-Eigen::Isometry3d CalcGroupMotion(const GkGraph& graph, const BodyTree& tree, int group, const State& x,
-                                  double dq) {
-  return GroupMotion(tree.groups[group], MakeChainJoint(graph, tree, group, x), dq);
-}
-
-namespace {
-
 // The smallest |s| over s in [lo, hi] ∩ [a, b], or +inf if they do not meet.
 double MinAbsInIntersection(double lo, double hi, double a, double b) {
   const double l = std::max(lo, a);

@@ -32,11 +32,6 @@ class Simulator {
 /// re-evaluated after every sub-step.
 std::unique_ptr<Simulator> MakeKinematicSimulator(double step, double max_substep = 0.005);
 
-/// The world motion of joint group `group` of `tree` by `dq` [m or rad] in
-/// state `x`: the transform its child side moves by.
-Eigen::Isometry3d CalcGroupMotion(const GkGraph& graph, const BodyTree& tree, int group, const State& x,
-                                  double dq);
-
 /// What a vertex must achieve: |p − anchor| >= distance (a displacement goal,
 /// anchor = start position) or |p − anchor| <= distance (a target position).
 struct TravelGoal {
