@@ -4,6 +4,7 @@
 #include <google/protobuf/struct.pb.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -43,6 +44,24 @@ Eigen::VectorXd ParseList(const std::string& text, int n, const std::string& fla
                           std::to_string(n));
   }
   return Eigen::Map<Eigen::VectorXd>(values.data(), n);
+}
+
+/// X_WC from "x,y,z,qw,qx,qy,qz" [m]: the camera's pose in the world.
+Eigen::Isometry3d ParseCameraPose(const std::string& text) {
+  const Eigen::VectorXd v = ParseList(text, 7, "--camera-pose");
+  Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
+  const double norm = q.norm();
+  // Hand-typed quaternions carry a few digits: accept them near unit length.
+  if (std::abs(norm - 1.0) > 1e-3) {
+    std::ostringstream msg;
+    msg << "--camera-pose: quaternion (qw, qx, qy, qz) = (" << v[3] << ", " << v[4] << ", " << v[5] << ", " << v[6]
+        << ") is not a unit quaternion (|q| = " << norm << ")";
+    throw InvalidArgument(msg.str());
+  }
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  X_WC.linear() = q.normalized().toRotationMatrix();
+  X_WC.translation() = v.head<3>();
+  return X_WC;
 }
 
 Value Number(double x) {
@@ -100,7 +119,7 @@ int RunMarkers(const std::string& color_path, const std::string& intrinsics_path
 }
 
 struct ProblemArgs {
-  std::string color, depth, intrinsics, grasp, grasp_pixel, out, overlay, request_id = "perception";
+  std::string color, depth, intrinsics, grasp, grasp_pixel, camera_pose, out, overlay, request_id = "perception";
   double displacement = 0.3;
 };
 
@@ -113,6 +132,7 @@ int RunProblem(const ProblemArgs& a, const gp::PipelineOptions& base) {
   if (!a.grasp_pixel.empty()) grasp.pixel = ParseList(a.grasp_pixel, 2, "--grasp-pixel");
   gp::PipelineOptions options = base;
   options.displacement = a.displacement;
+  if (!a.camera_pose.empty()) options.X_WC = ParseCameraPose(a.camera_pose);
   const gp::PerceptionResult r = gp::RunPipeline(color, depth, K, grasp, options);
   for (const auto& w : r.warnings) std::cerr << "gkplan-perception: warning: " << w << "\n";
   std::cerr << "gkplan-perception: " << r.markers.size() << " markers, " << r.segments.size() << " planes, "
@@ -160,6 +180,8 @@ int main(int argc, char** argv) {
   g1->excludes(g2);
   problem->add_option("--displacement", pa.displacement, "goal: move the grasp this far [m]")
       ->check(CLI::PositiveNumber);
+  problem->add_option("--camera-pose", pa.camera_pose,
+                      "camera pose in the world X,Y,Z,QW,QX,QY,QZ [m] (X_WC); default: the problem is in the camera frame");
   problem->add_option("--out", pa.out, "PlanRequest JSON to write")->required();
   problem->add_option("--overlay", pa.overlay, "PNG with tags, planes, rectangles and axes drawn");
   problem->add_option("--request-id", pa.request_id, "request id written into the PlanRequest");

@@ -12,4 +12,14 @@ if(TARGET gkplan_perception)
                           GTest::gtest_main gkplan_warnings)
     gtest_discover_tests(perception_synthetic_test DISCOVERY_TIMEOUT 60)
   endif()
+
+  # The real gkplan-perception binary on frames written to files.
+  if(TARGET gkplan_simcamera AND TARGET gkplan-perception)
+    add_executable(perception_cli_test cli_test.cc)
+    target_link_libraries(perception_cli_test PRIVATE gkplan_perception gkplan_simcamera gkplan_convert
+                          GTest::gtest_main gkplan_warnings)
+    target_compile_definitions(perception_cli_test PRIVATE GKPLAN_PERCEPTION_BIN="$<TARGET_FILE:gkplan-perception>")
+    add_dependencies(perception_cli_test gkplan-perception)
+    gtest_discover_tests(perception_cli_test DISCOVERY_TIMEOUT 60)
+  endif()
 endif()
