@@ -55,8 +55,7 @@ void WriteOutput(const std::string& file, const std::string& text);
 /// @throws CliError (exit 2) naming the file and the parser's message.
 void ReadMessage(const std::string& file, google::protobuf::Message* msg);
 
-/// The canonical name of a gRPC status code, e.g. "INVALID_ARGUMENT".
-const char* StatusCodeName(grpc::StatusCode code);
+using convert::StatusCodeName;
 
 /// Nothing for OK. INVALID_ARGUMENT is bad input: CliError (exit 2)
 /// `file: message`; any other status CliError (exit 1) `CODE: message`.

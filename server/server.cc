@@ -191,33 +191,12 @@ class PlannerService final : public v1::Planner::CallbackService {
         std::chrono::duration<double, std::milli>(Clock::now() - call.start).count();
     log_->info("rpc={} id={} peer={} robot={} status={} ms={:.3f} expansions={} solution={}{}",
                call.rpc, call.id, call.peer, call.robot.empty() ? "-" : call.robot,
-               StatusName(status.error_code()), ms, summary.expansions, summary.solution_size,
+               convert::StatusCodeName(status.error_code()), ms, summary.expansions, summary.solution_size,
                status.ok() ? std::string() : fmt::format(" message=\"{}\"", status.error_message()));
     call.reactor->Finish(status);
   }
 
-  static const char* StatusName(grpc::StatusCode code) {
-    switch (code) {
-      case grpc::StatusCode::OK: return "OK";
-      case grpc::StatusCode::CANCELLED: return "CANCELLED";
-      case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
-      case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-      case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-      case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
-      case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
-      case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
-      case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-      case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-      case grpc::StatusCode::ABORTED: return "ABORTED";
-      case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
-      case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-      case grpc::StatusCode::INTERNAL: return "INTERNAL";
-      case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-      case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
-      case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-      default: return "UNKNOWN";
-    }
-  }
+
 
   const ServerConfig config_;
   std::shared_ptr<spdlog::logger> log_;

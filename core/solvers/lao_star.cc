@@ -10,10 +10,17 @@ namespace {
 
 enum class Stop { kNone, kBudget, kCancelled };
 
-Stop CheckTermination(const Termination& termination, const PlanStats& stats) {
+// The cancel flag and the deadline: checked on every pass, expanding or not.
+Stop CheckClock(const Termination& termination) {
   if (termination.Cancelled()) return Stop::kCancelled;
-  if (termination.ExpansionsExhausted(stats.expansions) || termination.DeadlinePassed()) return Stop::kBudget;
-  return Stop::kNone;
+  return termination.DeadlinePassed() ? Stop::kBudget : Stop::kNone;
+}
+
+// Before an expansion: the clock and the expansion cap.
+Stop CheckTermination(const Termination& termination, const PlanStats& stats) {
+  const Stop clock = CheckClock(termination);
+  if (clock != Stop::kNone) return clock;
+  return termination.ExpansionsExhausted(stats.expansions) ? Stop::kBudget : Stop::kNone;
 }
 
 PlanResult Finish(SearchGraph& graph, std::uint32_t root, Stop stop) {
@@ -103,7 +110,7 @@ PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination) {
     // Convergence passes expand nothing: the deadline and cancel flag must
     // still be honoured there.
     if (expanded_this_pass == 0) {
-      stop = termination.Cancelled() ? Stop::kCancelled : (termination.DeadlinePassed() ? Stop::kBudget : Stop::kNone);
+      stop = CheckClock(termination);
       if (stop != Stop::kNone) break;
     }
   }
@@ -136,7 +143,7 @@ PlanResult SolveValueIteration(SearchGraph& graph, const Termination& terminatio
     }
     if (residual < epsilon) break;
     if (stop == Stop::kNone) {
-      stop = termination.Cancelled() ? Stop::kCancelled : (termination.DeadlinePassed() ? Stop::kBudget : Stop::kNone);
+      stop = CheckClock(termination);
     }
     if (stop != Stop::kNone) break;
   }

@@ -56,4 +56,8 @@ grpc::Status HandleSimulate(const v1::SimulateRequest& request, v1::SimulateResp
 void ParseJson(const std::string& json, google::protobuf::Message* msg, const std::string& what);
 std::string ToJson(const google::protobuf::Message& msg);
 
+/// The canonical name of a gRPC status code ("INVALID_ARGUMENT", ...), as
+/// logs, recorded requests and the CLI print it.
+const char* StatusCodeName(grpc::StatusCode code);
+
 }  // namespace gkplan::convert
