@@ -5,9 +5,11 @@
 #include <cstdio>
 #include <exception>
 
+#include "core/util/allocator.h"
 #include "server/server.h"
 
 int main(int argc, char** argv) {
+  gkplan::KeepFreedMemoryForReuse();
   gkplan::server::ServerConfig config;
   auto& limits = config.limits;
   long long default_budget_ms = config.default_budget.count();

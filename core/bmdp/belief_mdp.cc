@@ -111,6 +111,9 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
   travel_goal_.distance = travel_goal_.displacement ? goal.displacement - 1e-9 : goal.position_tolerance + 1e-9;
   action_vertex_ = problem_.actions.vertex.empty() ? goal_vertex_ : vertices_.Find(problem_.actions.vertex);
   start_ = vertices_.start_state();
+  for (std::size_t v = 0; v < vertices_.size(); ++v) {
+    if (!vertices_.vertices()[v].fixed) movable_.push_back(static_cast<int>(v));
+  }
   for (const auto& f : forces_) max_force_ = std::max(max_force_, f.norm());
 
   // A candidate under which no configuration in its joint's range satisfies
@@ -199,12 +202,13 @@ void BeliefMdp::MakeKeyInto(const State& x, CandidateMask mask, StateKey* out) c
   StateKey& key = *out;
   key.mask = mask;
   key.cells.clear();
-  key.cells.reserve(x.size() * 7);
+  key.cells.reserve(movable_.size() * 7);
   const double pos_cell = problem_.options.state_tolerance;
   // A quaternion component changes by about half the rotation angle.
   const double quat_cell = 0.5 * problem_.options.orientation_tolerance;
   std::size_t h = Mix(0, mask);
-  for (const Eigen::Isometry3d& X : x) {
+  for (const int v : movable_) {
+    const Eigen::Isometry3d& X = x[v];
     for (int i = 0; i < 3; ++i) {
       const auto c = static_cast<std::int64_t>(std::llround(X.translation()[i] / pos_cell));
       key.cells.push_back(c);
@@ -219,6 +223,18 @@ void BeliefMdp::MakeKeyInto(const State& x, CandidateMask mask, StateKey* out) c
     }
   }
   key.hash = h;
+}
+
+bool BeliefMdp::SameMovable(const State& a, const State& b) const {
+  const double pos2 = problem_.options.state_tolerance * problem_.options.state_tolerance;
+  for (const int v : movable_) {
+    if ((a[v].translation() - b[v].translation()).squaredNorm() > pos2) return false;
+  }
+  const double min_trace = 1.0 + 2.0 * std::cos(std::min(problem_.options.orientation_tolerance, 3.14159265358979323846));
+  for (const int v : movable_) {
+    if ((a[v].linear().transpose() * b[v].linear()).trace() < min_trace - 1e-12) return false;
+  }
+  return true;
 }
 
 std::vector<double> BeliefMdp::Belief(CandidateMask mask) const {
@@ -237,8 +253,6 @@ std::vector<double> BeliefMdp::Belief(CandidateMask mask) const {
 std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int action,
                                       std::vector<SuccessorGroup>* groups, std::uint64_t* sim_calls) const {
   const Eigen::Vector3d& force = forces_[action];
-  const double pos_tol = problem_.options.state_tolerance;
-  const double ang_tol = problem_.options.orientation_tolerance;
   thread_local State next;
   std::size_t used = 0;
   double total = 0.0;
@@ -252,7 +266,7 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
     // Group by the same tolerance that identifies states.
     SuccessorGroup* match = nullptr;
     for (std::size_t g = 0; g < used; ++g) {
-      if (SameState((*groups)[g].x, next, pos_tol, ang_tol)) {
+      if (SameMovable((*groups)[g].x, next)) {
         match = &(*groups)[g];
         break;
       }
@@ -262,7 +276,7 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
       match->probability += prior_[k];
       continue;
     }
-    if (all_still && !SameState(x, next, pos_tol, ang_tol)) all_still = false;
+    if (all_still && !SameMovable(x, next)) all_still = false;
     if (used == groups->size()) groups->emplace_back();
     SuccessorGroup& g = (*groups)[used++];
     g.cost = CalcCost(x, next);

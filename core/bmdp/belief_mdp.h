@@ -55,6 +55,8 @@ class BeliefMdp {
   std::size_t num_candidates() const { return graphs_.size(); }
   CandidateMask full_mask() const { return full_mask_; }
   const State& start() const { return start_; }
+  /// SameState over the vertices that can move.
+  bool SameMovable(const State& a, const State& b) const;
 
   bool IsGoal(const State& x) const;
   /// Admissible estimate of the cost to go from ⟨x, mask⟩: Σ b(θ) h_θ over S.
@@ -99,6 +101,9 @@ class BeliefMdp {
   /// on the fixed body, or its one joint's whole range falls short).
   CandidateMask unreachable_ = 0;
   TravelGoal travel_goal_;
+  /// Vertices that are not fixed: fixed ones never move under any candidate,
+  /// so keys and outcome comparisons skip them.
+  std::vector<int> movable_;
 };
 
 }  // namespace gkplan

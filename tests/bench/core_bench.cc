@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/bmdp/belief_mdp.h"
+#include "core/util/allocator.h"
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
 #include "core/solvers/search_graph.h"
@@ -297,4 +298,12 @@ BENCHMARK_CAPTURE(BM_LaoVsVi, cabinet, "cabinet")->Unit(benchmark::kMillisecond)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// As gkplan-server runs: freed planning memory is kept for the next plan.
+int main(int argc, char** argv) {
+  gkplan::KeepFreedMemoryForReuse();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
