@@ -2,10 +2,13 @@
 // gkplan: plan, simulate and update beliefs in-process or against
 // gkplan-server, write bundled scenarios, render policies.
 #include "client/cli.h"
+#include "core/util/allocator.h"
 #include "client/remote.h"
 #include "client/render.h"
 
 int main(int argc, char** argv) {
+  // bench-server plans in a loop in this process, as gkplan-server does.
+  gkplan::KeepFreedMemoryForReuse();
   CLI::App app{"gkplan: task-oriented planning for articulated mechanisms"};
   gkplan::client::CliContext ctx;
   // One line per command family; each lives in its own client/*_commands.cc.
