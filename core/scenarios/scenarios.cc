@@ -520,6 +520,15 @@ constexpr std::array<Side, 5> kAxisSides{Side::kLeft, Side::kRight, Side::kTop, 
 
 /// The five-axis candidate set of a door (in kAxisNames order), optionally
 /// followed by a locked (all rigid) candidate.
+// The door scene as the scenario's geometry, and a problem over its vertices
+// with the grasp goal: callers add the candidates, then SetUniformBelief.
+void TakeDoorScene(Scenario& s, const DoorScene& d, double displacement) {
+  s.problem = BaseProblem("grasp", displacement);
+  s.problem.vertices = d.vertices;
+  s.boxes = d.boxes;
+  s.markers = d.markers;
+}
+
 void AddAxisCandidates(Problem& p, const DoorScene& d) {
   for (int k = 0; k < 5; ++k) {
     const WorldJoint j = AxisFor(d.axes, k);
@@ -560,12 +569,9 @@ Scenario MakeCabinet(std::uint64_t seed) {
       "the door rectangle. Open it 0.3 m at the handle.",
       s.truth == 0 ? "left" : "right");
   const DoorScene d = BuildDoor(rng, CabinetLayout(), HandleOpposite(kAxisSides[s.truth]));
-  s.problem = BaseProblem("grasp", 0.3);
-  s.problem.vertices = d.vertices;
+  TakeDoorScene(s, d, 0.3);
   AddAxisCandidates(s.problem, d);
   SetUniformBelief(s.problem);
-  s.boxes = d.boxes;
-  s.markers = d.markers;
   return s;
 }
 
@@ -587,12 +593,9 @@ Scenario MakeFridge(std::uint64_t seed) {
   L.door_tags = 4;
   L.handle_height = 1.0;
   const DoorScene d = BuildDoor(rng, L, HandleOpposite(kAxisSides[s.truth]));
-  s.problem = BaseProblem("grasp", 0.4);
-  s.problem.vertices = d.vertices;
+  TakeDoorScene(s, d, 0.4);
   AddAxisCandidates(s.problem, d);
   SetUniformBelief(s.problem);
-  s.boxes = d.boxes;
-  s.markers = d.markers;
   return s;
 }
 
@@ -623,8 +626,7 @@ Scenario MakeLatchedDoor(std::uint64_t seed) {
   // from the lever's end, so at most 0.25 m of swing) able to reach the goal;
   // at 0.3 m that branch is a dead end the planner can only prove by
   // exhausting the handle-by-hinge state space (about 10^5 expansions).
-  s.problem = BaseProblem("grasp", kLatchedDoorGoal);
-  s.problem.vertices = d.vertices;
+  TakeDoorScene(s, d, kLatchedDoorGoal);
   for (int k = 0; k < 5; ++k) {
     const WorldJoint j = AxisFor(d.axes, k);
     const WorldMode latched{{Condition{"handle", -10.0, kLatchReleased}}, WorldJoint{}};
@@ -634,8 +636,6 @@ Scenario MakeLatchedDoor(std::uint64_t seed) {
                       [&](std::size_t) { return std::vector<WorldMode>{latched, released}; }, Single(d.handle_joint)));
   }
   SetUniformBelief(s.problem);
-  s.boxes = d.boxes;
-  s.markers = d.markers;
   return s;
 }
 
@@ -647,15 +647,12 @@ Scenario MakeLockedCabinet(std::uint64_t seed) {
       "A cabinet door that is locked. Candidates: locked (rigid), two hinges on different sides, a slide and a "
       "hinge together; none of them lets the door move. Planning must report it infeasible at once.";
   const DoorScene d = BuildDoor(rng, CabinetLayout(), Side::kRight);
-  s.problem = BaseProblem("grasp", 0.3);
-  s.problem.vertices = d.vertices;
+  TakeDoorScene(s, d, 0.3);
   s.problem.candidates.push_back(LockedCandidate(s.problem, d));
   s.problem.candidates.push_back(DisagreeingCandidate("hinges-left-right", s.problem, d, d.axes.left, d.axes.right));
   s.problem.candidates.push_back(DisagreeingCandidate("slide-and-hinge-top", s.problem, d, d.axes.slide, d.axes.top));
   SetUniformBelief(s.problem);
   s.truth = 0;
-  s.boxes = d.boxes;
-  s.markers = d.markers;
   return s;
 }
 
@@ -672,13 +669,10 @@ Scenario MakeMaybeLockedCabinet(std::uint64_t seed) {
   // candidate can open it the full 0.3 m (a side handle would leave the hinge
   // on its own side unable to), and the lock is the only dead end.
   const DoorScene d = BuildDoor(rng, CabinetLayout(), Side::kCentre);
-  s.problem = BaseProblem("grasp", 0.3);
-  s.problem.vertices = d.vertices;
+  TakeDoorScene(s, d, 0.3);
   AddAxisCandidates(s.problem, d);
   s.problem.candidates.push_back(LockedCandidate(s.problem, d));
   SetUniformBelief(s.problem);
-  s.boxes = d.boxes;
-  s.markers = d.markers;
   return s;
 }
 

@@ -205,20 +205,18 @@ double P90(const std::vector<double>& v) {
   return s[static_cast<std::size_t>(std::lround(0.9 * static_cast<double>(s.size() - 1)))];
 }
 
-BENCHMARK_CAPTURE(BM_Plan, drawer, "drawer")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1)
-    ->Repetitions(kLatencyRepetitions)
-    ->ComputeStatistics("p50", P50)
-    ->ComputeStatistics("p90", P90)
-    ->ReportAggregatesOnly(true);
-BENCHMARK_CAPTURE(BM_Plan, cabinet, "cabinet")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1)
-    ->Repetitions(kLatencyRepetitions)
-    ->ComputeStatistics("p50", P50)
-    ->ComputeStatistics("p90", P90)
-    ->ReportAggregatesOnly(true);
+// One plan per repetition, reported as p50 and p90 over the repetitions.
+void LatencySettings(benchmark::internal::Benchmark* b) {
+  b->Unit(benchmark::kMillisecond)
+      ->Iterations(1)
+      ->Repetitions(kLatencyRepetitions)
+      ->ComputeStatistics("p50", P50)
+      ->ComputeStatistics("p90", P90)
+      ->ReportAggregatesOnly(true);
+}
+
+BENCHMARK_CAPTURE(BM_Plan, drawer, "drawer")->Apply(LatencySettings);
+BENCHMARK_CAPTURE(BM_Plan, cabinet, "cabinet")->Apply(LatencySettings);
 
 /// 2. One SIM call: KinematicSimulator::Step on each of the cabinet's 5
 /// candidates under each of its 20 actions, from the start state. The time
