@@ -40,21 +40,19 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
-# Absolute path of the shared real-data folder, for tests.
-set(GKPLAN_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Real recorded data for tests")
+# Real recorded data for tests and benchmarks, inside the source tree.
+set(GKPLAN_TEST_DATA "${CMAKE_SOURCE_DIR}/tests/data")
 
 add_subdirectory(core)
 add_subdirectory(proto)
 add_subdirectory(client)
-if(GKPLAN_BUILD_SERVER AND EXISTS ${CMAKE_SOURCE_DIR}/server/CMakeLists.txt)
+if(GKPLAN_BUILD_SERVER)
   add_subdirectory(server)
 endif()
-if(GKPLAN_BUILD_PERCEPTION AND EXISTS ${CMAKE_SOURCE_DIR}/perception/CMakeLists.txt)
+if(GKPLAN_BUILD_PERCEPTION)
   add_subdirectory(perception)
 endif()
-if(EXISTS ${CMAKE_SOURCE_DIR}/robot_bridge/CMakeLists.txt)
-  add_subdirectory(robot_bridge)
-endif()
+add_subdirectory(robot_bridge)
 
 if(GKPLAN_BUILD_TESTS)
   enable_testing()

@@ -11,11 +11,10 @@ set(GKPLAN_CLIENT_SRCS
   render.cc
   render_commands.cc
   scenario_commands.cc
-  show_commands.cc)
-# The remote (gRPC) backend is the server engineer's; it joins when it exists.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/remote.cc)
-  list(APPEND GKPLAN_CLIENT_SRCS remote.cc record_replay.cc bench_server.cc)
-endif()
+  show_commands.cc
+  remote.cc
+  record_replay.cc
+  bench_server.cc)
 
 add_library(gkplan_client STATIC ${GKPLAN_CLIENT_SRCS})
 target_include_directories(gkplan_client PUBLIC ${CMAKE_SOURCE_DIR})

@@ -31,9 +31,7 @@ set_target_properties(gkplan_perception PROPERTIES POSITION_INDEPENDENT_CODE ON)
 set_source_files_properties(candidates.cc PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 
 # The node needs core <-> proto conversion for its PlanRequest output.
-if(TARGET gkplan_convert AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
-  find_package(CLI11 REQUIRED)
-  add_executable(gkplan-perception main.cc)
-  target_link_libraries(gkplan-perception PRIVATE gkplan_perception gkplan_convert CLI11::CLI11
-                        gkplan_warnings)
-endif()
+find_package(CLI11 REQUIRED)
+add_executable(gkplan-perception main.cc)
+target_link_libraries(gkplan-perception PRIVATE gkplan_perception gkplan_convert CLI11::CLI11
+                      gkplan_warnings)

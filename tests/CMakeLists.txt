@@ -2,12 +2,18 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Every test subtree owns its CMakeLists; absent ones are skipped.
-foreach(dir unit/core unit/proto unit/client unit/perception unit/robot_bridge integration e2e)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+# Every test subtree, listed by name: a subtree that goes missing is a
+# configure error, never a silently smaller suite.
+set(GKPLAN_TEST_SUBDIRS unit/core unit/proto unit/client)
+if(GKPLAN_BUILD_SERVER)
+  list(APPEND GKPLAN_TEST_SUBDIRS integration)
+endif()
+if(GKPLAN_BUILD_PERCEPTION)
+  list(APPEND GKPLAN_TEST_SUBDIRS unit/perception)
+endif()
+foreach(dir IN LISTS GKPLAN_TEST_SUBDIRS)
+  add_subdirectory(${dir})
 endforeach()
-if(GKPLAN_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+if(GKPLAN_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -40,7 +40,7 @@ struct KinectFrame {
   gp::Intrinsics K;
   std::vector<gp::PlaneSegment> segments;
   KinectFrame() {
-    const std::string base = std::string(GKPLAN_SHARED_DATA) + "/pcl/kinect_laptop/frame_20121214T142255.814212";
+    const std::string base = std::string(GKPLAN_TEST_DATA) + "/pcl/kinect_laptop/frame_20121214T142255.814212";
     depth = gp::LoadDepth(base + "_depth.tiff");
     K = gp::LoadIntrinsics(base + ".xml");
     segments = gp::SegmentPlanes(depth, K);

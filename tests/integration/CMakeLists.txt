@@ -1,9 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # Integration tests: the real gkplan-server process on a free loopback port,
 # talked to over gRPC, stopped with SIGTERM.
-if(NOT TARGET gkplan-server OR NOT TARGET gkplan)
-  return()
-endif()
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)

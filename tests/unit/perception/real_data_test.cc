@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The perception pipeline on real recorded data (/work/shared/data/README.md).
+// The perception pipeline on real recorded data (tests/data/README.md).
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <fstream>
 #include <regex>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "perception/io.h"
@@ -20,12 +22,13 @@
 namespace gkplan::perception {
 namespace {
 
-const std::string kData = GKPLAN_SHARED_DATA;
+const std::string kData = GKPLAN_TEST_DATA;
 
 using Corners = std::array<Eigen::Vector2d, 4>;
 
 std::vector<Corners> ReadReference(const std::string& path) {
   std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the reference detections");
   std::vector<Corners> out;
   std::string line;
   const std::regex num(R"([-+]?[0-9]*\.?[0-9]+)");
@@ -171,6 +174,72 @@ TEST_F(KinectLaptop, FindsFloorAndLidAndProposesTheLidHinge) {
     }
   }
   EXPECT_EQ(hinges, 1);
+}
+
+/// Rows of a whitespace-separated numeric file with exactly `columns` columns.
+std::vector<std::vector<double>> ReadRows(const std::string& path, std::size_t columns) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the recording");
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::vector<double> row;
+    for (double v; fields >> v;) row.push_back(v);
+    if (row.empty()) continue;
+    if (row.size() != columns) throw std::runtime_error(path + ": a row without " + std::to_string(columns) + " columns");
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+/// Largest distance [m] of `points` from their least-squares line.
+double MaxLineResidual(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) cov += (p - mean) * (p - mean).transpose();
+  const Eigen::Vector3d u = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(2);
+  double worst = 0.0;
+  for (const auto& p : points) {
+    const Eigen::Vector3d r = p - mean;
+    worst = std::max(worst, (r - r.dot(u) * u).norm());
+  }
+  return worst;
+}
+
+// The TUM recordings are what later model fitting is checked against; these
+// checks pin down that the files hold what tests/data/README.md says.
+TEST(RealArticulation, DrawerCornerMovesAlongALineWithConstantOrientation) {
+  const auto rows = ReadRows(kData + "/articulation/drawer.txt", 9);
+  ASSERT_EQ(rows.size(), 19u);
+  std::vector<Eigen::Vector3d> points;
+  double travel = 0.0, worst_angle = 0.0;
+  const Eigen::Quaterniond q0(rows[0][6], rows[0][3], rows[0][4], rows[0][5]);  // file order: qx qy qz qw
+  for (const auto& r : rows) {
+    points.emplace_back(r[0], r[1], r[2]);
+    travel = std::max(travel, (points.back() - points.front()).norm());
+    const Eigen::Quaterniond q(r[6], r[3], r[4], r[5]);
+    worst_angle = std::max(worst_angle, q0.normalized().angularDistance(q.normalized()));
+  }
+  const double residual = MaxLineResidual(points);
+  std::printf("drawer: travel %.3f m, line residual %.4f m, orientation spread %.1f deg\n", travel, residual,
+              worst_angle * 180.0 / M_PI);
+  EXPECT_GT(travel, 10.0 * residual);
+  EXPECT_LT(worst_angle, 15.0 * M_PI / 180.0);
+}
+
+TEST(RealArticulation, CabinetDoorGripperPathCurves) {
+  const auto rows = ReadRows(kData + "/articulation/tracking-1.log", 3);
+  ASSERT_EQ(rows.size(), 32u);
+  std::vector<Eigen::Vector3d> points;
+  for (const auto& r : rows) points.emplace_back(r[0], r[1], r[2]);
+  const double chord = (points.back() - points.front()).norm();
+  const double residual = MaxLineResidual(points);
+  std::printf("door: chord %.3f m, line residual %.4f m\n", chord, residual);
+  // A straight path would leave a residual of the sensor's noise (millimetres).
+  EXPECT_GT(residual, 0.05 * chord);
 }
 
 }  // namespace

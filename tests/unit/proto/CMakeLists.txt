@@ -1,8 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # Tests of the protobuf <-> core boundary (proto/convert).
-if(TARGET gkplan_convert)
-  add_executable(proto_convert_test convert_test.cc)
-  target_link_libraries(proto_convert_test
-    PRIVATE gkplan_convert GTest::gmock GTest::gtest GTest::gtest_main gkplan_warnings)
-  gtest_discover_tests(proto_convert_test DISCOVERY_TIMEOUT 60)
-endif()
+add_executable(proto_convert_test convert_test.cc)
+target_link_libraries(proto_convert_test
+  PRIVATE gkplan_convert GTest::gmock GTest::gtest GTest::gtest_main gkplan_warnings)
+gtest_discover_tests(proto_convert_test DISCOVERY_TIMEOUT 60)
