@@ -11,8 +11,23 @@ find_package(PCL REQUIRED COMPONENTS common io sample_consensus segmentation)
 find_package(Boost REQUIRED)
 find_package(Protobuf REQUIRED)
 
+# The scene JSON's schema (gkplan-perception scene; docs/perception.md).
+set(GKPLAN_SCENE_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(GKPLAN_SCENE_GEN ${GKPLAN_SCENE_GEN_DIR}/perception/scene.pb.cc ${GKPLAN_SCENE_GEN_DIR}/perception/scene.pb.h)
+file(MAKE_DIRECTORY ${GKPLAN_SCENE_GEN_DIR})
+add_custom_command(
+  OUTPUT ${GKPLAN_SCENE_GEN}
+  COMMAND protobuf::protoc --proto_path=${CMAKE_SOURCE_DIR} --cpp_out=${GKPLAN_SCENE_GEN_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/scene.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene.proto
+  COMMENT "protoc perception/scene.proto")
+add_library(gkplan_perception_proto STATIC ${GKPLAN_SCENE_GEN})
+target_include_directories(gkplan_perception_proto SYSTEM PUBLIC ${GKPLAN_SCENE_GEN_DIR})
+target_link_libraries(gkplan_perception_proto PUBLIC protobuf::libprotobuf)
+set_target_properties(gkplan_perception_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(gkplan_perception STATIC
-  io.cc markers.cc rectangles.cc candidates.cc pipeline.cc overlay.cc
+  io.cc markers.cc rectangles.cc candidates.cc pipeline.cc overlay.cc scene_json.cc
   pcl_planes.cc pcl_io.cc)
 target_include_directories(gkplan_perception PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(gkplan_perception SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -22,7 +37,7 @@ target_link_libraries(gkplan_perception
   PUBLIC gkplan_core opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE apriltag::apriltag ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES}
           ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES}
-          protobuf::libprotobuf gkplan_warnings)
+          gkplan_perception_proto protobuf::libprotobuf gkplan_warnings)
 set_target_properties(gkplan_perception PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # GCC 12 reports a false -Wmaybe-uninitialized inside Boost Graph's edge
 # iterators (boost/graph/detail/adj_list_edge_iterator.hpp) when

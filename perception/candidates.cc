@@ -4,10 +4,10 @@
 #include <algorithm>
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/boykov_kolmogorov_max_flow.hpp>
-#include <boost/pending/disjoint_sets.hpp>
+#include <boost/graph/kruskal_min_spanning_tree.hpp>
 #include <cmath>
 #include <limits>
-#include <numeric>
+#include <iterator>
 #include <set>
 
 namespace gkplan::perception {
@@ -30,32 +30,36 @@ struct Pair {
   double distance = 0.0;  ///< [m]
 };
 
-/// Edges within the radius, plus the shortest links that make the graph
-/// connected (Kruskal over all pairs), so no vertex is left without a body.
+using DistanceGraph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS, boost::no_property,
+                                            boost::property<boost::edge_weight_t, double>>;
+
+/// Edges within the radius, plus a minimum spanning tree over all pairs
+/// (Boost Graph's Kruskal) so that the graph is connected and no vertex is
+/// left without a body. Sorted by (i, j).
 std::vector<Pair> ConnectVertices(const std::vector<Vertex>& v, double radius) {
-  std::vector<Pair> all;
-  for (int i = 0; i < static_cast<int>(v.size()); ++i) {
-    for (int j = i + 1; j < static_cast<int>(v.size()); ++j) {
-      all.push_back({i, j, (v[i].pose.translation() - v[j].pose.translation()).norm()});
+  const int n = static_cast<int>(v.size());
+  DistanceGraph complete(static_cast<std::size_t>(n));
+  std::vector<std::vector<bool>> kept(static_cast<std::size_t>(n), std::vector<bool>(static_cast<std::size_t>(n)));
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const double d = (v[i].pose.translation() - v[j].pose.translation()).norm();
+      boost::add_edge(static_cast<std::size_t>(i), static_cast<std::size_t>(j), d, complete);
+      if (d < radius) kept[i][j] = true;
     }
   }
-  std::sort(all.begin(), all.end(), [](const Pair& a, const Pair& b) { return a.distance < b.distance; });
-  std::vector<int> parent(v.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  std::vector<Pair> kept;
-  for (const Pair& p : all) {
-    const int a = find(p.i), b = find(p.j);
-    if (p.distance < radius || a != b) kept.push_back(p);
-    if (a != b) parent[a] = b;
+  std::vector<boost::graph_traits<DistanceGraph>::edge_descriptor> tree;
+  boost::kruskal_minimum_spanning_tree(complete, std::back_inserter(tree));
+  for (const auto& e : tree) {
+    const auto a = static_cast<int>(boost::source(e, complete)), b = static_cast<int>(boost::target(e, complete));
+    kept[std::min(a, b)][std::max(a, b)] = true;
   }
-  std::sort(kept.begin(), kept.end(), [](const Pair& a, const Pair& b) {
-    return a.i != b.i ? a.i < b.i : a.j < b.j;
-  });
-  return kept;
+  std::vector<Pair> out;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      if (kept[i][j]) out.push_back({i, j, (v[i].pose.translation() - v[j].pose.translation()).norm()});
+    }
+  }
+  return out;
 }
 
 double Weight(const Eigen::Vector3d& xi, const Eigen::Vector3d& xj, const Axis& axis, const CandidateOptions& o) {

@@ -4,10 +4,12 @@
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 
+#include <boost/property_tree/ptree.hpp>
+#include <boost/property_tree/xml_parser.hpp>
+
 #include <cmath>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
-#include <regex>
 #include <sstream>
 
 #include "core/gkgraph/types.h"
@@ -85,32 +87,49 @@ Intrinsics FromJson(const std::string& text, const std::string& path) {
   return K;
 }
 
-// PCL's grabber writes a fixed, flat layout; a full XML parser would buy
-// nothing here, so pick the few tags out of the relevant block.
+/// The first element named `name` in `tree`, searched depth-first.
+const boost::property_tree::ptree* FindBlock(const boost::property_tree::ptree& tree, const std::string& name) {
+  for (const auto& [key, child] : tree) {
+    if (key == name) return &child;
+  }
+  for (const auto& [key, child] : tree) {
+    if (key == "<xmlattr>" || key == "<xmlcomment>") continue;
+    if (const auto* found = FindBlock(child, name)) return found;
+  }
+  return nullptr;
+}
+
+// PCL's grabber writes an <rgb> and a <depth> element side by side (two
+// top-level elements, which Boost.PropertyTree's XML reader accepts).
 Intrinsics FromPclXml(const std::string& text, const std::string& path) {
-  std::smatch block;
-  std::string body;
-  if (std::regex_search(text, block, std::regex("<depth>([\\s\\S]*?)</depth>"))) {
-    body = block[1];
-  } else if (std::regex_search(text, block, std::regex("<rgb>([\\s\\S]*?)</rgb>"))) {
-    body = block[1];
-  } else {
+  namespace pt = boost::property_tree;
+  pt::ptree tree;
+  try {
+    std::istringstream in(text);
+    pt::read_xml(in, tree, pt::xml_parser::trim_whitespace);
+  } catch (const pt::xml_parser_error& e) {
+    throw InvalidArgument(path + ": line " + std::to_string(e.line()) + ": not well-formed XML (" + e.message() +
+                          "), expected PCL grabber intrinsics");
+  }
+  const pt::ptree* body = FindBlock(tree, "depth");
+  if (body == nullptr) body = FindBlock(tree, "rgb");
+  if (body == nullptr) {
     throw InvalidArgument(path + ": XML without a <depth> or <rgb> block (expected PCL grabber intrinsics)");
   }
   auto number = [&](const std::string& tag, std::optional<double> fallback) {
-    std::smatch m;
-    if (!std::regex_search(body, m, std::regex("<" + tag + ">\\s*([^<]*?)\\s*</" + tag + ">"))) {
+    const auto child = body->get_child_optional(tag);
+    if (!child) {
       if (fallback) return *fallback;
       throw InvalidArgument(path + ": missing <" + tag + ">");
     }
+    const std::string s = child->data();
     try {
       std::size_t used = 0;
-      const std::string s = m[1];
       const double v = std::stod(s, &used);
       if (used != s.size()) throw std::invalid_argument(s);
       return v;
     } catch (const std::exception&) {
-      throw InvalidArgument(path + ": <" + tag + "> is not a number (\"" + std::string(m[1]) + "\")");
+      throw InvalidArgument(path + ": <" + tag + "> is not a number (\"" + s + "\")");
     }
   };
   Intrinsics K;

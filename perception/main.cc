@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// gkplan-perception: `markers` prints AprilTag detections; `problem` runs the
+// gkplan-perception: `markers` prints AprilTag detections; `scene` writes the
+// pipeline's intermediate results (docs/perception.md); `problem` runs the
 // whole pipeline of DESIGN.md §7 and writes a PlanRequest for `gkplan plan`.
 #include <google/protobuf/struct.pb.h>
 
@@ -15,6 +16,7 @@
 #include "perception/io.h"
 #include "perception/markers.h"
 #include "perception/pipeline.h"
+#include "perception/scene_json.h"
 #include "proto/convert/convert.h"
 
 namespace {
@@ -118,31 +120,109 @@ int RunMarkers(const std::string& color_path, const std::string& intrinsics_path
   return 0;
 }
 
+/// Runs `f`; an InvalidArgument it throws is rethrown with `flag` in front,
+/// so the message names the flag as well as the file or value.
+template <typename F>
+auto ForFlag(const std::string& flag, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(flag + ": " + e.what());
+  }
+}
+
+struct FrameArgs {
+  std::string color, depth, intrinsics, grasp, grasp_pixel;
+};
+
+struct Frame {
+  cv::Mat color, depth;
+  gp::Intrinsics K;
+  gp::GraspInput grasp;  ///< p_C set when --grasp or --grasp-pixel was given
+};
+
+/// Loads the frame; a --grasp-pixel becomes its point here, so errors name the flag.
+Frame LoadFrame(const FrameArgs& a) {
+  Frame f;
+  f.color = ForFlag("--color", [&] { return gp::LoadColor(a.color); });
+  f.depth = ForFlag("--depth", [&] { return gp::LoadDepth(a.depth); });
+  f.K = ForFlag("--intrinsics", [&] { return gp::LoadIntrinsics(a.intrinsics); });
+  gp::CheckFrame(f.color, f.depth, f.K);
+  if (!a.grasp.empty()) f.grasp.p_C = ParseList(a.grasp, 3, "--grasp");
+  if (!a.grasp_pixel.empty()) {
+    const Eigen::Vector2d pixel = ParseList(a.grasp_pixel, 2, "--grasp-pixel");
+    f.grasp.p_C = ForFlag("--grasp-pixel", [&] { return gp::GraspFromPixel(pixel, f.depth, f.K); });
+  }
+  return f;
+}
+
+void WriteOverlay(const std::string& path, const cv::Mat& image) {
+  if (path.empty()) return;
+  bool written = false;
+  try {
+    written = cv::imwrite(path, image);
+  } catch (const cv::Exception& e) {
+    throw InvalidArgument("--overlay: cannot write " + path + " (" + e.what() + ")");
+  }
+  if (!written) throw InvalidArgument("--overlay: cannot write " + path);
+}
+
+void Summarise(const gp::Scene& s) {
+  std::cerr << "gkplan-perception: " << s.markers.size() << " markers, " << s.segments.size() << " planes, "
+            << s.rectangles.size() << " rectangles, " << s.axes.size() << " axes";
+}
+
+struct SceneArgs {
+  FrameArgs frame;
+  std::string out, overlay;
+};
+
+int RunScene(const SceneArgs& a, const gp::PipelineOptions& options) {
+  const Frame f = LoadFrame(a.frame);
+  std::string json;
+  if (f.grasp.p_C) {
+    const gp::PerceptionResult r = gp::RunPipeline(f.color, f.depth, f.K, f.grasp, options);
+    Summarise(r);
+    std::cerr << ", " << r.problem.candidates.size() << " candidates\n";
+    for (const auto& w : r.warnings) std::cerr << "gkplan-perception: warning: " << w << "\n";
+    WriteOverlay(a.overlay, gp::DrawOverlay(f.color, f.K, r));
+    json = gp::SceneToJson(r);
+  } else {
+    const gp::Scene s = gp::PerceiveScene(f.color, f.depth, f.K, options);
+    Summarise(s);
+    std::cerr << "\n";
+    WriteOverlay(a.overlay, gp::DrawOverlay(f.color, f.K, s));
+    json = gp::SceneToJson(s);
+  }
+  std::ofstream out(a.out);
+  if (!out) throw InvalidArgument("--out: cannot write " + a.out);
+  out << json << "\n";
+  if (!out) throw InvalidArgument("--out: cannot write " + a.out);
+  return 0;
+}
+
 struct ProblemArgs {
-  std::string color, depth, intrinsics, grasp, grasp_pixel, camera_pose, out, overlay, request_id = "perception";
+  FrameArgs frame;
+  std::string camera_pose, out, overlay, request_id = "perception";
   double displacement = 0.3;
 };
 
 int RunProblem(const ProblemArgs& a, const gp::PipelineOptions& base) {
-  const cv::Mat color = gp::LoadColor(a.color);
-  const cv::Mat depth = gp::LoadDepth(a.depth);
-  const gp::Intrinsics K = gp::LoadIntrinsics(a.intrinsics);
-  gp::GraspInput grasp;
-  if (!a.grasp.empty()) grasp.p_C = ParseList(a.grasp, 3, "--grasp");
-  if (!a.grasp_pixel.empty()) grasp.pixel = ParseList(a.grasp_pixel, 2, "--grasp-pixel");
+  if (a.frame.grasp.empty() == a.frame.grasp_pixel.empty()) {
+    throw InvalidArgument("problem: expected exactly one of --grasp X,Y,Z or --grasp-pixel U,V");
+  }
+  const Frame f = LoadFrame(a.frame);
   gp::PipelineOptions options = base;
   options.displacement = a.displacement;
   if (!a.camera_pose.empty()) options.X_WC = ParseCameraPose(a.camera_pose);
-  const gp::PerceptionResult r = gp::RunPipeline(color, depth, K, grasp, options);
+  const gp::PerceptionResult r = gp::RunPipeline(f.color, f.depth, f.K, f.grasp, options);
   for (const auto& w : r.warnings) std::cerr << "gkplan-perception: warning: " << w << "\n";
-  std::cerr << "gkplan-perception: " << r.markers.size() << " markers, " << r.segments.size() << " planes, "
-            << r.rectangles.size() << " rectangles, " << r.axes.size() << " axes, " << r.problem.candidates.size()
-            << " candidates\n";
-  if (!a.overlay.empty() && !cv::imwrite(a.overlay, gp::DrawOverlay(color, K, r))) {
-    throw InvalidArgument("--overlay: cannot write " + a.overlay);
-  }
+  Summarise(r);
+  std::cerr << ", " << r.problem.candidates.size() << " candidates\n";
+  WriteOverlay(a.overlay, gp::DrawOverlay(f.color, f.K, r));
   if (r.problem.candidates.empty()) {
-    std::cerr << "gkplan-perception: no candidate mechanisms; " << a.out << " not written\n";
+    std::cerr << "gkplan-perception: no candidate mechanisms; " << a.out
+              << " not written (`gkplan-perception scene` shows what was found)\n";
     return 1;
   }
   gkplan::ValidateProblem(r.problem);  // never hand `gkplan plan` something it would reject
@@ -153,6 +233,20 @@ int RunProblem(const ProblemArgs& a, const gp::PipelineOptions& base) {
   if (!out) throw InvalidArgument("--out: cannot write " + a.out);
   out << gkplan::convert::ToJson(request) << "\n";
   return 0;
+}
+
+/// The options `scene` and `problem` share.
+void AddFrameOptions(CLI::App* app, FrameArgs& a, gp::PipelineOptions& options) {
+  app->add_option("--color", a.color, "colour image (PNG, JPEG, TIFF)")->required();
+  app->add_option("--depth", a.depth, "16-bit depth image, registered to --color")->required();
+  app->add_option("--intrinsics", a.intrinsics, "intrinsics (JSON or PCL grabber XML)")->required();
+  auto* g1 = app->add_option("--grasp", a.grasp, "grasp point X,Y,Z in the camera frame [m]");
+  auto* g2 = app->add_option("--grasp-pixel", a.grasp_pixel, "grasp pixel U,V [px]; its depth gives the point");
+  g1->excludes(g2);
+  app->add_option("--tag-size", options.markers.tag_size, "edge of the black square [m]")->check(CLI::PositiveNumber);
+  app->add_option("--family", options.markers.family, "tag family")->check(CLI::IsMember(gp::MarkerFamilies()));
+  app->add_option("--alpha", options.candidates.alpha, "min-cut distance weight [1/m]");
+  app->add_option("--beta", options.candidates.beta, "min-cut kinematic weight");
 }
 
 }  // namespace
@@ -170,14 +264,16 @@ int main(int argc, char** argv) {
   markers->add_option("--tag-size", options.markers.tag_size, "edge of the black square [m]")->check(CLI::PositiveNumber);
   markers->add_option("--family", options.markers.family, "tag family")->check(CLI::IsMember(gp::MarkerFamilies()));
 
+  SceneArgs sa;
+  CLI::App* scene = app.add_subcommand(
+      "scene", "write the markers, planes, rectangles and axes found (camera frame, JSON; docs/perception.md)");
+  AddFrameOptions(scene, sa.frame, options);
+  scene->add_option("--out", sa.out, "scene JSON to write")->required();
+  scene->add_option("--overlay", sa.overlay, "PNG with tags, planes, rectangles and axes drawn");
+
   ProblemArgs pa;
   CLI::App* problem = app.add_subcommand("problem", "run the whole pipeline and write a PlanRequest JSON");
-  problem->add_option("--color", pa.color, "colour image")->required();
-  problem->add_option("--depth", pa.depth, "16-bit depth image, registered to --color")->required();
-  problem->add_option("--intrinsics", pa.intrinsics, "intrinsics (JSON or PCL grabber XML)")->required();
-  auto* g1 = problem->add_option("--grasp", pa.grasp, "grasp point X,Y,Z in the camera frame [m]");
-  auto* g2 = problem->add_option("--grasp-pixel", pa.grasp_pixel, "grasp pixel U,V [px]; its depth gives the point");
-  g1->excludes(g2);
+  AddFrameOptions(problem, pa.frame, options);
   problem->add_option("--displacement", pa.displacement, "goal: move the grasp this far [m]")
       ->check(CLI::PositiveNumber);
   problem->add_option("--camera-pose", pa.camera_pose,
@@ -185,17 +281,17 @@ int main(int argc, char** argv) {
   problem->add_option("--out", pa.out, "PlanRequest JSON to write")->required();
   problem->add_option("--overlay", pa.overlay, "PNG with tags, planes, rectangles and axes drawn");
   problem->add_option("--request-id", pa.request_id, "request id written into the PlanRequest");
-  problem->add_option("--tag-size", options.markers.tag_size, "edge of the black square [m]")->check(CLI::PositiveNumber);
-  problem->add_option("--family", options.markers.family, "tag family")->check(CLI::IsMember(gp::MarkerFamilies()));
-  problem->add_option("--alpha", options.candidates.alpha, "min-cut distance weight [1/m]");
-  problem->add_option("--beta", options.candidates.beta, "min-cut kinematic weight");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // CLI11 prints the message, which names the flag; bad flags are bad input (2).
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
   try {
     if (*markers) return RunMarkers(color, intrinsics, depth, options.markers);
-    if (pa.grasp.empty() == pa.grasp_pixel.empty()) {
-      throw InvalidArgument("problem: expected exactly one of --grasp X,Y,Z or --grasp-pixel U,V");
-    }
+    if (*scene) return RunScene(sa, options);
     return RunProblem(pa, options);
   } catch (const InvalidArgument& e) {
     std::cerr << "gkplan-perception: " << e.what() << "\n";

@@ -30,15 +30,10 @@ Eigen::Vector3d GraspFromPixel(const Eigen::Vector2d& pixel, const cv::Mat& dept
   return K.Unproject(pixel.x(), pixel.y(), values[values.size() / 2] * K.depth_scale);
 }
 
-PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
-                             const GraspInput& grasp, const PipelineOptions& options) {
+Scene PerceiveScene(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
+                    const PipelineOptions& options) {
   CheckFrame(color, depth, K);
-  if (grasp.p_C.has_value() == grasp.pixel.has_value()) {
-    throw InvalidArgument("grasp: expected exactly one of a point (X,Y,Z) or a pixel (U,V)");
-  }
-  PerceptionResult r;
-  r.grasp_C = grasp.p_C ? *grasp.p_C : GraspFromPixel(*grasp.pixel, depth, K);
-
+  Scene r;
   r.markers = DetectMarkers(color, options.markers, &K, &depth);
   r.segments = SegmentPlanes(depth, K, options.planes);
   // A tag's own few dozen depth pixels give a noisy normal; the plane segment
@@ -56,6 +51,18 @@ PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const I
   for (std::size_t i = 0; i < r.rectangles.size(); ++i) {
     for (auto& a : ProposeAxes(r.rectangles[i], static_cast<int>(i), options.axes)) r.axes.push_back(std::move(a));
   }
+  return r;
+}
+
+PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
+                             const GraspInput& grasp, const PipelineOptions& options) {
+  CheckFrame(color, depth, K);
+  if (grasp.p_C.has_value() == grasp.pixel.has_value()) {
+    throw InvalidArgument("grasp: expected exactly one of a point (X,Y,Z) or a pixel (U,V)");
+  }
+  PerceptionResult r;
+  r.grasp_C = grasp.p_C ? *grasp.p_C : GraspFromPixel(*grasp.pixel, depth, K);
+  static_cast<Scene&>(r) = PerceiveScene(color, depth, K, options);
 
   std::vector<Vertex> vertices;
   std::set<int> seen;

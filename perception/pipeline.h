@@ -37,11 +37,16 @@ struct PipelineOptions {
   double displacement = 0.1;  ///< [m] goal: move the grasp vertex this far
 };
 
-struct PerceptionResult {
-  std::vector<MarkerDetection> markers;
+/// What one frame shows, before any grasp: the intermediate results of the
+/// pipeline, all in the camera frame C.
+struct Scene {
+  std::vector<MarkerDetection> markers;  ///< poses snapped to the plane they sit on
   std::vector<PlaneSegment> segments;
-  std::vector<Rectangle> rectangles;
-  std::vector<Axis> axes;
+  std::vector<Rectangle> rectangles;     ///< Rectangle::segment indexes `segments`
+  std::vector<Axis> axes;                ///< Axis::rectangle indexes `rectangles`
+};
+
+struct PerceptionResult : Scene {
   std::vector<int> axis_of;  ///< per candidate, the index into `axes`
   Eigen::Vector3d grasp_C = Eigen::Vector3d::Zero();  ///< [m]
   /// Vertices "tag<N>" (X_WV) and "grasp"; candidates; uniform belief; goal
@@ -55,7 +60,14 @@ struct PerceptionResult {
 ///   valid depth around it.
 Eigen::Vector3d GraspFromPixel(const Eigen::Vector2d& pixel, const cv::Mat& depth, const Intrinsics& K);
 
-/// Runs markers → planes → rectangles → axes → candidates. A marker whose
+/// Runs markers → planes → rectangles → axes: everything RunPipeline does
+/// before it needs the grasp. A marker whose centre lies on a plane segment
+/// is snapped to that segment's plane (SnapToPlane).
+/// @throws InvalidArgument for frames that do not match the intrinsics (CheckFrame).
+Scene PerceiveScene(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
+                    const PipelineOptions& options = {});
+
+/// Runs markers → planes → rectangles → axes (PerceiveScene) → candidates. A marker whose
 /// centre lies on a plane segment is snapped to that segment's plane
 /// (SnapToPlane). The problem is expressed in W via options.X_WC.
 /// Markers that repeat an id keep only the first; no markers or no rectangles
@@ -67,7 +79,12 @@ PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const I
                              const GraspInput& grasp, const PipelineOptions& options = {});
 
 /// `color` with the tags (outline, id), plane outlines, rectangles and axes
-/// (hinges orange, slides magenta) drawn on it; 8UC3.
+/// (hinges orange, slides magenta) and, when given, the grasp point (cyan
+/// cross, p_C [m]) drawn on it; 8UC3.
+cv::Mat DrawOverlay(const cv::Mat& color, const Intrinsics& K, const Scene& scene,
+                    const std::optional<Eigen::Vector3d>& grasp_C = std::nullopt);
+
+/// DrawOverlay of the result's scene and grasp.
 cv::Mat DrawOverlay(const cv::Mat& color, const Intrinsics& K, const PerceptionResult& result);
 
 }  // namespace gkplan::perception
