@@ -66,6 +66,19 @@ Eigen::Isometry3d ParseCameraPose(const std::string& text) {
   return X_WC;
 }
 
+/// Accepts a finite number > 0 (CLI::PositiveNumber's message prints DBL_MAX in full).
+const CLI::Validator kPositive(
+    [](std::string& text) -> std::string {
+      try {
+        std::size_t used = 0;
+        const double v = std::stod(text, &used);
+        if (used == text.size() && std::isfinite(v) && v > 0.0) return {};
+      } catch (const std::exception&) {
+      }
+      return "\"" + text + "\" is not a positive number";
+    },
+    "POSITIVE");
+
 Value Number(double x) {
   Value v;
   v.set_number_value(x);
@@ -243,7 +256,7 @@ void AddFrameOptions(CLI::App* app, FrameArgs& a, gp::PipelineOptions& options) 
   auto* g1 = app->add_option("--grasp", a.grasp, "grasp point X,Y,Z in the camera frame [m]");
   auto* g2 = app->add_option("--grasp-pixel", a.grasp_pixel, "grasp pixel U,V [px]; its depth gives the point");
   g1->excludes(g2);
-  app->add_option("--tag-size", options.markers.tag_size, "edge of the black square [m]")->check(CLI::PositiveNumber);
+  app->add_option("--tag-size", options.markers.tag_size, "edge of the black square [m]")->check(kPositive);
   app->add_option("--family", options.markers.family, "tag family")->check(CLI::IsMember(gp::MarkerFamilies()));
   app->add_option("--alpha", options.candidates.alpha, "min-cut distance weight [1/m]");
   app->add_option("--beta", options.candidates.beta, "min-cut kinematic weight");
@@ -261,7 +274,7 @@ int main(int argc, char** argv) {
   markers->add_option("--color", color, "colour image (PNG, JPEG, TIFF)")->required();
   markers->add_option("--intrinsics", intrinsics, "intrinsics (JSON or PCL grabber XML); adds poses");
   markers->add_option("--depth", depth, "16-bit depth image registered to --color; refines poses");
-  markers->add_option("--tag-size", options.markers.tag_size, "edge of the black square [m]")->check(CLI::PositiveNumber);
+  markers->add_option("--tag-size", options.markers.tag_size, "edge of the black square [m]")->check(kPositive);
   markers->add_option("--family", options.markers.family, "tag family")->check(CLI::IsMember(gp::MarkerFamilies()));
 
   SceneArgs sa;
@@ -275,7 +288,7 @@ int main(int argc, char** argv) {
   CLI::App* problem = app.add_subcommand("problem", "run the whole pipeline and write a PlanRequest JSON");
   AddFrameOptions(problem, pa.frame, options);
   problem->add_option("--displacement", pa.displacement, "goal: move the grasp this far [m]")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   problem->add_option("--camera-pose", pa.camera_pose,
                       "camera pose in the world X,Y,Z,QW,QX,QY,QZ [m] (X_WC); default: the problem is in the camera frame");
   problem->add_option("--out", pa.out, "PlanRequest JSON to write")->required();

@@ -76,6 +76,57 @@ TEST(BadInput, GrabberXmlWithoutFocalLength) {
   EXPECT_EQ(MessageOf([&] { LoadIntrinsics(path); }), path + ": missing <focal_length_x>");
 }
 
+TEST(BadInput, GrabberXmlWithANonNumericTag) {
+  const std::string path = WriteFile(
+      "k_nan.xml", "<depth><focal_length_x>525</focal_length_x><focal_length_y>5x</focal_length_y></depth>");
+  EXPECT_EQ(MessageOf([&] { LoadIntrinsics(path); }), path + ": <focal_length_y> is not a number (\"5x\")");
+}
+
+TEST(BadInput, GrabberXmlWithoutDepthOrRgbBlock) {
+  const std::string path = WriteFile("k_noblock.xml", "<camera><focal_length_x>525</focal_length_x></camera>");
+  EXPECT_EQ(MessageOf([&] { LoadIntrinsics(path); }),
+            path + ": XML without a <depth> or <rgb> block (expected PCL grabber intrinsics)");
+}
+
+TEST(BadInput, GrabberXmlThatIsNotWellFormedNamesTheLine) {
+  const std::string path = WriteFile("k_broken.xml", "<depth>\n<focal_length_x>525</focal_length_x>\n<focal_length_y 525");
+  const std::string message = MessageOf([&] { LoadIntrinsics(path); });
+  EXPECT_EQ(message, path + ": line 3: not well-formed XML (expected =), expected PCL grabber intrinsics");
+}
+
+TEST(BadInput, GrabberXmlWithZeroFocalLength) {
+  const std::string path = WriteFile(
+      "k_zero.xml", "<depth><focal_length_x>0</focal_length_x><focal_length_y>525</focal_length_y></depth>");
+  EXPECT_EQ(MessageOf([&] { LoadIntrinsics(path); }), path + ": focal_length_x: 0, expected a positive number");
+}
+
+TEST(BadInput, GrabberXmlWithoutDepthBlockUsesRgbAndTheDefaultScale) {
+  const std::string path = WriteFile("k_rgb.xml",
+                                     "<?xml version=\"1.0\"?>\n<rgb>\n <focal_length_x> 520.5 </focal_length_x>\n"
+                                     " <focal_length_y>521</focal_length_y>\n <principal_point_x>318</principal_point_x>\n"
+                                     " <principal_point_y>241.5</principal_point_y>\n</rgb>\n");
+  const Intrinsics K = LoadIntrinsics(path);
+  EXPECT_EQ(K.fx, 520.5);
+  EXPECT_EQ(K.fy, 521.0);
+  EXPECT_EQ(K.cx, 318.0);
+  EXPECT_EQ(K.cy, 241.5);
+  EXPECT_EQ(K.depth_scale, 0.001);
+}
+
+TEST(BadInput, GrabberXmlPrefersTheDepthBlock) {
+  const std::string path = WriteFile(
+      "k_both.xml",
+      "<rgb><focal_length_x>1</focal_length_x><focal_length_y>1</focal_length_y><principal_point_x>1"
+      "</principal_point_x><principal_point_y>1</principal_point_y></rgb>"
+      "<depth><focal_length_x>570</focal_length_x><focal_length_y>571</focal_length_y><principal_point_x>320"
+      "</principal_point_x><principal_point_y>240</principal_point_y>"
+      "<z_multiplication_factor>0.0001</z_multiplication_factor></depth>");
+  const Intrinsics K = LoadIntrinsics(path);
+  EXPECT_EQ(K.fx, 570.0);
+  EXPECT_EQ(K.fy, 571.0);
+  EXPECT_EQ(K.depth_scale, 0.0001);
+}
+
 TEST(BadInput, JsonIntrinsicsLoad) {
   const std::string path = WriteFile("k.json", R"({"fx": 500, "fy": 501, "cx": 319.5, "cy": 239.5, "depthScale": 0.0001})");
   const Intrinsics K = LoadIntrinsics(path);
