@@ -73,8 +73,10 @@ struct CandidateSet {
 /// grasp over a rectangle (inside it, at most grasp_standoff in front) names
 /// the panel to move: only that rectangle's axes are used (the frontmost, if
 /// it is over several). Candidates that cannot move the grasp (it hangs on the fixed
-/// side) and duplicates are dropped. Vertices farther than `radius` from all
-/// others are joined to their nearest one so that every vertex is reachable.
+/// side) and duplicates are dropped. The graph's edges are the pairs closer
+/// than `radius` plus a minimum spanning tree over all pairs (Boost Graph's
+/// Kruskal), so that groups farther apart are joined by their shortest link
+/// and every vertex is reachable.
 /// The grasp vertex gets id "grasp" and the camera's orientation.
 /// @throws InvalidArgument when a marker id repeats or is "grasp".
 CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vector<Rectangle>& rects,
