@@ -91,15 +91,26 @@ Value Vector(std::initializer_list<double> xs) {
   return v;
 }
 
+/// Runs `f`; an InvalidArgument it throws is rethrown with `flag` in front,
+/// so the message names the flag as well as the file or value.
+template <typename F>
+auto ForFlag(const std::string& flag, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(flag + ": " + e.what());
+  }
+}
+
 int RunMarkers(const std::string& color_path, const std::string& intrinsics_path, const std::string& depth_path,
                const gp::MarkerOptions& options) {
-  const cv::Mat color = gp::LoadColor(color_path);
+  const cv::Mat color = ForFlag("--color", [&] { return gp::LoadColor(color_path); });
   std::optional<gp::Intrinsics> K;
-  if (!intrinsics_path.empty()) K = gp::LoadIntrinsics(intrinsics_path);
+  if (!intrinsics_path.empty()) K = ForFlag("--intrinsics", [&] { return gp::LoadIntrinsics(intrinsics_path); });
   cv::Mat depth;
   if (!depth_path.empty()) {
     if (!K) throw InvalidArgument("--depth: needs --intrinsics");
-    depth = gp::LoadDepth(depth_path);
+    depth = ForFlag("--depth", [&] { return gp::LoadDepth(depth_path); });
     gp::CheckFrame(color, depth, *K);
   }
   const auto found = gp::DetectMarkers(color, options, K ? &*K : nullptr, depth.empty() ? nullptr : &depth);
@@ -131,17 +142,6 @@ int RunMarkers(const std::string& color_path, const std::string& intrinsics_path
   (*root.mutable_fields())["markers"] = list;
   std::cout << gkplan::convert::ToJson(root) << "\n";
   return 0;
-}
-
-/// Runs `f`; an InvalidArgument it throws is rethrown with `flag` in front,
-/// so the message names the flag as well as the file or value.
-template <typename F>
-auto ForFlag(const std::string& flag, F&& f) -> decltype(f()) {
-  try {
-    return f();
-  } catch (const InvalidArgument& e) {
-    throw InvalidArgument(flag + ": " + e.what());
-  }
 }
 
 struct FrameArgs {

@@ -257,6 +257,18 @@ TEST_F(PerceptionCli, SceneBadFlagsExitTwoNamingTheFlag) {
   EXPECT_NE(missing.err.find("--color: " + dir_ + "/none.png: cannot open file"), std::string::npos) << missing.err;
 }
 
+TEST_F(PerceptionCli, ProblemAndMarkersNameTheFlagOfAnUnreadableFile) {
+  const CliRun problem = Perception(dir_, "problem --color " + dir_ + "/rgb.png --depth " + dir_ +
+                                              "/none.png --intrinsics " + dir_ + "/k.json --grasp 0,0,1 --out " + dir_ +
+                                              "/p.json");
+  EXPECT_EQ(problem.code, 2);
+  EXPECT_NE(problem.err.find("--depth: " + dir_ + "/none.png: cannot open file"), std::string::npos) << problem.err;
+  const CliRun markers = Perception(dir_, "markers --color " + dir_ + "/rgb.png --intrinsics " + dir_ + "/none.json");
+  EXPECT_EQ(markers.code, 2);
+  EXPECT_NE(markers.err.find("--intrinsics: " + dir_ + "/none.json: cannot open file"), std::string::npos)
+      << markers.err;
+}
+
 /// Least-squares plane n·p + d = 0 (|n| = 1, toward the camera) of the depth
 /// pixels in `window`, and those pixels' points.
 struct WindowFit {
