@@ -51,6 +51,13 @@ void WorkerPool::Loop(std::stop_token stop) {
   }
 }
 
+std::chrono::steady_clock::time_point SolverDeadline(std::chrono::steady_clock::time_point now,
+                                                     std::chrono::steady_clock::time_point deadline) {
+  constexpr std::chrono::steady_clock::duration kMaxMargin = std::chrono::milliseconds(50);
+  if (deadline <= now) return deadline;
+  return deadline - std::min<std::chrono::steady_clock::duration>((deadline - now) / 10, kMaxMargin);
+}
+
 CancelWatcher::CancelWatcher(std::chrono::milliseconds interval)
     : interval_(interval), thread_([this](std::stop_token stop) { Loop(stop); }) {}
 

@@ -50,6 +50,14 @@ class WorkerPool {
   std::vector<std::jthread> threads_;
 };
 
+/// When the solver must stop so that its BUDGET_EXHAUSTED answer reaches a
+/// client whose deadline is `deadline`: a margin before it of 10 % of the time
+/// left at `now`, at most 50 ms (enough to build, serialise and send even a
+/// large policy; small enough that short deadlines keep most of their time).
+/// A deadline already passed is returned unchanged.
+std::chrono::steady_clock::time_point SolverDeadline(std::chrono::steady_clock::time_point now,
+                                                     std::chrono::steady_clock::time_point deadline);
+
 /// What the watcher knows of one in-flight call.
 struct WatchedCall {
   explicit WatchedCall(grpc::CallbackServerContext* context) : context(context) {}

@@ -6,8 +6,10 @@
 // would park one gRPC thread per waiting call and hide the queue inside gRPC's
 // thread manager, where it can neither be bounded nor reported.) Cancellation
 // reaches the solver through a CancelWatcher that polls IsCancelled() and sets
-// the call's atomic flag, which Termination reads; the request deadline goes
-// into Termination directly.
+// the call's atomic flag, which Termination reads. The request deadline goes
+// into Termination a margin early (SolverDeadline), so that the best policy so
+// far, with status BUDGET_EXHAUSTED, reaches the client before its deadline:
+// the same answer `gkplan plan --timeout` gives in-process.
 #include "server/server.h"
 
 #include <fmt/format.h>
@@ -108,6 +110,7 @@ class PlannerService final : public v1::Planner::CallbackService {
     std::string robot;
     Clock::time_point start;
     Clock::time_point deadline;  ///< the client's, or set when planning starts
+    Clock::time_point solver_deadline;  ///< the client's less SolverDeadline's margin
     bool client_deadline = false;
   };
 
@@ -130,6 +133,7 @@ class PlannerService final : public v1::Planner::CallbackService {
     if (call->client_deadline) {
       call->deadline = call->start + std::chrono::duration_cast<Clock::duration>(
                                          deadline - std::chrono::system_clock::now());
+      call->solver_deadline = SolverDeadline(call->start, call->deadline);
     }
 
     if (!precheck.ok()) {
@@ -156,15 +160,19 @@ class PlannerService final : public v1::Planner::CallbackService {
   void Run(Call& call, const Work& work, const std::function<Summary()>& summary) {
     grpc::Status status;
     Summary done;
-    if (call.watched->cancel.load()) {
-      status = {grpc::StatusCode::CANCELLED, "cancelled by the client before planning started"};
-    } else if (call.client_deadline && Clock::now() >= call.deadline) {
+    // The deadline first: once it passes, gRPC reports the call as cancelled too.
+    if (call.client_deadline && Clock::now() >= call.deadline) {
       status = {grpc::StatusCode::DEADLINE_EXCEEDED, "deadline passed while queued"};
+    } else if (call.watched->cancel.load()) {
+      status = {grpc::StatusCode::CANCELLED, "cancelled by the client before planning started"};
     } else {
       // Without a client deadline the budget counts planning time, not time queued.
-      if (!call.client_deadline) call.deadline = Clock::now() + config_.default_budget;
+      if (!call.client_deadline) {
+        call.deadline = Clock::now() + config_.default_budget;
+        call.solver_deadline = call.deadline;
+      }
       const Termination termination = Termination()
-                                          .WithDeadline(call.deadline)
+                                          .WithDeadline(call.solver_deadline)
                                           .WithCancelFlag(&call.watched->cancel)
                                           .WithMaxExpansions(config_.limits.max_expansions);
       try {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// gkplan-server: the stateless gkplan.v1.Planner gRPC service (DESIGN.md §1),
+// gkplan-server: the stateless gkplan.v1.Planner gRPC service (docs/design.md §1),
 // plus grpc.health.v1.Health and server reflection.
 #pragma once
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The quasi-static kinematic simulator (DESIGN.md §4).
+// The quasi-static kinematic simulator (docs/design.md §4).
 //
 // Within one sub-step the joints q of the chain from the world body to the
 // action vertex v move by dq = (JᵀJ)⁺ Jᵀ f · h, with J = ∂p_v/∂q and h the
@@ -85,8 +85,10 @@ class KinematicSimulator final : public Simulator {
     const double h = step_ / substeps;
 
     const BodyTree* fixed_tree = graph.static_tree();
+    // Only a state-dependent mechanism rebuilds its tree per sub-step (and
+    // allocates); a static tree costs no allocation once the scratch below has
+    // grown and `out` has room for the state.
     BodyTreeResult dynamic;
-    std::vector<int> modes;
     // Per-thread scratch: Step runs millions of times per plan and is called
     // from several solver threads at once.
     thread_local std::vector<ChainJoint> chain;
@@ -96,14 +98,11 @@ class KinematicSimulator final : public Simulator {
     for (int s = 0; s < substeps; ++s) {
       const BodyTree* tree = fixed_tree;
       if (tree == nullptr) {
-        modes = graph.ActiveModes(y);
-        dynamic = graph.BuildBodyTree(y, modes);
+        dynamic = graph.BuildBodyTree(y, graph.ActiveModes(y));
         // A state whose bodies do not form a tree cannot be moved consistently:
         // it stays where it is.
         if (dynamic.error != TreeError::kNone) break;
         tree = &dynamic.tree;
-      } else if (modes.empty()) {
-        modes.assign(graph.edges().size(), 0);
       }
 
       if (fixed_tree == nullptr || s == 0) {

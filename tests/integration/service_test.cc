@@ -196,6 +196,61 @@ TEST(Service, SixteenConcurrentClientsGetTheInProcessAnswers) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+/// The latched door of HardPlan solved by value iteration, which enumerates
+/// the whole reachable belief space first: no max_expansions, and far more
+/// work than any deadline of these tests allows.
+v1::PlanRequest UnfinishableValueIteration() {
+  v1::PlanRequest request = HardPlan();
+  request.set_request_id("unfinishable");
+  request.mutable_problem()->mutable_options()->set_solver(v1::VALUE_ITERATION);
+  return request;
+}
+
+void ExpectBestPolicySoFar(const v1::PlanResponse& response, const std::string& who) {
+  EXPECT_EQ(response.status(), v1::BUDGET_EXHAUSTED) << who;
+  ASSERT_GT(response.policy().nodes_size(), 0) << who;
+  EXPECT_EQ(response.policy().nodes(0).id(), 0u) << who;
+  EXPECT_GT(response.stats().expansions(), 0u) << who;
+}
+
+// The contract: when the request deadline runs out the answer is the best
+// policy so far with BUDGET_EXHAUSTED, from the server (which stops the
+// search a margin before the client's deadline so that the answer arrives in
+// time) as from the in-process CLI. Regression: the server used to stop at
+// the deadline itself and answer DEADLINE_EXCEEDED.
+TEST(Service, DeadlineAnswersBudgetExhaustedLikeTheInProcessCli) {
+  ServerProcess server({"--workers", "1", "--default-budget-ms", "600000"});
+  const v1::PlanRequest request = UnfinishableValueIteration();
+  ClientOptions options = Options(server);
+  options.timeout = std::chrono::milliseconds(300);
+  PlannerClient client(options);
+  v1::PlanResponse response;
+  const grpc::Status status = client.Plan(request, &response);
+  ASSERT_TRUE(status.ok()) << client::StatusCodeName(status.error_code()) << ": "
+                           << status.error_message();
+  EXPECT_EQ(response.request_id(), "unfinishable");
+  ExpectBestPolicySoFar(response, "server");
+
+  TempDir dir;
+  WriteFile(dir.File("request.json"), convert::ToJson(request));
+  const auto cli_plan = [&](const std::vector<std::string>& extra, const std::string& out) {
+    std::vector<std::string> command = {GKPLAN_CLI_BIN, "plan", "--request", dir.File("request.json"),
+                                        "--timeout", "0.3", "--out", dir.File(out)};
+    command.insert(command.end(), extra.begin(), extra.end());
+    const ProcessResult result = RunProcess(command);
+    EXPECT_EQ(result.exit_code, 0) << out << ": " << result.output;
+    v1::PlanResponse answer;
+    if (result.exit_code == 0) convert::ParseJson(ReadFile(dir.File(out)), &answer, out);
+    return answer;
+  };
+  ExpectBestPolicySoFar(cli_plan({}, "in-process.json"), "gkplan plan --timeout 0.3");
+  ExpectBestPolicySoFar(cli_plan({"--server", server.address()}, "remote.json"),
+                        "gkplan plan --server --timeout 0.3");
+  EXPECT_EQ(server.Stop(), 0);
+  EXPECT_NE(server.log().find("rpc=Plan id=unfinishable"), std::string::npos) << server.log();
+  EXPECT_EQ(server.log().find("DEADLINE_EXCEEDED"), std::string::npos) << server.log();
+}
+
 TEST(Service, TwentyMillisecondDeadlineStopsAHardSearch) {
   ServerProcess server({"--workers", "1", "--max-queue", "0", "--default-budget-ms", "600000"});
   ClientOptions options = Options(server);
@@ -205,7 +260,14 @@ TEST(Service, TwentyMillisecondDeadlineStopsAHardSearch) {
   const auto start = Clock::now();
   const grpc::Status status = hurried.Plan(HardPlan(), &response);
   const double ms = MsSince(start);
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  // The search stops 2 ms (10 %) before the deadline. Its answer normally
+  // arrives in time; on a loaded machine it may not, and then gRPC reports
+  // DEADLINE_EXCEEDED. Either way the client is not kept waiting.
+  if (status.ok()) {
+    ExpectBestPolicySoFar(response, "server");
+  } else {
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  }
   EXPECT_LT(ms, 250.0);
 
   // The only worker is free again long before the search could have ended
@@ -218,6 +280,42 @@ TEST(Service, TwentyMillisecondDeadlineStopsAHardSearch) {
   std::printf("deadline: client saw %s after %.1f ms; next request served after %.1f ms\n",
               client::StatusCodeName(status.error_code()), ms, wait_ms);
   EXPECT_EQ(server.Stop(), 0);
+}
+
+// Only a deadline that has truly passed is DEADLINE_EXCEEDED: here the
+// request waits in the queue behind a search that needs minutes.
+TEST(Service, DeadlinePassedWhileQueuedIsDeadlineExceeded) {
+  ServerProcess server({"--workers", "1", "--max-queue", "1", "--default-budget-ms", "600000"});
+  std::atomic<bool> cancel{false};
+  ClientOptions hard_options = Options(server);
+  hard_options.cancel = &cancel;
+  PlannerClient hard_client(hard_options);
+  auto hard = std::async(std::launch::async, [&] {
+    v1::PlanResponse response;
+    return hard_client.Plan(HardPlan(), &response);
+  });
+  // A small request is served in milliseconds while the worker is free; once
+  // the hard search holds it, the small one queues until its deadline passes.
+  ClientOptions probe_options = Options(server);
+  probe_options.timeout = std::chrono::milliseconds(200);
+  PlannerClient probe(probe_options);
+  v1::PlanRequest small = SmallPlan("drawer");
+  small.set_request_id("queued");
+  grpc::Status status;
+  const auto start = Clock::now();
+  while (Clock::now() - start < std::chrono::seconds(30)) {
+    v1::PlanResponse response;
+    status = probe.Plan(small, &response);
+    if (status.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED) break;
+  }
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  cancel = true;
+  EXPECT_EQ(hard.get().error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_EQ(server.Stop(), 0);
+  EXPECT_NE(server.log().find("rpc=Plan id=queued"), std::string::npos) << server.log();
+  EXPECT_NE(server.log().find("status=DEADLINE_EXCEEDED ms="), std::string::npos) << server.log();
+  EXPECT_NE(server.log().find("message=\"deadline passed while queued\""), std::string::npos)
+      << server.log();
 }
 
 TEST(Service, CancellationFreesTheWorker) {
