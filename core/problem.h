@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // A planning problem: the core-side twin of gkplan.v1.PlanningProblem
-// (API.md). Conversion from protobuf lives in proto/convert only.
+// (docs/api.md). Conversion from protobuf lives in proto/convert only.
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # gkplan_perception: RGB-D frames -> GK-Graph vertices and candidate
-# mechanisms (DESIGN.md §7, paper §V-A). PCL stays inside pcl_planes.cc and
+# mechanisms (docs/design.md §7, paper §V-A). PCL stays inside pcl_planes.cc and
 # pcl_io.cc behind pcl_backend.h so that only two translation units pay for
 # its headers.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)

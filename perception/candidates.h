@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Articulation axes from rectangles and candidate mechanisms from a minimum
-// cut of the vertex graph (DESIGN.md §7 steps 2, 4–6; paper §V-A).
+// cut of the vertex graph (docs/design.md §7 steps 2, 4–6; paper §V-A).
 #pragma once
 
 #include <Eigen/Geometry>

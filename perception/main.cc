@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // gkplan-perception: `markers` prints AprilTag detections; `problem` runs the
-// whole pipeline of DESIGN.md §7 and writes a PlanRequest for `gkplan plan`.
+// whole pipeline of docs/design.md §7 and writes a PlanRequest for `gkplan plan`.
 #include <google/protobuf/struct.pb.h>
 
 #include <CLI/CLI.hpp>

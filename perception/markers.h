@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// AprilTag markers (libapriltag) as GK-Graph vertices (DESIGN.md §7 step 1).
+// AprilTag markers (libapriltag) as GK-Graph vertices (docs/design.md §7 step 1).
 #pragma once
 
 #include <Eigen/Geometry>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The whole perception pipeline of DESIGN.md §7 (paper §V-A): one RGB-D frame
+// The whole perception pipeline of docs/design.md §7 (paper §V-A): one RGB-D frame
 // and a grasp point in, a complete planning problem out.
 #pragma once
 

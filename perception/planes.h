@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Plane segmentation of a depth image (DESIGN.md §7 step 3), PCL RANSAC
+// Plane segmentation of a depth image (docs/design.md §7 step 3), PCL RANSAC
 // inside; no PCL type crosses this header.
 #pragma once
 

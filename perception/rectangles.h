@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Rectangles fitted by RANSAC to the contour of each planar segment
-// (DESIGN.md §7 step 3).
+// (docs/design.md §7 step 3).
 #pragma once
 
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The belief update of paper Eq. 4 (DESIGN.md §6).
+// The belief update of paper Eq. 4 (docs/design.md §6).
 #pragma once
 
 #include <string>

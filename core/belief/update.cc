@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Eq. 4 of the paper (DESIGN.md §6): b'(θ) ∝ N(z | SIM(x, θ, a), Σ) b(θ).
+// Eq. 4 of the paper (docs/design.md §6): b'(θ) ∝ N(z | SIM(x, θ, a), Σ) b(θ).
 //
 // Σ is isotropic per vertex: σp² on each position coordinate and σo² on the
 // rotation angle between the predicted and the observed orientation. The
@@ -7,7 +7,7 @@
 // left out of the log-likelihood: only differences between candidates matter.
 //
 // SIM is the kinematic backend with the problem's step, the one the planner
-// uses (ValidateProblem rejects BULLET in this build), so a surprise here means
+// uses (ValidateProblem refuses BULLET in this build), so a surprise here means
 // the same thing as a surprise against the policy's predictions.
 //
 // Candidates with zero prior are not simulated: their posterior stays 0 and

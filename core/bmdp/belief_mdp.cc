@@ -73,9 +73,6 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
   CheckPositive(options.dead_end_cost, "options.dead_end_cost");
   CheckPositive(options.state_tolerance, "options.state_tolerance");
   CheckPositive(options.orientation_tolerance, "options.orientation_tolerance");
-  if (options.sim == SimBackend::kBullet) {
-    throw InvalidArgument("options.sim: BULLET is not available in this build (expected KINEMATIC)");
-  }
 }
 
 inline std::size_t Mix(std::size_t h, std::uint64_t v) {
@@ -95,6 +92,11 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     graphs_.emplace_back(vertices_, problem_.candidates[k], Format("candidates[{}]", k));
   }
   forces_ = ResolveForces(problem_.actions);
+  // Checked last: only a problem that is otherwise valid learns that its
+  // backend is missing (UNIMPLEMENTED, not INVALID_ARGUMENT).
+  if (problem_.options.sim == SimBackend::kBullet) {
+    throw Unimplemented("options.sim: BULLET is not available in this build (expected KINEMATIC)");
+  }
   simulator_ = MakeKinematicSimulator(problem_.actions.step);
   const std::size_t n = graphs_.size();
   prior_ = problem_.belief.empty() ? std::vector<double>(n, 1.0 / n) : problem_.belief;

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The belief MDP of paper §IV (DESIGN.md §5): belief states ⟨x, S⟩, successor
+// The belief MDP of paper §IV (docs/design.md §5): belief states ⟨x, S⟩, successor
 // generation by Algorithm 2 with outcome grouping, costs, goals, heuristic.
 #pragma once
 
@@ -64,7 +64,7 @@ class BeliefMdp {
   /// single-joint θ, ⌈travel / (step × best rate)⌉ × per_action + per_meter ×
   /// travel, with travel the shortest joint path to the goal (arc or slide)
   /// and rate the most any action moves the vertex along it per step; else the
-  /// paper's distance bound (DESIGN.md §5, with its typo fixed), using the
+  /// paper's distance bound (docs/design.md §5, with its typo fixed), using the
   /// straight-line remaining distance and max |f|. Capped at the dead-end cost.
   double EvalHeuristic(const State& x, CandidateMask mask) const;
   /// True when the goal is out of reach under every candidate in `mask`: no

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The compiled, validated GK-Graph of one candidate mechanism (paper §III,
-// DESIGN.md §3). Immutable once built, so concurrent solves can share it.
+// docs/design.md §3). Immutable once built, so concurrent solves can share it.
 #pragma once
 
 #include <cstdint>

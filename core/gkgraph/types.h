@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Plain value types of the Generalized Kinematic Graph (paper §III, DESIGN.md §3).
+// Plain value types of the Generalized Kinematic Graph (paper §III, docs/design.md §3).
 //
 // Frame notation: X_AB is the pose of frame B measured in frame A; W is the
 // world. p_A is a point expressed in frame A. All lengths in metres, angles in
@@ -20,6 +20,13 @@ namespace gkplan {
 class InvalidArgument : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
+};
+
+/// A well-formed request for something this build lacks (a simulator backend
+/// that was not compiled in). The message names the field and what is there.
+class Unimplemented : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 enum class JointType { kRigid, kPrismatic, kRevolute };

@@ -7,7 +7,7 @@
 // is a panel in front of it whose outer face is at x = thickness. Lengths in
 // metres, angles in radians.
 //
-// Candidates are built the way perception would build them (DESIGN.md §7):
+// Candidates are built the way perception would build them (docs/design.md §7):
 // rigid edges inside each body, the candidate's joint on every frame–door
 // pair of markers within 0.5 m, the grasp vertex attached to its nearest door
 // marker. Every edge carries an explicit reference (the relative pose in the
@@ -98,7 +98,7 @@ Joint ToFromFrame(const Eigen::Isometry3d& X_WF, const WorldJoint& j) {
   return out;
 }
 
-/// The five axes perception proposes for a rectangle (DESIGN.md §7), opening
+/// The five axes perception proposes for a rectangle (docs/design.md §7), opening
 /// toward the robot: a hinge along each side with axis r × n_out (r from the
 /// axis to the centre), and a slide along the outward normal +x.
 struct RectangleAxes {
@@ -543,7 +543,7 @@ Mechanism LockedCandidate(const Problem& p, const DoorScene& d) {
 }
 
 /// Two joints on alternate frame–door edges: the parallel edges disagree, so
-/// the door is locked to the frame (DESIGN.md §3).
+/// the door is locked to the frame (docs/design.md §3).
 Mechanism DisagreeingCandidate(std::string name, const Problem& p, const DoorScene& d, const WorldJoint& even,
                                const WorldJoint& odd) {
   return MakeMechanism(std::move(name), p.vertices, d.topology,

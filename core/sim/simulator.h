@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// SIM(x, θ, a): the deterministic simulator of DESIGN.md §4.
+// SIM(x, θ, a): the deterministic simulator of docs/design.md §4.
 #pragma once
 
 #include <memory>

@@ -50,6 +50,9 @@ auto WithPrefix(const std::string& path, F&& f) -> decltype(f()) {
   } catch (const InvalidArgument& e) {
     if (path.empty()) throw;
     throw InvalidArgument(Format("{}.{}", path, e.what()));
+  } catch (const Unimplemented& e) {
+    if (path.empty()) throw;
+    throw Unimplemented(Format("{}.{}", path, e.what()));
   }
 }
 
@@ -311,6 +314,8 @@ grpc::Status Guarded(F&& f) {
     return f();
   } catch (const InvalidArgument& e) {
     return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
+  } catch (const Unimplemented& e) {
+    return {grpc::StatusCode::UNIMPLEMENTED, e.what()};
   } catch (const std::exception& e) {
     return {grpc::StatusCode::INTERNAL, e.what()};
   } catch (...) {

@@ -20,7 +20,8 @@ namespace gkplan::convert {
 /// runs ValidateProblem.
 /// @param path prefix for error paths, e.g. "problem" gives
 ///   "problem.candidates[2].edges[0].modes[0].joint.axis: ...".
-/// @throws InvalidArgument with that path, the value and what was expected.
+/// @throws InvalidArgument with that path, the value and what was expected;
+///   Unimplemented (same path) for a valid problem naming a backend this build lacks.
 Problem FromProto(const v1::PlanningProblem& msg, const std::string& path = "problem");
 
 /// core -> proto (used by `gkplan scenario` and by perception). Every optional
@@ -40,9 +41,10 @@ Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path);
 v1::Pose PoseToProto(const Eigen::Isometry3d& X);
 
 /// Handlers shared by gkplan-server and the in-process CLI. Errors come back
-/// as INVALID_ARGUMENT with the field path; planning outcomes (budget,
-/// infeasible) as OK with the status in the response; a set cancel flag as
-/// CANCELLED; any other exception as INTERNAL. They never throw.
+/// as INVALID_ARGUMENT with the field path; a valid problem naming a
+/// simulator backend this build lacks as UNIMPLEMENTED; planning outcomes
+/// (budget, infeasible) as OK with the status in the response; a set cancel
+/// flag as CANCELLED; any other exception as INTERNAL. They never throw.
 /// UpdateBelief and Simulate need `action` or `force` (else INVALID_ARGUMENT
 /// `act: set action or force`); observed vertices are paths `observed[k]`.
 grpc::Status HandlePlan(const v1::PlanRequest& request, const Termination& termination,

@@ -318,6 +318,59 @@ TEST(Service, DeadlinePassedWhileQueuedIsDeadlineExceeded) {
       << server.log();
 }
 
+// A well-formed request for a simulator backend this build lacks is
+// UNIMPLEMENTED, on every rpc and in-process alike; a malformed one stays
+// INVALID_ARGUMENT whatever backend it names.
+TEST(Service, BackendThisBuildLacksIsUnimplemented) {
+  ServerProcess server;
+  PlannerClient client(Options(server));
+  const std::string expected =
+      "problem.options.sim: BULLET is not available in this build (expected KINEMATIC)";
+
+  v1::PlanRequest plan = SmallPlan("drawer");
+  plan.mutable_problem()->mutable_options()->set_sim(v1::BULLET);
+  v1::PlanResponse plan_response;
+  grpc::Status status = client.Plan(plan, &plan_response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED) << status.error_message();
+  EXPECT_EQ(status.error_message(), expected);
+  Exchange in_process{"", std::make_unique<v1::PlanRequest>(plan), {}, {}};
+  AnswerInProcess(in_process);
+  EXPECT_EQ(in_process.status.error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  EXPECT_EQ(in_process.status.error_message(), expected);
+
+  v1::SimulateRequest simulate = SimulateOn("cabinet", 1, 3);
+  simulate.mutable_problem()->mutable_options()->set_sim(v1::BULLET);
+  v1::SimulateResponse simulate_response;
+  status = client.Simulate(simulate, &simulate_response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED) << status.error_message();
+  EXPECT_EQ(status.error_message(), expected);
+
+  v1::UpdateBeliefRequest update = UpdateBeliefOn("drawer", 0, 5);
+  update.mutable_problem()->mutable_options()->set_sim(v1::BULLET);
+  v1::UpdateBeliefResponse update_response;
+  status = client.UpdateBelief(update, &update_response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED) << status.error_message();
+  EXPECT_EQ(status.error_message(), expected);
+
+  // The candidate graphs are checked last of all fields, so a bad axis shows
+  // that the backend is checked after everything else.
+  v1::Joint* articulated = nullptr;
+  for (auto& edge : *plan.mutable_problem()->mutable_candidates(0)->mutable_edges()) {
+    if (edge.modes(0).joint().type() != v1::RIGID) articulated = edge.mutable_modes(0)->mutable_joint();
+  }
+  ASSERT_NE(articulated, nullptr);
+  articulated->mutable_axis()->set_x(2.0);
+  status = client.Plan(plan, &plan_response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << status.error_message();
+  EXPECT_NE(status.error_message().find("not a unit vector"), std::string::npos)
+      << status.error_message();
+
+  const v1::PlanRequest next = SmallPlan("drawer");
+  ASSERT_TRUE(client.Plan(next, &plan_response).ok());
+  ExpectSameAsInProcess(next, plan_response);
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 TEST(Service, CancellationFreesTheWorker) {
   ServerProcess server({"--workers", "1", "--max-queue", "0", "--default-budget-ms", "600000"});
   std::atomic<bool> cancel{false};

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// UpdateBelief (paper Eq. 4, DESIGN.md §6).
+// UpdateBelief (paper Eq. 4, docs/design.md §6).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Objects that may not move at all (DESIGN.md §5, dead ends).
+// Objects that may not move at all (docs/design.md §5, dead ends).
 #include <gtest/gtest.h>
 
 #include "core/planner.h"

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The latched door: a hinge that is rigid until the lever handle is turned
-// past 0.5 rad (the G in GK-Graph, DESIGN.md §3).
+// past 0.5 rad (the G in GK-Graph, docs/design.md §3).
 #include <gtest/gtest.h>
 
 #include <algorithm>
