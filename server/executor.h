@@ -52,8 +52,8 @@ class WorkerPool {
 
 /// When the solver must stop so that its BUDGET_EXHAUSTED answer reaches a
 /// client whose deadline is `deadline`: a margin before it of 10 % of the time
-/// left at `now`, at most 50 ms (enough to build, serialise and send even a
-/// large policy; small enough that short deadlines keep most of their time).
+/// left at `now`, at most 50 ms (room for the last expansion and for building,
+/// serialising and sending the policy; short deadlines keep 90 % for planning).
 /// A deadline already passed is returned unchanged.
 std::chrono::steady_clock::time_point SolverDeadline(std::chrono::steady_clock::time_point now,
                                                      std::chrono::steady_clock::time_point deadline);
