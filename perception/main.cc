@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // gkplan-perception: `markers` prints AprilTag detections; `scene` writes the
 // pipeline's intermediate results (docs/perception.md); `problem` runs the
-// whole pipeline of DESIGN.md §7 and writes a PlanRequest for `gkplan plan`.
+// whole pipeline of docs/design.md §7 and writes a PlanRequest for `gkplan plan`.
 #include <google/protobuf/struct.pb.h>
 
 #include <CLI/CLI.hpp>
