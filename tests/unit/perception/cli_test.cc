@@ -5,6 +5,7 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -53,7 +54,8 @@ class PerceptionCli : public ::testing::Test {
     const simworld::RgbdFrame frame = simworld::SyntheticCamera().Render(
         scenario_, simworld::LookAt(target + Eigen::Vector3d(1.3, -0.3, 0.3), target), 3);
     X_WC_ = frame.X_WC;
-    dir_ = ::testing::TempDir() + "/perception_cli";
+    // ctest runs each test in a process of its own, two at a time: one folder per process.
+    dir_ = ::testing::TempDir() + "/perception_cli_" + std::to_string(::getpid());
     ASSERT_EQ(std::system(("mkdir -p " + dir_).c_str()), 0);
     ASSERT_TRUE(cv::imwrite(dir_ + "/rgb.png", frame.color));
     ASSERT_TRUE(cv::imwrite(dir_ + "/depth.png", frame.depth));
@@ -314,7 +316,7 @@ int PlaneOf(const v1::Scene& scene, const WindowFit& window) {
 // on the carpet and one on the lid's back; the hinge is where they meet.
 TEST(PerceptionCliKinect, SceneShowsFloorLidAndTheLidHinge) {
   const std::string base = std::string(GKPLAN_TEST_DATA) + "/pcl/kinect_laptop/frame_20121214T142255.814212";
-  const std::string dir = ::testing::TempDir() + "/perception_cli_kinect";
+  const std::string dir = ::testing::TempDir() + "/perception_cli_kinect_" + std::to_string(::getpid());
   ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
   const CliRun run = Perception(dir, "scene --color " + base + "_rgb.tiff --depth " + base + "_depth.tiff --intrinsics " +
                                          base + ".xml --out " + dir + "/scene.json --overlay " + dir + "/overlay.png");
