@@ -3,6 +3,7 @@
 // space, on random small problems; plus budgets and cancellation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <random>
 
@@ -134,6 +135,10 @@ TEST(LaoStar, PlanWithEitherSolverGivesTheSameCostOnTheCabinetLikeSlide) {
   p.options.solver = SolverKind::kValueIteration;
   const PlanResult vi = Plan(p);
   EXPECT_EQ(lao.status, PlanStatus::kOptimal);
+  // Pushing in gives at most 0.1 m, short of the 0.2 m goal; pulling out
+  // takes ceil(0.2 / (0.05 × 0.9287)) = 5 pushes, as in
+  // SlideReachesItsGoalInTheFewestPushes.
+  EXPECT_DOUBLE_EQ(lao.expected_cost, 5.0);
   EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6);
   EXPECT_LT(lao.stats.expansions, vi.stats.expansions);
 }
@@ -178,12 +183,17 @@ TEST(LaoStar, SetCancelFlagStopsTheSearch) {
 }
 
 TEST(LaoStar, SlideReachesItsGoalInTheFewestPushes) {
-  // 0.2 m with 0.05 m per unit force: four pushes along +x (the sphere set
-  // has no exact +x, so allow the next integer).
-  const PlanResult r = Plan(testing::SlideProblem(0, 0.5));
+  // A unit force f moves the drawer by 0.05 m × f.x. The 20-force sphere set
+  // has no exact +x: its largest x component is 0.9287 (force 8, z = 0.15),
+  // so a push moves at most 0.05 × 0.9287 = 0.04643 m and 0.2 m takes
+  // ceil(0.2 / 0.04643) = ceil(4.307) = 5 pushes at cost 1 each.
+  const Problem p = testing::SlideProblem(0, 0.5);
+  double best_x = 0.0;
+  for (const Eigen::Vector3d& f : ResolveForces(p.actions)) best_x = std::max(best_x, f.x());
+  ASSERT_NEAR(best_x, 0.9287, 1e-4);
+  const PlanResult r = Plan(p);
   EXPECT_EQ(r.status, PlanStatus::kOptimal);
-  EXPECT_GE(r.expected_cost, 4.0);
-  EXPECT_LE(r.expected_cost, 6.0);
+  EXPECT_DOUBLE_EQ(r.expected_cost, 5.0);
 }
 
 TEST(LaoStar, DrawerThatCannotReachTheGoalIsInfeasible) {

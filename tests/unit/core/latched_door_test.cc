@@ -102,17 +102,77 @@ TEST_F(LatchedDoorTest, HingeStaysRigidUntilTheHandlePassesHalfARadian) {
   EXPECT_GT(HingeAngle(pulled), 0.01);
 }
 
-TEST_F(LatchedDoorTest, OptimalPolicyTurnsTheHandleFirst) {
-  const PlanResult& plan = OptimalPlan();
+// A sliding door whose latch lets it give 0.02 m before it binds: at the
+// start both a pull (the door) and a press (the latch button) move something,
+// so the planner has a real choice. Vertices: the fixed frame "w", the door
+// "door" 0.2 m in front of it and the latch button "latch" 0.1 m above the
+// door. The door slides along +x, [0, 0.02] m while the button is pressed
+// less than 0.01 m, [0, 0.5] m once it is pressed further; the button slides
+// along -z, [0, 0.05] m. Forces act on the button: a unit pull +x or a unit
+// press -z, each moving what it can by one 0.05 m step. Goal: the door 0.3 m
+// from the start; one action costs 1, distance nothing.
+Problem SlidingDoorThatGivesBeforeTheLatchBinds() {
+  const auto at = [](double x, double y, double z) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation() = Eigen::Vector3d(x, y, z);
+    return X;
+  };
+  Problem p;
+  p.vertices = {{"w", at(0, 0, 0), true}, {"door", at(0.2, 0, 0), false}, {"latch", at(0.2, 0, 0.1), false}};
+  Joint given;
+  given.type = JointType::kPrismatic;
+  given.axis = Eigen::Vector3d::UnitX();
+  given.upper = 0.02;
+  Joint free = given;
+  free.upper = 0.5;
+  Joint button;
+  button.type = JointType::kPrismatic;
+  button.axis = -Eigen::Vector3d::UnitZ();
+  button.upper = 0.05;
+  Mechanism m;
+  m.name = "latched-slide";
+  // Explicit references keep the coordinates absolute when the problem is
+  // rebuilt from a later state (below).
+  m.edges.push_back(Edge{"slide", "w", "door", {EdgeMode{{Condition{"button", -1.0, 0.01}}, given}, EdgeMode{{}, free}},
+                         p.vertices[0].pose.inverse() * p.vertices[1].pose});
+  m.edges.push_back(Edge{"button", "door", "latch", {EdgeMode{{}, button}},
+                         p.vertices[1].pose.inverse() * p.vertices[2].pose});
+  p.candidates.push_back(m);
+  p.goal.vertex = "door";
+  p.goal.displacement = 0.3;
+  p.actions.vertex = "latch";
+  p.actions.forces = {kPull, kPushDown};
+  p.actions.step = 0.05;
+  return p;
+}
+
+TEST(LatchedSlidingDoor, OptimalPolicyPressesTheLatchBeforeItPulls) {
+  // Press first: 1 press (0.05 m > 0.01 m frees the door), then
+  // ceil(0.3 / 0.05) = 6 pulls: 7 actions.
+  // Pull first: the door gives 0.02 m and binds (1 action), 1 press, then
+  // ceil((0.3 - 0.02) / 0.05) = ceil(5.6) = 6 pulls: 8 actions. The first
+  // pull's 0.02 m never saves a later one.
+  const Problem p = SlidingDoorThatGivesBeforeTheLatchBinds();
+  const PlanResult plan = Plan(p);
   ASSERT_EQ(plan.status, PlanStatus::kOptimal);
+  EXPECT_DOUBLE_EQ(plan.expected_cost, 7.0);
   const PolicyNode& start = plan.policy.nodes.at(0);
   ASSERT_GE(start.action, 0);
-  ASSERT_FALSE(start.outcomes.empty());
-  for (const Outcome& o : start.outcomes) {
-    const State& x = plan.policy.nodes.at(o.node).vertices;
-    EXPECT_GT(HandleAngle(x), 0.1) << "outcome node " << o.node;
-    EXPECT_LT(DoorMoved(x), 1e-6) << "outcome node " << o.node;
-  }
+  EXPECT_EQ(ActionForce(p, static_cast<std::uint32_t>(start.action)), kPushDown);
+
+  // Both actions move something at the start: the choice is real.
+  const State pulled = Simulate(p, 0, kPull);
+  EXPECT_NEAR(pulled[1].translation().x(), 0.2 + 0.02, 1e-12);
+  EXPECT_NEAR(Simulate(p, 0, kPushDown)[2].translation().z(), 0.1 - 0.05, 1e-12);
+
+  // The best policy that pulls first: that pull, then the best from where it
+  // left the door, whose goal is the same place (0.28 m further on).
+  Problem after_pull = p;
+  for (std::size_t k = 0; k < pulled.size(); ++k) after_pull.vertices[k].pose = pulled[k];
+  after_pull.goal.displacement = 0.3 - 0.02;
+  const PlanResult rest = Plan(after_pull);
+  ASSERT_EQ(rest.status, PlanStatus::kOptimal);
+  EXPECT_DOUBLE_EQ(1.0 + rest.expected_cost, 8.0);
 }
 
 TEST_F(LatchedDoorTest, HingeOpensLaterInThePolicy) {
