@@ -10,6 +10,7 @@
 
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "test_problems.h"
 
 namespace gkplan {
 namespace {
@@ -133,6 +134,52 @@ TEST(BeliefTest, AnExactObservationOfTheTruthFavoursTheTruth) {
   double sum = 0.0;
   for (double b : u.belief) sum += b;
   EXPECT_NEAR(sum, 1.0, 1e-12);
+}
+
+TEST(BeliefTest, LogLikelihoodsAndPosteriorMatchEquationFourByHand) {
+  // A fixed "w" at the origin and a handle "d" at (0.2, 0, 0) that slides
+  // along x, slides along y or is rigid, prior (0.5, 0.3, 0.2). The force
+  // (1, 0.5, 0) with a 0.05 m step predicts d at
+  //   slide-x (0.25, 0, 0), slide-y (0.2, 0.025, 0), rigid (0.2, 0, 0),
+  // all unrotated. d is seen at (0.24, 0.005, 0) turned 0.01 rad about z, w
+  // where it was. With σp = 0.01 m, σo = 0.05 rad, update.cc's
+  //   log L = -1/2 Σ_vertices (|Δp|² / σp² + angle² / σo²)
+  // (no normalising constant) gives, w contributing 0 and the angle term
+  // (0.01 / 0.05)² = 0.04 to every candidate:
+  //   slide-x  Δp = (-0.01, 0.005): (1e-4 + 2.5e-5) / 1e-4 = 1.25;  log L = -(1.25 + 0.04) / 2 = -0.645
+  //   slide-y  Δp = (0.04, -0.02):  (1.6e-3 + 4e-4) / 1e-4 = 20;    log L = -(20 + 0.04) / 2 = -10.02
+  //   rigid    Δp = (0.04, 0.005):  (1.6e-3 + 2.5e-5) / 1e-4 = 16.25; log L = -(16.25 + 0.04) / 2 = -8.145
+  // Posterior b_i = prior_i e^{log L_i} / Σ_j prior_j e^{log L_j}:
+  //   0.5 e^-0.645 = 0.262331271053296, 0.3 e^-10.02 = 1.33502852764223e-05,
+  //   0.2 e^-8.145 = 5.80365303282373e-05, sum 0.262402657868901, so
+  //   b = (0.999727949342493, 5.08770962338811e-05, 2.21173561272511e-04).
+  Problem p = testing::SlideProblem(0, 0.5);
+  Mechanism slide_y = p.candidates[0];
+  slide_y.name = "slide-y";
+  slide_y.edges[0].modes[0].joint.axis = Eigen::Vector3d::UnitY();
+  Mechanism rigid;
+  rigid.name = "rigid";
+  rigid.edges.push_back(testing::RigidEdge("e", "w", "d"));
+  p.candidates.push_back(slide_y);
+  p.candidates.push_back(rigid);
+  p.belief = {0.5, 0.3, 0.2};
+  p.actions.step = 0.05;
+  Eigen::Isometry3d seen = Eigen::Isometry3d::Identity();
+  seen.linear() = Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  seen.translation() = Eigen::Vector3d(0.24, 0.005, 0.0);
+  const std::vector<Observation> z{{"w", p.vertices[0].pose}, {"d", seen}};
+
+  const BeliefUpdate u = UpdateBelief(p, Eigen::Vector3d(1, 0.5, 0), z, 0.01, 0.05);
+  ASSERT_EQ(u.log_likelihood.size(), 3u);
+  EXPECT_NEAR(u.log_likelihood[0], -0.645, 1e-12);
+  EXPECT_NEAR(u.log_likelihood[1], -10.02, 1e-12);
+  EXPECT_NEAR(u.log_likelihood[2], -8.145, 1e-12);
+  ASSERT_EQ(u.belief.size(), 3u);
+  EXPECT_NEAR(u.belief[0], 0.999727949342493, 1e-12);
+  EXPECT_NEAR(u.belief[1], 5.08770962338811e-05, 1e-12);
+  EXPECT_NEAR(u.belief[2], 2.21173561272511e-04, 1e-12);
+  EXPECT_TRUE(u.explained);
+  EXPECT_EQ(u.worst_vertex, "d");
 }
 
 TEST(BeliefTest, OnlyTheObservedVerticesCount) {
