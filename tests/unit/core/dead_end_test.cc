@@ -33,11 +33,16 @@ TEST(DeadEndTest, NoActionMovesTheLockedCabinetUnderAnyCandidate) {
   }
 }
 
-TEST(DeadEndTest, LockedCabinetIsInfeasibleAfterAHandfulOfExpansions) {
+TEST(DeadEndTest, LockedCabinetIsInfeasibleWithoutExpandingTheStart) {
+  // Every candidate locks the door (rigid, or two hinges or a slide and a
+  // hinge that disagree), so no configuration in any joint range reaches the
+  // goal: the start is hopeless before anything is expanded, and its cost is
+  // the dead-end cost.
   const Scenario s = MakeScenario("locked-cabinet", 0);
   const PlanResult plan = Plan(s.problem);
   EXPECT_EQ(plan.status, PlanStatus::kInfeasible);
-  EXPECT_LE(plan.stats.expansions, 5u);
+  EXPECT_EQ(plan.stats.expansions, 0u);
+  EXPECT_DOUBLE_EQ(plan.expected_cost, s.problem.options.dead_end_cost);
   ASSERT_FALSE(plan.policy.nodes.empty());
   EXPECT_TRUE(plan.policy.nodes[0].dead_end);
   EXPECT_EQ(plan.policy.nodes[0].action, -1);

@@ -116,15 +116,26 @@ Problem Door() {
   return p;
 }
 
+/// [rad] The door's angle after a unit +x pull: 10 sub-steps of
+/// θ ← θ + (0.005 m / 0.5 m) cos θ from θ = 0 (see the test below).
+double HingeAngleAfterOnePull() {
+  double theta = 0.0;
+  for (int k = 0; k < 10; ++k) theta += 0.01 * std::cos(theta);
+  return theta;
+}
+
 TEST(KinematicSim, TangentUnitForceMovesAHingedVertexOneStepOfArc) {
   const Problem p = Door();
   const State y = Simulate(p, 0, Eigen::Vector3d(1, 0, 0));
   const double angle = std::atan2(y[1].translation().x(), y[1].translation().y());
-  // Arc length r θ is one step, a little under it since the force stays fixed
-  // in W while the tangent turns (cos 0.05 rad on average).
-  EXPECT_NEAR(angle * 0.5, kStep, 2e-4);
-  EXPECT_LE(angle * 0.5, kStep);
-  EXPECT_NEAR(y[1].translation().norm(), 0.5, 1e-9);  // stays on its circle
+  // The step is taken in ceil(0.05 / 0.005) = 10 sub-steps of h = 0.005 m.
+  // At angle θ the fixed +x force has tangential component cos θ, so on the
+  // r = 0.5 m circle a sub-step turns the door by h cos θ / r = 0.01 cos θ:
+  // θ10 = 0.0998578 rad, an arc of r θ10 = 0.0499289 m, a little under one
+  // step because the tangent turns away from the force.
+  EXPECT_NEAR(angle, HingeAngleAfterOnePull(), 1e-12);
+  EXPECT_NEAR(angle * 0.5, 0.0499289, 1e-7);
+  EXPECT_NEAR(y[1].translation().norm(), 0.5, 1e-12);  // stays on its circle
 }
 
 TEST(KinematicSim, RadialForceDoesNotTurnAHinge) {
@@ -143,7 +154,7 @@ TEST(KinematicSim, RotationCarriesTheVertexOrientation) {
   const Problem p = Door();
   const State y = Simulate(p, 0, Eigen::Vector3d(1, 0, 0));
   const double turned = Eigen::AngleAxisd(y[1].linear()).angle();
-  EXPECT_NEAR(turned, kStep / 0.5, 4e-4);
+  EXPECT_NEAR(turned, HingeAngleAfterOnePull(), 1e-12);
 }
 
 TEST(KinematicSim, SimulationIsDeterministic) {
