@@ -52,7 +52,8 @@ State Simulate(const Problem& problem, std::uint32_t candidate, const Eigen::Vec
                                  mdp.num_candidates()));
   }
   if (!force.allFinite()) {
-    throw InvalidArgument(Format("force: not finite ({}, {}, {})", force.x(), force.y(), force.z()));
+    throw InvalidArgument(
+        Format("force: not finite ({}, {}, {}) (expected finite components)", force.x(), force.y(), force.z()));
   }
   return mdp.simulator().Step(mdp.graphs()[candidate], mdp.start(), mdp.action_vertex(), force);
 }

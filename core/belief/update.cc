@@ -49,7 +49,8 @@ BeliefUpdate UpdateBelief(const Problem& problem, const Eigen::Vector3d& force,
     throw InvalidArgument(Format("orientation_sigma: must be > 0 (got {})", orientation_sigma));
   }
   if (!force.allFinite()) {
-    throw InvalidArgument(Format("force: not finite ({}, {}, {})", force.x(), force.y(), force.z()));
+    throw InvalidArgument(
+        Format("force: not finite ({}, {}, {}) (expected finite components)", force.x(), force.y(), force.z()));
   }
   ValidateProblem(problem);
 
@@ -58,10 +59,15 @@ BeliefUpdate UpdateBelief(const Problem& problem, const Eigen::Vector3d& force,
   for (std::size_t k = 0; k < observed.size(); ++k) {
     observed_index[k] = table.Find(observed[k].vertex);
     if (observed_index[k] < 0) {
-      throw InvalidArgument(Format("observed[{}].id: unknown vertex '{}'", k, observed[k].vertex));
+      throw InvalidArgument(Format("observed[{}].id: unknown vertex '{}' (expected the id of one of the problem's "
+                                   "vertices)",
+                                   k, observed[k].vertex));
     }
     const Eigen::Isometry3d& X = observed[k].pose;
-    if (!X.matrix().allFinite()) throw InvalidArgument(Format("observed[{}].pose: not finite", k));
+    if (!X.matrix().allFinite()) {
+      throw InvalidArgument(
+          Format("observed[{}].pose: not finite ({}) (expected finite numbers)", k, DescribeNonFinite(X)));
+    }
   }
   const std::string& action_vertex = problem.actions.vertex.empty() ? problem.goal.vertex : problem.actions.vertex;
   const int vertex = table.Find(action_vertex);

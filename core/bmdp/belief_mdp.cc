@@ -41,18 +41,25 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
   const Goal& goal = problem.goal;
   if (goal.vertex.empty()) throw InvalidArgument("goal.vertex: empty (expected a vertex id)");
   if (vertices.Find(goal.vertex) < 0) {
-    throw InvalidArgument(Format("goal.vertex: unknown vertex '{}'", goal.vertex));
+    throw InvalidArgument(
+        Format("goal.vertex: unknown vertex '{}' (expected the id of one of the problem's vertices)", goal.vertex));
   }
   if (goal.kind == Goal::Kind::kDisplacement) {
     CheckPositive(goal.displacement, "goal.displacement");
   } else {
-    if (!goal.target.matrix().allFinite()) throw InvalidArgument("goal.target: not finite");
+    if (!goal.target.matrix().allFinite()) {
+      throw InvalidArgument(
+          Format("goal.target: not finite ({}) (expected finite numbers)", DescribeNonFinite(goal.target)));
+    }
     CheckPositive(goal.position_tolerance, "goal.position_tolerance");
     CheckPositive(goal.orientation_tolerance, "goal.orientation_tolerance");
   }
   const ActionSet& actions = problem.actions;
   if (!actions.vertex.empty() && vertices.Find(actions.vertex) < 0) {
-    throw InvalidArgument(Format("actions.vertex: unknown vertex '{}'", actions.vertex));
+    throw InvalidArgument(Format(
+        "actions.vertex: unknown vertex '{}' (expected the id of one of the problem's vertices, or empty for the goal "
+        "vertex)",
+        actions.vertex));
   }
   if (actions.forces.empty() && actions.sphere_samples == 0) {
     throw InvalidArgument("actions.sphere_samples: 0 (expected at least one action)");
@@ -60,7 +67,8 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
   for (std::size_t k = 0; k < actions.forces.size(); ++k) {
     const Eigen::Vector3d& f = actions.forces[k];
     if (!f.allFinite()) {
-      throw InvalidArgument(Format("actions.forces[{}]: not finite ({}, {}, {})", k, f.x(), f.y(), f.z()));
+      throw InvalidArgument(
+          Format("actions.forces[{}]: not finite ({}, {}, {}) (expected finite components)", k, f.x(), f.y(), f.z()));
     }
   }
   CheckPositive(actions.step, "actions.step");

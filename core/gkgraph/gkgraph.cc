@@ -19,6 +19,7 @@ namespace {
 constexpr double kAxisAngleTolerance = 0.05;
 constexpr double kAxisDistanceTolerance = 0.02;
 constexpr double kUnitTolerance = 1e-6;
+constexpr const char* kVertexIdExpected = "expected the id of one of the problem's vertices";
 
 bool Finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
@@ -49,8 +50,8 @@ class UnionFind {
 void CheckJoint(const Joint& joint, const std::string& path) {
   if (joint.type != JointType::kRigid) {
     if (!Finite(joint.axis)) {
-      throw InvalidArgument(Format("{}.axis: not finite ({}, {}, {})", path, joint.axis.x(),
-                                   joint.axis.y(), joint.axis.z()));
+      throw InvalidArgument(Format("{}.axis: not finite ({}, {}, {}) (expected a unit vector)", path,
+                                   joint.axis.x(), joint.axis.y(), joint.axis.z()));
     }
     const double norm = joint.axis.norm();
     if (std::abs(norm - 1.0) > kUnitTolerance) {
@@ -58,14 +59,14 @@ void CheckJoint(const Joint& joint, const std::string& path) {
     }
   }
   if (!Finite(joint.point)) {
-    throw InvalidArgument(Format("{}.point: not finite ({}, {}, {})", path, joint.point.x(),
-                                 joint.point.y(), joint.point.z()));
+    throw InvalidArgument(Format("{}.point: not finite ({}, {}, {}) (expected finite coordinates in metres)", path,
+                                 joint.point.x(), joint.point.y(), joint.point.z()));
   }
   if (!std::isfinite(joint.lower)) {
-    throw InvalidArgument(Format("{}.lower: not finite ({})", path, joint.lower));
+    throw InvalidArgument(Format("{}.lower: not finite ({}) (expected a finite limit)", path, joint.lower));
   }
   if (!std::isfinite(joint.upper)) {
-    throw InvalidArgument(Format("{}.upper: not finite ({})", path, joint.upper));
+    throw InvalidArgument(Format("{}.upper: not finite ({}) (expected a finite limit)", path, joint.upper));
   }
   if (joint.lower > joint.upper) {
     throw InvalidArgument(Format("{}: lower > upper (lower = {}, upper = {}; expected lower <= upper)",
@@ -88,10 +89,12 @@ VertexTable::VertexTable(const std::vector<Vertex>& vertices) : vertices_(vertic
     const Vertex& v = vertices_[k];
     if (v.id.empty()) throw InvalidArgument(Format("vertices[{}].id: empty (expected a vertex id)", k));
     if (!index_.emplace(v.id, static_cast<int>(k)).second) {
-      throw InvalidArgument(Format("vertices[{}].id: duplicate vertex id '{}'", k, v.id));
+      throw InvalidArgument(Format("vertices[{}].id: duplicate vertex id '{}' (expected unique ids; vertices[{}] has it too)",
+                                   k, v.id, index_.at(v.id)));
     }
     if (!FinitePose(v.pose)) {
-      throw InvalidArgument(Format("vertices[{}].pose: not finite (vertex '{}')", k, v.id));
+      throw InvalidArgument(Format("vertices[{}].pose: not finite (vertex '{}', {}) (expected finite numbers)", k, v.id,
+                                   DescribeNonFinite(v.pose)));
     }
     any_fixed = any_fixed || v.fixed;
   }
@@ -125,7 +128,8 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
     const std::string epath = Format("{}.edges[{}]", path, k);
     if (e.id.empty()) throw InvalidArgument(Format("{}.id: empty (expected an edge id)", epath));
     if (!edge_index.emplace(e.id, static_cast<int>(k)).second) {
-      throw InvalidArgument(Format("{}.id: duplicate edge id '{}'", epath, e.id));
+      throw InvalidArgument(Format("{}.id: duplicate edge id '{}' (expected unique ids; edges[{}] has it too)", epath,
+                                   e.id, edge_index.at(e.id)));
     }
   }
   const State start = vertices.start_state();
@@ -136,10 +140,11 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
     c.id = e.id;
     c.from = vertices.Find(e.from);
     c.to = vertices.Find(e.to);
-    if (c.from < 0) throw InvalidArgument(Format("{}.from: unknown vertex '{}'", epath, e.from));
-    if (c.to < 0) throw InvalidArgument(Format("{}.to: unknown vertex '{}'", epath, e.to));
+    if (c.from < 0) throw InvalidArgument(Format("{}.from: unknown vertex '{}' ({})", epath, e.from, kVertexIdExpected));
+    if (c.to < 0) throw InvalidArgument(Format("{}.to: unknown vertex '{}' ({})", epath, e.to, kVertexIdExpected));
     if (c.from == c.to) {
-      throw InvalidArgument(Format("{}.to: same vertex as from ('{}'; expected two vertices)", epath, e.to));
+      throw InvalidArgument(
+          Format("{}.to: same vertex as from ('{}'; expected a vertex other than from)", epath, e.to));
     }
     if (e.modes.empty()) throw InvalidArgument(Format("{}.modes: empty (expected at least one mode)", epath));
     if (e.modes.size() > 1) state_dependent_ = true;
@@ -156,10 +161,12 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
         const std::string wpath = Format("{}.when[{}]", mpath, w);
         const auto it = edge_index.find(cond.edge);
         if (it == edge_index.end()) {
-          throw InvalidArgument(Format("{}.edge: unknown edge '{}'", wpath, cond.edge));
+          throw InvalidArgument(
+              Format("{}.edge: unknown edge '{}' (expected the id of one of this candidate's edges)", wpath, cond.edge));
         }
         if (!std::isfinite(cond.lower) || !std::isfinite(cond.upper)) {
-          throw InvalidArgument(Format("{}: not finite (lower = {}, upper = {})", wpath, cond.lower, cond.upper));
+          throw InvalidArgument(Format("{}: not finite (lower = {}, upper = {}; expected finite bounds)", wpath,
+                                       cond.lower, cond.upper));
         }
         if (cond.lower > cond.upper) {
           throw InvalidArgument(Format("{}: lower > upper (lower = {}, upper = {}; expected lower <= upper)",
@@ -170,7 +177,10 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
       c.modes.push_back(std::move(cm));
     }
     if (e.reference) {
-      if (!FinitePose(*e.reference)) throw InvalidArgument(Format("{}.reference: not finite", epath));
+      if (!FinitePose(*e.reference)) {
+        throw InvalidArgument(
+            Format("{}.reference: not finite ({}) (expected finite numbers)", epath, DescribeNonFinite(*e.reference)));
+      }
       c.X_ij_ref = *e.reference;
     } else {
       c.X_ij_ref = start[c.from].inverse() * start[c.to];

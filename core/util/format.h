@@ -3,6 +3,7 @@
 // GCC 12 has no <format>).
 #pragma once
 
+#include <Eigen/Geometry>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -30,6 +31,37 @@ template <typename... Args>
 std::string Format(std::string_view fmt, const Args&... args) {
   std::ostringstream out;
   internal::FormatRest(out, fmt, args...);
+  return out.str();
+}
+
+/// The parts of a pose that are not finite, for error messages:
+/// "translation (nan, 0, 0)", "rotation ((1, 0, 0), (0, inf, 0), (0, 0, 1))",
+/// both separated by ", ", or "last row (…)" when only that row is.
+inline std::string DescribeNonFinite(const Eigen::Isometry3d& X) {
+  std::ostringstream out;
+  const auto row = [&out](const auto& r) {
+    out << '(';
+    for (Eigen::Index k = 0; k < r.size(); ++k) out << (k > 0 ? ", " : "") << r(k);
+    out << ')';
+  };
+  const bool translation = !X.translation().allFinite();
+  const bool rotation = !X.linear().allFinite();
+  if (translation) {
+    out << "translation ";
+    row(X.translation());
+  }
+  if (rotation) {
+    out << (translation ? ", rotation (" : "rotation (");
+    for (int r = 0; r < 3; ++r) {
+      if (r > 0) out << ", ";
+      row(X.linear().row(r));
+    }
+    out << ')';
+  }
+  if (!translation && !rotation) {
+    out << "last row ";
+    row(X.matrix().row(3));
+  }
   return out.str();
 }
 

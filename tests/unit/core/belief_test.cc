@@ -244,7 +244,16 @@ TEST(BeliefTest, UnknownObservedVertexIsRejected) {
   const Scenario s = MakeScenario("drawer", 0);
   const std::vector<Observation> z{{"v1", s.problem.vertices[0].pose}, {"foo", Eigen::Isometry3d::Identity()}};
   EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), z); }),
-            "observed[1].id: unknown vertex 'foo'");
+            "observed[1].id: unknown vertex 'foo' (expected the id of one of the problem's vertices)");
+}
+
+TEST(BeliefTest, NonFiniteObservedPoseIsRejected) {
+  const Scenario s = MakeScenario("drawer", 0);
+  Eigen::Isometry3d seen = Eigen::Isometry3d::Identity();
+  seen.translation() = Eigen::Vector3d(0.3, std::nan(""), 0.1);
+  const std::vector<Observation> z{{"v1", s.problem.vertices[0].pose}, {"v7", seen}};
+  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), z); }),
+            "observed[1].pose: not finite (translation (0.3, nan, 0.1)) (expected finite numbers)");
 }
 
 TEST(BeliefTest, NonPositivePositionSigmaIsRejected) {
@@ -262,7 +271,8 @@ TEST(BeliefTest, NonPositiveOrientationSigmaIsRejected) {
 TEST(BeliefTest, NonFiniteForceIsRejected) {
   const Scenario s = MakeScenario("drawer", 0);
   const Eigen::Vector3d nan_force(std::nan(""), 0.0, 0.0);
-  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, nan_force, {}); }), "force: not finite (nan, 0, 0)");
+  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, nan_force, {}); }),
+            "force: not finite (nan, 0, 0) (expected finite components)");
 }
 
 TEST(BeliefTest, AnInvalidProblemIsRejected) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <vector>
 
 #include "core/gkgraph/gkgraph.h"
 #include "core/planner.h"
@@ -36,19 +38,19 @@ TEST(GkGraphValidation, NonUnitAxisNamesItsPathAndNorm) {
 TEST(GkGraphValidation, EdgeNamingAMissingVertexIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.candidates[0].edges[0].to = "ghost";
-  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].to: unknown vertex 'ghost'");
+  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].to: unknown vertex 'ghost' (expected the id of one of the problem's vertices)");
 }
 
 TEST(GkGraphValidation, NanLimitIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.candidates[0].edges[0].modes[0].joint.upper = std::nan("");
-  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].modes[0].joint.upper: not finite (nan)");
+  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].modes[0].joint.upper: not finite (nan) (expected a finite limit)");
 }
 
 TEST(GkGraphValidation, NanPoseIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.vertices[1].pose.translation().x() = std::nan("");
-  EXPECT_EQ(ErrorOf(p), "vertices[1].pose: not finite (vertex 'd')");
+  EXPECT_EQ(ErrorOf(p), "vertices[1].pose: not finite (vertex 'd', translation (nan, 0, 0)) (expected finite numbers)");
 }
 
 TEST(GkGraphValidation, LowerAboveUpperIsRejected) {
@@ -60,19 +62,21 @@ TEST(GkGraphValidation, LowerAboveUpperIsRejected) {
 TEST(GkGraphValidation, ConditionOnUnknownEdgeIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.candidates[0].edges[0].modes[0].when.push_back(Condition{"handle", 0.0, 1.0});
-  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].modes[0].when[0].edge: unknown edge 'handle'");
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[0].edges[0].modes[0].when[0].edge: unknown edge 'handle' (expected the id of one of this "
+            "candidate's edges)");
 }
 
 TEST(GkGraphValidation, DuplicateVertexIdIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.vertices[1].id = "w";
-  EXPECT_EQ(ErrorOf(p), "vertices[1].id: duplicate vertex id 'w'");
+  EXPECT_EQ(ErrorOf(p), "vertices[1].id: duplicate vertex id 'w' (expected unique ids; vertices[0] has it too)");
 }
 
 TEST(GkGraphValidation, DuplicateEdgeIdIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.candidates[0].edges.push_back(RigidEdge("e", "w", "d"));
-  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[1].id: duplicate edge id 'e'");
+  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[1].id: duplicate edge id 'e' (expected unique ids; edges[0] has it too)");
 }
 
 TEST(GkGraphValidation, EdgeWithoutModesIsRejected) {
@@ -103,10 +107,9 @@ TEST(GkGraphValidation, LoopOfBodiesIsRejected) {
                                             Eigen::Vector3d::Zero(), 0, 1));
   p.candidates[0].edges.push_back(JointEdge("e3", "b", "w", JointType::kRevolute, Eigen::Vector3d::UnitY(),
                                             Eigen::Vector3d::Zero(), 0, 1));
-  const std::string error = ErrorOf(p);
-  EXPECT_NE(error.find("candidates[0]: not a tree of bodies rooted at the fixed body (edge '"), std::string::npos)
-      << error;
-  EXPECT_NE(error.find("closes a loop of bodies"), std::string::npos) << error;
+  // Breadth-first from the world body, e and e3 reach d and b; e2 then meets
+  // a body already reached and is the one named.
+  EXPECT_EQ(ErrorOf(p), "candidates[0]: not a tree of bodies rooted at the fixed body (edge 'e2' closes a loop of bodies)");
 }
 
 TEST(GkGraphValidation, BeliefThatDoesNotSumToOneIsRejected) {
@@ -131,7 +134,7 @@ TEST(GkGraphValidation, NegativeBeliefIsRejected) {
 TEST(GkGraphValidation, UnknownGoalVertexIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.goal.vertex = "handle";
-  EXPECT_EQ(ErrorOf(p), "goal.vertex: unknown vertex 'handle'");
+  EXPECT_EQ(ErrorOf(p), "goal.vertex: unknown vertex 'handle' (expected the id of one of the problem's vertices)");
 }
 
 TEST(GkGraphValidation, NonPositiveStepIsRejected) {
@@ -152,6 +155,162 @@ TEST(GkGraphValidation, TooManyCandidatesIsRejected) {
   EXPECT_EQ(ErrorOf(p), "candidates: 65 candidates (expected at most 64)");
 }
 
+TEST(GkGraphValidation, NonFiniteAxisIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].modes[0].joint.axis = Eigen::Vector3d(std::nan(""), 0, 0);
+  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].modes[0].joint.axis: not finite (nan, 0, 0) (expected a unit vector)");
+}
+
+TEST(GkGraphValidation, NonFiniteJointPointIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].modes[0].joint.point = Eigen::Vector3d(0, INFINITY, 0);
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[0].edges[0].modes[0].joint.point: not finite (0, inf, 0) (expected finite coordinates in "
+            "metres)");
+}
+
+TEST(GkGraphValidation, NanLowerLimitIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].modes[0].joint.lower = std::nan("");
+  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].modes[0].joint.lower: not finite (nan) (expected a finite limit)");
+}
+
+TEST(GkGraphValidation, NoVerticesIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.vertices.clear();
+  EXPECT_EQ(ErrorOf(p), "vertices: empty (expected at least one vertex)");
+}
+
+TEST(GkGraphValidation, EmptyVertexIdIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.vertices[1].id = "";
+  EXPECT_EQ(ErrorOf(p), "vertices[1].id: empty (expected a vertex id)");
+}
+
+TEST(GkGraphValidation, CandidateWithoutEdgesIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates.push_back(p.candidates[0]);
+  p.candidates[1].edges.clear();
+  EXPECT_EQ(ErrorOf(p), "candidates[1].edges: empty (expected at least one edge)");
+}
+
+TEST(GkGraphValidation, EmptyEdgeIdIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].id = "";
+  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].id: empty (expected an edge id)");
+}
+
+TEST(GkGraphValidation, EdgeFromAMissingVertexIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].from = "ghost";
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[0].edges[0].from: unknown vertex 'ghost' (expected the id of one of the problem's vertices)");
+}
+
+TEST(GkGraphValidation, EdgeFromAVertexToItselfIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].to = "w";
+  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].to: same vertex as from ('w'; expected a vertex other than from)");
+}
+
+TEST(GkGraphValidation, NonFiniteConditionBoundIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].modes[0].when.push_back(Condition{"e", std::nan(""), 1.0});
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[0].edges[0].modes[0].when[0]: not finite (lower = nan, upper = 1; expected finite bounds)");
+}
+
+TEST(GkGraphValidation, ConditionWithLowerAboveUpperIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].modes[0].when.push_back(Condition{"e", 0.5, 0.1});
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[0].edges[0].modes[0].when[0]: lower > upper (lower = 0.5, upper = 0.1; expected lower <= "
+            "upper)");
+}
+
+TEST(GkGraphValidation, NonFiniteEdgeReferenceIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  Eigen::Isometry3d reference = Eigen::Isometry3d::Identity();
+  reference.linear()(1, 1) = std::nan("");
+  p.candidates[0].edges[0].reference = reference;
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[0].edges[0].reference: not finite (rotation ((1, 0, 0), (0, nan, 0), (0, 0, 1))) (expected "
+            "finite numbers)");
+}
+
+TEST(GkGraphValidation, EmptyGoalVertexIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.goal.vertex = "";
+  EXPECT_EQ(ErrorOf(p), "goal.vertex: empty (expected a vertex id)");
+}
+
+TEST(GkGraphValidation, NonFiniteGoalTargetIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.goal.kind = Goal::Kind::kTarget;
+  p.goal.target = At(0.4, 0, INFINITY);
+  EXPECT_EQ(ErrorOf(p), "goal.target: not finite (translation (0.4, 0, inf)) (expected finite numbers)");
+}
+
+TEST(GkGraphValidation, EveryNonPositiveNumberIsRejectedNamingItsField) {
+  // Each field that must be a finite number > 0, with a value it must refuse.
+  struct Case {
+    const char* message;
+    std::function<void(Problem&)> set;
+  };
+  const std::vector<Case> cases = {
+      {"goal.displacement: must be a finite number > 0 (got 0)", [](Problem& p) { p.goal.displacement = 0.0; }},
+      {"goal.position_tolerance: must be a finite number > 0 (got -0.01)",
+       [](Problem& p) {
+         p.goal.kind = Goal::Kind::kTarget;
+         p.goal.position_tolerance = -0.01;
+       }},
+      {"goal.orientation_tolerance: must be a finite number > 0 (got nan)",
+       [](Problem& p) {
+         p.goal.kind = Goal::Kind::kTarget;
+         p.goal.orientation_tolerance = std::nan("");
+       }},
+      {"cost.per_action: must be a finite number > 0 (got 0)", [](Problem& p) { p.cost.per_action = 0.0; }},
+      {"options.epsilon: must be a finite number > 0 (got -1e-06)", [](Problem& p) { p.options.epsilon = -1e-6; }},
+      {"options.dead_end_cost: must be a finite number > 0 (got inf)",
+       [](Problem& p) { p.options.dead_end_cost = INFINITY; }},
+      {"options.state_tolerance: must be a finite number > 0 (got 0)",
+       [](Problem& p) { p.options.state_tolerance = 0.0; }},
+      {"options.orientation_tolerance: must be a finite number > 0 (got -0.5)",
+       [](Problem& p) { p.options.orientation_tolerance = -0.5; }},
+  };
+  for (const Case& c : cases) {
+    Problem p = SlideProblem(0, 0.5);
+    c.set(p);
+    EXPECT_EQ(ErrorOf(p), c.message);
+  }
+}
+
+TEST(GkGraphValidation, UnknownActionVertexIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.actions.vertex = "hand";
+  EXPECT_EQ(ErrorOf(p),
+            "actions.vertex: unknown vertex 'hand' (expected the id of one of the problem's vertices, or empty for the "
+            "goal vertex)");
+}
+
+TEST(GkGraphValidation, NoForcesAndNoSphereSamplesIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.actions.sphere_samples = 0;
+  EXPECT_EQ(ErrorOf(p), "actions.sphere_samples: 0 (expected at least one action)");
+}
+
+TEST(GkGraphValidation, NonFiniteExplicitForceIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.actions.forces = {Eigen::Vector3d::UnitX(), Eigen::Vector3d(std::nan(""), 0, 0)};
+  EXPECT_EQ(ErrorOf(p), "actions.forces[1]: not finite (nan, 0, 0) (expected finite components)");
+}
+
+TEST(GkGraphValidation, NegativeCostPerMeterIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.cost.per_meter = -1.0;
+  EXPECT_EQ(ErrorOf(p), "cost.per_meter: must be a finite number >= 0 (got -1)");
+}
+
 TEST(GkGraphValidation, ActionIndexOutOfRangeIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   try {
@@ -159,6 +318,26 @@ TEST(GkGraphValidation, ActionIndexOutOfRangeIsRejected) {
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
     EXPECT_STREQ(e.what(), "action: 20 (expected an index below 20, the size of the action set)");
+  }
+}
+
+TEST(GkGraphValidation, SimulatedCandidateIndexOutOfRangeIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  try {
+    Simulate(p, 1, Eigen::Vector3d::UnitX());
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "candidate: 1 (expected an index below 1, the number of candidates)");
+  }
+}
+
+TEST(GkGraphValidation, SimulatedNonFiniteForceIsRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  try {
+    Simulate(p, 0, Eigen::Vector3d(0, INFINITY, 0));
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "force: not finite (0, inf, 0) (expected finite components)");
   }
 }
 
