@@ -11,6 +11,7 @@
 namespace gkplan::convert {
 namespace {
 
+using ::testing::EndsWith;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
@@ -157,9 +158,8 @@ TEST(PoseFromProto, NonUnitQuaternionIsRejectedWithItsNorm) {
 TEST(PoseFromProto, NonFiniteQuaternionIsRejected) {
   v1::Pose pose;
   *pose.mutable_orientation() = Quat(std::nan(""), 0, 0, 0);
-  const std::string error = PoseErrorOf(pose, "p");
-  EXPECT_THAT(error, StartsWith("p.orientation: not finite (w = nan"));
-  EXPECT_THAT(error, HasSubstr("expected a unit quaternion"));
+  EXPECT_EQ(PoseErrorOf(pose, "p"),
+            "p.orientation: not finite (w = nan, x = 0, y = 0, z = 0) (expected a unit quaternion)");
 }
 
 TEST(PoseFromProto, NonFinitePositionIsRejected) {
@@ -182,7 +182,8 @@ TEST(PoseFromProto, NearlyUnitQuaternionIsNormalised) {
 TEST(PoseFromProto, QuaternionJustOutsideTheToleranceIsRejected) {
   v1::Pose pose;
   *pose.mutable_orientation() = Quat(1.0011, 0, 0, 0);
-  EXPECT_THAT(PoseErrorOf(pose, "p"), StartsWith("p.orientation: |q| = 1.0011"));
+  EXPECT_EQ(PoseErrorOf(pose, "p"),
+            "p.orientation: |q| = 1.0011 (expected a unit quaternion, |q| within 0.001 of 1)");
 }
 
 TEST(PoseFromProto, AbsentOrientationIsIdentity) {
@@ -201,6 +202,13 @@ TEST(PoseFromProto, PoseRoundTripsThroughProto) {
 }
 
 // ------------------------------------------------- proto-level problem errors
+
+TEST(FromProto, NonFiniteVertexPositionIsRejectedWithItsPath) {
+  v1::PlanningProblem msg = TwoDrawers();
+  msg.mutable_vertices(1)->mutable_pose()->mutable_position()->set_y(NAN);
+  EXPECT_EQ(ErrorOf(msg),
+            "problem.vertices[1].pose.position: not finite (0.3, nan, 0.5) (expected finite coordinates in metres)");
+}
 
 TEST(FromProto, UnspecifiedJointTypeIsRejectedWithItsPath) {
   v1::PlanningProblem msg = TwoDrawers();
@@ -244,7 +252,9 @@ TEST(FromProto, BadEdgeReferenceIsRejectedWithItsPath) {
   v1::PlanningProblem msg = TwoDrawers();
   *msg.mutable_candidates(1)->mutable_edges(0)->mutable_reference()->mutable_orientation() =
       Quat(0, 0, 2, 0);
-  EXPECT_THAT(ErrorOf(msg), StartsWith("problem.candidates[1].edges[0].reference.orientation: |q| = 2"));
+  EXPECT_EQ(ErrorOf(msg),
+            "problem.candidates[1].edges[0].reference.orientation: |q| = 2 (expected a unit quaternion, |q| within "
+            "0.001 of 1)");
 }
 
 TEST(FromProto, UnknownSolverIsRejected) {
@@ -266,7 +276,7 @@ TEST(FromProto, PathPrefixIsTheCallersPath) {
     FromProto(msg, "request.problem");
     FAIL() << "no error";
   } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), StartsWith("request.problem.goal: "));
+    EXPECT_STREQ(e.what(), "request.problem.goal: neither displacement nor target set (expected one)");
   }
 }
 
@@ -276,17 +286,13 @@ TEST(FromProto, CoreValidationErrorsCarryTheProblemPrefix) {
   v1::PlanningProblem msg = TwoDrawers();
   *msg.mutable_candidates(0)->mutable_edges(0)->mutable_modes(0)->mutable_joint()->mutable_axis() =
       v1::Vec3();
-  const std::string error = ErrorOf(msg);
-  EXPECT_THAT(error, StartsWith("problem.candidates[0].edges[0].modes[0].joint.axis: "));
-  EXPECT_THAT(error, HasSubstr("unit"));
+  EXPECT_EQ(ErrorOf(msg), "problem.candidates[0].edges[0].modes[0].joint.axis: not a unit vector (|axis| = 0)");
 }
 
 TEST(FromProto, MissingAxisOfAPrismaticJointIsReportedAsAZeroAxis) {
   v1::PlanningProblem msg = TwoDrawers();
   msg.mutable_candidates(1)->mutable_edges(0)->mutable_modes(0)->mutable_joint()->clear_axis();
-  const std::string error = ErrorOf(msg);
-  EXPECT_THAT(error, StartsWith("problem.candidates[1].edges[0].modes[0].joint.axis: "));
-  EXPECT_THAT(error, HasSubstr("unit"));
+  EXPECT_EQ(ErrorOf(msg), "problem.candidates[1].edges[0].modes[0].joint.axis: not a unit vector (|axis| = 0)");
 }
 
 TEST(FromProto, AbsentOptionalFieldsTakeTheCoreDefaults) {
@@ -426,7 +432,9 @@ TEST(ParseJson, InvalidJsonNamesWhatAndStaysOnOneLine) {
     ParseJson("{\"problem\": [1, 2", &msg, "req.json");
     FAIL() << "no error";
   } catch (const InvalidArgument& e) {
+    // Inside the parentheses is protobuf's own description of the error.
     EXPECT_THAT(e.what(), StartsWith("req.json: invalid gkplan.v1.PlanRequest JSON ("));
+    EXPECT_THAT(e.what(), EndsWith(")"));
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
   }
 }
@@ -459,9 +467,8 @@ TEST(HandlePlan, InvalidCoreProblemIsInvalidArgumentWithTheProblemPath) {
   v1::PlanResponse response;
   const grpc::Status status = HandlePlan(request, Termination{}, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_THAT(status.error_message(),
-              StartsWith("problem.candidates[0].edges[0].modes[0].joint.axis: "));
-  EXPECT_THAT(status.error_message(), HasSubstr("unit"));
+  EXPECT_EQ(status.error_message(),
+            "problem.candidates[0].edges[0].modes[0].joint.axis: not a unit vector (|axis| = 0)");
 }
 
 TEST(HandlePlan, ProtoLevelErrorIsInvalidArgument) {
@@ -546,7 +553,18 @@ TEST(HandleSimulate, ActionIndexOutOfRangeIsInvalidArgument) {
   v1::SimulateResponse response;
   const grpc::Status status = HandleSimulate(request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_THAT(status.error_message(), HasSubstr("action"));
+  EXPECT_EQ(status.error_message(), "action: 3 (expected an index below 3, the size of the action set)");
+}
+
+TEST(HandleSimulate, CandidateIndexOutOfRangeIsInvalidArgument) {
+  v1::SimulateRequest request;
+  *request.mutable_problem() = TwoDrawers();
+  request.set_candidate(2);
+  request.set_action(0);
+  v1::SimulateResponse response;
+  const grpc::Status status = HandleSimulate(request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(status.error_message(), "candidate: 2 (expected an index below 2, the number of candidates)");
 }
 
 TEST(HandleUpdateBelief, MissingActionAndForceIsInvalidArgument) {
@@ -593,7 +611,8 @@ TEST(HandleUpdateBelief, UnknownObservedVertexIsInvalidArgument) {
   v1::UpdateBeliefResponse response;
   const grpc::Status status = HandleUpdateBelief(request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_THAT(status.error_message(), HasSubstr("observed[0]"));
+  EXPECT_EQ(status.error_message(),
+            "observed[0].id: unknown vertex 'nope' (expected the id of one of the problem's vertices)");
 }
 
 TEST(HandleUpdateBelief, MotionAlongXFavoursSlideX) {
