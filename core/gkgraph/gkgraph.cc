@@ -89,7 +89,8 @@ VertexTable::VertexTable(const std::vector<Vertex>& vertices) : vertices_(vertic
     const Vertex& v = vertices_[k];
     if (v.id.empty()) throw InvalidArgument(Format("vertices[{}].id: empty (expected a vertex id)", k));
     if (!index_.emplace(v.id, static_cast<int>(k)).second) {
-      throw InvalidArgument(Format("vertices[{}].id: duplicate vertex id '{}' (expected unique ids; vertices[{}] has it too)",
+      throw InvalidArgument(Format("vertices[{}].id: duplicate vertex id '{}' (expected unique ids; vertices[{}] has "
+                                   "it too)",
                                    k, v.id, index_.at(v.id)));
     }
     if (!FinitePose(v.pose)) {
@@ -140,7 +141,9 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
     c.id = e.id;
     c.from = vertices.Find(e.from);
     c.to = vertices.Find(e.to);
-    if (c.from < 0) throw InvalidArgument(Format("{}.from: unknown vertex '{}' ({})", epath, e.from, kVertexIdExpected));
+    if (c.from < 0) {
+      throw InvalidArgument(Format("{}.from: unknown vertex '{}' ({})", epath, e.from, kVertexIdExpected));
+    }
     if (c.to < 0) throw InvalidArgument(Format("{}.to: unknown vertex '{}' ({})", epath, e.to, kVertexIdExpected));
     if (c.from == c.to) {
       throw InvalidArgument(
@@ -161,8 +164,8 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
         const std::string wpath = Format("{}.when[{}]", mpath, w);
         const auto it = edge_index.find(cond.edge);
         if (it == edge_index.end()) {
-          throw InvalidArgument(
-              Format("{}.edge: unknown edge '{}' (expected the id of one of this candidate's edges)", wpath, cond.edge));
+          throw InvalidArgument(Format("{}.edge: unknown edge '{}' (expected the id of one of this candidate's edges)",
+                                       wpath, cond.edge));
         }
         if (!std::isfinite(cond.lower) || !std::isfinite(cond.upper)) {
           throw InvalidArgument(Format("{}: not finite (lower = {}, upper = {}; expected finite bounds)", wpath,

@@ -38,7 +38,8 @@ TEST(GkGraphValidation, NonUnitAxisNamesItsPathAndNorm) {
 TEST(GkGraphValidation, EdgeNamingAMissingVertexIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.candidates[0].edges[0].to = "ghost";
-  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].to: unknown vertex 'ghost' (expected the id of one of the problem's vertices)");
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[0].edges[0].to: unknown vertex 'ghost' (expected the id of one of the problem's vertices)");
 }
 
 TEST(GkGraphValidation, NanLimitIsRejected) {
@@ -109,7 +110,8 @@ TEST(GkGraphValidation, LoopOfBodiesIsRejected) {
                                             Eigen::Vector3d::Zero(), 0, 1));
   // Breadth-first from the world body, e and e3 reach d and b; e2 then meets
   // a body already reached and is the one named.
-  EXPECT_EQ(ErrorOf(p), "candidates[0]: not a tree of bodies rooted at the fixed body (edge 'e2' closes a loop of bodies)");
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[0]: not a tree of bodies rooted at the fixed body (edge 'e2' closes a loop of bodies)");
 }
 
 TEST(GkGraphValidation, BeliefThatDoesNotSumToOneIsRejected) {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The latched door: a hinge that is rigid until the lever handle is turned
-// past 0.5 rad (the G in GK-Graph, DESIGN.md §3).
+// past 0.5 rad (the G in GK-Graph, DESIGN.md §3); and a sliding door whose
+// latch lets it give a little, where the order of the actions matters.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include "core/gkgraph/gkgraph.h"
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "test_problems.h"
 
 namespace gkplan {
 namespace {
@@ -112,13 +114,9 @@ TEST_F(LatchedDoorTest, HingeStaysRigidUntilTheHandlePassesHalfARadian) {
 // press -z, each moving what it can by one 0.05 m step. Goal: the door 0.3 m
 // from the start; one action costs 1, distance nothing.
 Problem SlidingDoorThatGivesBeforeTheLatchBinds() {
-  const auto at = [](double x, double y, double z) {
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.translation() = Eigen::Vector3d(x, y, z);
-    return X;
-  };
+  using testing::At;
   Problem p;
-  p.vertices = {{"w", at(0, 0, 0), true}, {"door", at(0.2, 0, 0), false}, {"latch", at(0.2, 0, 0.1), false}};
+  p.vertices = {{"w", At(0, 0, 0), true}, {"door", At(0.2, 0, 0), false}, {"latch", At(0.2, 0, 0.1), false}};
   Joint given;
   given.type = JointType::kPrismatic;
   given.axis = Eigen::Vector3d::UnitX();
