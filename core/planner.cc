@@ -53,7 +53,8 @@ State Simulate(const Problem& problem, std::uint32_t candidate, const Eigen::Vec
   }
   if (!force.allFinite()) {
     throw InvalidArgument(
-        Format("force: not finite ({}, {}, {}) (expected finite components)", force.x(), force.y(), force.z()));
+        Format("force: not finite ({}, {}, {}) (expected finite components)", FormatDouble(force.x()),
+               FormatDouble(force.y()), FormatDouble(force.z())));
   }
   return mdp.simulator().Step(mdp.graphs()[candidate], mdp.start(), mdp.action_vertex(), force);
 }

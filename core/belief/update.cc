@@ -43,14 +43,15 @@ BeliefUpdate UpdateBelief(const Problem& problem, const Eigen::Vector3d& force,
                           double orientation_sigma) {
   // `!(x > 0)` also rejects NaN.
   if (!(position_sigma > 0.0)) {
-    throw InvalidArgument(Format("position_sigma: must be > 0 (got {})", position_sigma));
+    throw InvalidArgument(Format("position_sigma: must be > 0 (got {})", FormatDouble(position_sigma)));
   }
   if (!(orientation_sigma > 0.0)) {
-    throw InvalidArgument(Format("orientation_sigma: must be > 0 (got {})", orientation_sigma));
+    throw InvalidArgument(Format("orientation_sigma: must be > 0 (got {})", FormatDouble(orientation_sigma)));
   }
   if (!force.allFinite()) {
     throw InvalidArgument(
-        Format("force: not finite ({}, {}, {}) (expected finite components)", force.x(), force.y(), force.z()));
+        Format("force: not finite ({}, {}, {}) (expected finite components)", FormatDouble(force.x()),
+               FormatDouble(force.y()), FormatDouble(force.z())));
   }
   ValidateProblem(problem);
 

@@ -10,7 +10,7 @@ namespace {
 
 void CheckPositive(double value, const char* path) {
   if (!std::isfinite(value) || value <= 0.0) {
-    throw InvalidArgument(Format("{}: must be a finite number > 0 (got {})", path, value));
+    throw InvalidArgument(Format("{}: must be a finite number > 0 (got {})", path, FormatDouble(value)));
   }
 }
 
@@ -30,12 +30,12 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
     for (std::size_t k = 0; k < n; ++k) {
       const double b = problem.belief[k];
       if (!std::isfinite(b) || b < 0.0) {
-        throw InvalidArgument(Format("belief[{}]: {} (expected a finite probability >= 0)", k, b));
+        throw InvalidArgument(Format("belief[{}]: {} (expected a finite probability >= 0)", k, FormatDouble(b)));
       }
       sum += b;
     }
     if (std::abs(sum - 1.0) > 1e-6) {
-      throw InvalidArgument(Format("belief: sums to {} (expected 1 within 1e-6)", sum));
+      throw InvalidArgument(Format("belief: sums to {} (expected 1 within 1e-6)", FormatDouble(sum)));
     }
   }
   const Goal& goal = problem.goal;
@@ -68,13 +68,15 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
     const Eigen::Vector3d& f = actions.forces[k];
     if (!f.allFinite()) {
       throw InvalidArgument(
-          Format("actions.forces[{}]: not finite ({}, {}, {}) (expected finite components)", k, f.x(), f.y(), f.z()));
+          Format("actions.forces[{}]: not finite ({}, {}, {}) (expected finite components)", k, FormatDouble(f.x()),
+                 FormatDouble(f.y()), FormatDouble(f.z())));
     }
   }
   CheckPositive(actions.step, "actions.step");
   CheckPositive(problem.cost.per_action, "cost.per_action");
   if (!std::isfinite(problem.cost.per_meter) || problem.cost.per_meter < 0.0) {
-    throw InvalidArgument(Format("cost.per_meter: must be a finite number >= 0 (got {})", problem.cost.per_meter));
+    throw InvalidArgument(Format("cost.per_meter: must be a finite number >= 0 (got {})",
+                                 FormatDouble(problem.cost.per_meter)));
   }
   const PlannerOptions& options = problem.options;
   CheckPositive(options.epsilon, "options.epsilon");

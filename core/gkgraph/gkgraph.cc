@@ -51,26 +51,30 @@ void CheckJoint(const Joint& joint, const std::string& path) {
   if (joint.type != JointType::kRigid) {
     if (!Finite(joint.axis)) {
       throw InvalidArgument(Format("{}.axis: not finite ({}, {}, {}) (expected a unit vector)", path,
-                                   joint.axis.x(), joint.axis.y(), joint.axis.z()));
+                                   FormatDouble(joint.axis.x()), FormatDouble(joint.axis.y()),
+                                   FormatDouble(joint.axis.z())));
     }
     const double norm = joint.axis.norm();
     if (std::abs(norm - 1.0) > kUnitTolerance) {
-      throw InvalidArgument(Format("{}.axis: not a unit vector (|axis| = {})", path, norm));
+      throw InvalidArgument(Format("{}.axis: not a unit vector (|axis| = {})", path, FormatDouble(norm)));
     }
   }
   if (!Finite(joint.point)) {
     throw InvalidArgument(Format("{}.point: not finite ({}, {}, {}) (expected finite coordinates in metres)", path,
-                                 joint.point.x(), joint.point.y(), joint.point.z()));
+                                 FormatDouble(joint.point.x()), FormatDouble(joint.point.y()),
+                                 FormatDouble(joint.point.z())));
   }
   if (!std::isfinite(joint.lower)) {
-    throw InvalidArgument(Format("{}.lower: not finite ({}) (expected a finite limit)", path, joint.lower));
+    throw InvalidArgument(Format("{}.lower: not finite ({}) (expected a finite limit)", path,
+                                 FormatDouble(joint.lower)));
   }
   if (!std::isfinite(joint.upper)) {
-    throw InvalidArgument(Format("{}.upper: not finite ({}) (expected a finite limit)", path, joint.upper));
+    throw InvalidArgument(Format("{}.upper: not finite ({}) (expected a finite limit)", path,
+                                 FormatDouble(joint.upper)));
   }
   if (joint.lower > joint.upper) {
     throw InvalidArgument(Format("{}: lower > upper (lower = {}, upper = {}; expected lower <= upper)",
-                                 path, joint.lower, joint.upper));
+                                 path, FormatDouble(joint.lower), FormatDouble(joint.upper)));
   }
 }
 
@@ -169,11 +173,11 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
         }
         if (!std::isfinite(cond.lower) || !std::isfinite(cond.upper)) {
           throw InvalidArgument(Format("{}: not finite (lower = {}, upper = {}; expected finite bounds)", wpath,
-                                       cond.lower, cond.upper));
+                                       FormatDouble(cond.lower), FormatDouble(cond.upper)));
         }
         if (cond.lower > cond.upper) {
           throw InvalidArgument(Format("{}: lower > upper (lower = {}, upper = {}; expected lower <= upper)",
-                                       wpath, cond.lower, cond.upper));
+                                       wpath, FormatDouble(cond.lower), FormatDouble(cond.upper)));
         }
         cm.when.push_back({it->second, cond.lower, cond.upper});
       }

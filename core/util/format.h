@@ -4,6 +4,8 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
+#include <charconv>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -34,6 +36,15 @@ std::string Format(std::string_view fmt, const Args&... args) {
   return out.str();
 }
 
+/// The shortest text that reads back as the same double ("0.1", "1.0000001",
+/// "nan", "inf"), for the values in error messages: Format's 6 significant
+/// digits would show an axis of norm 1.0000001 as "|axis| = 1".
+inline std::string FormatDouble(double value) {
+  std::array<char, 32> buffer{};
+  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  return std::string(buffer.data(), result.ptr);
+}
+
 /// The parts of a pose that are not finite, for error messages:
 /// "translation (nan, 0, 0)", "rotation ((1, 0, 0), (0, inf, 0), (0, 0, 1))",
 /// both separated by ", ", or "last row (…)" when only that row is.
@@ -41,7 +52,7 @@ inline std::string DescribeNonFinite(const Eigen::Isometry3d& X) {
   std::ostringstream out;
   const auto row = [&out](const auto& r) {
     out << '(';
-    for (Eigen::Index k = 0; k < r.size(); ++k) out << (k > 0 ? ", " : "") << r(k);
+    for (Eigen::Index k = 0; k < r.size(); ++k) out << (k > 0 ? ", " : "") << FormatDouble(r(k));
     out << ')';
   };
   const bool translation = !X.translation().allFinite();

@@ -3,8 +3,6 @@
 
 #include <google/protobuf/util/json_util.h>
 
-#include <array>
-#include <charconv>
 #include <cmath>
 #include <exception>
 #include <string_view>
@@ -26,13 +24,6 @@ std::string Indexed(const std::string& path, std::size_t index) {
 /// `path.field`, or `field` alone when `path` is empty.
 std::string Field(const std::string& path, const char* field) {
   return path.empty() ? std::string(field) : Format("{}.{}", path, field);
-}
-
-/// Shortest text that reads back as the same double, for error messages.
-std::string Num(double value) {
-  std::array<char, 32> buffer{};
-  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-  return std::string(buffer.data(), result.ptr);
 }
 
 /// Throws InvalidArgument `path: ` followed by `fmt` formatted with `args`.
@@ -335,7 +326,7 @@ Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path) {
   const Eigen::Vector3d p = VecFromProto(msg.position());
   if (!p.allFinite()) {
     Fail(Field(path, "position"), "not finite ({}, {}, {}) (expected finite coordinates in metres)",
-         Num(p.x()), Num(p.y()), Num(p.z()));
+         FormatDouble(p.x()), FormatDouble(p.y()), FormatDouble(p.z()));
   }
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = p;
@@ -345,13 +336,13 @@ Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path) {
     const Eigen::Quaterniond q(q_msg.w(), q_msg.x(), q_msg.y(), q_msg.z());
     if (!q.coeffs().allFinite()) {
       Fail(q_path, "not finite (w = {}, x = {}, y = {}, z = {}) (expected a unit quaternion)",
-           Num(q.w()), Num(q.x()), Num(q.y()), Num(q.z()));
+           FormatDouble(q.w()), FormatDouble(q.x()), FormatDouble(q.y()), FormatDouble(q.z()));
     }
     const double norm = q.coeffs().stableNorm();  // no overflow for huge components
     if (norm == 0.0) Fail(q_path, "all-zero quaternion (expected a unit quaternion)");
     if (std::abs(norm - 1.0) > kQuaternionNormTolerance) {
-      Fail(q_path, "|q| = {} (expected a unit quaternion, |q| within {} of 1)", Num(norm),
-           Num(kQuaternionNormTolerance));
+      Fail(q_path, "|q| = {} (expected a unit quaternion, |q| within {} of 1)", FormatDouble(norm),
+           FormatDouble(kQuaternionNormTolerance));
     }
     X.linear() = q.normalized().toRotationMatrix();
   }

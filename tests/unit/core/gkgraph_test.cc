@@ -35,6 +35,14 @@ TEST(GkGraphValidation, NonUnitAxisNamesItsPathAndNorm) {
   EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].modes[0].joint.axis: not a unit vector (|axis| = 0)");
 }
 
+// Regression: values in messages were printed with 6 significant digits, so
+// an axis just outside the 1e-6 unit tolerance read "|axis| = 1".
+TEST(GkGraphValidation, AxisJustOffUnitLengthShowsItsNormInFull) {
+  Problem p = SlideProblem(0, 0.5);
+  p.candidates[0].edges[0].modes[0].joint.axis = Eigen::Vector3d(1.0000011, 0, 0);
+  EXPECT_EQ(ErrorOf(p), "candidates[0].edges[0].modes[0].joint.axis: not a unit vector (|axis| = 1.0000011)");
+}
+
 TEST(GkGraphValidation, EdgeNamingAMissingVertexIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.candidates[0].edges[0].to = "ghost";
