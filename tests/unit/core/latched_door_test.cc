@@ -88,10 +88,12 @@ TEST_F(LatchedDoorTest, HingeStaysRigidUntilTheHandlePassesHalfARadian) {
   const State start = table_.start_state();
   EXPECT_LT(DoorMoved(SimulateFrom(start, kPull)), 1e-9);
 
-  // One push turns the lever by less than 0.5 rad (a unit force moves its end
-  // at most one 0.05 m step on a 0.1 m lever): still latched.
+  // One push turns the lever by less than 0.5 rad: still latched. The push
+  // is 10 sub-steps of 0.005 m; the lever starts horizontal, so at angle θ
+  // the downward force has tangential component cos θ and a sub-step turns
+  // the 0.1 m lever by 0.005 cos θ / 0.1 = 0.05 cos θ: θ10 = 0.4829929 rad.
   const State turned_once = SimulateFrom(start, kPushDown);
-  EXPECT_GT(HandleAngle(turned_once), 0.3);
+  EXPECT_NEAR(HandleAngle(turned_once), 0.4829929257623495, 1e-12);
   EXPECT_LE(HandleAngle(turned_once), kLatchRelease);
   EXPECT_LT(DoorMoved(turned_once), 1e-9);
   EXPECT_LT(DoorMoved(SimulateFrom(turned_once, kPull)), 1e-9);
