@@ -10,7 +10,7 @@ namespace {
 
 void CheckPositive(double value, const char* path) {
   if (!std::isfinite(value) || value <= 0.0) {
-    throw InvalidArgument(Format("{}: must be a finite number > 0 (got {})", path, value));
+    throw InvalidArgument(Format("{}: must be a finite number > 0 (got {})", path, FormatDouble(value)));
   }
 }
 
@@ -30,29 +30,36 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
     for (std::size_t k = 0; k < n; ++k) {
       const double b = problem.belief[k];
       if (!std::isfinite(b) || b < 0.0) {
-        throw InvalidArgument(Format("belief[{}]: {} (expected a finite probability >= 0)", k, b));
+        throw InvalidArgument(Format("belief[{}]: {} (expected a finite probability >= 0)", k, FormatDouble(b)));
       }
       sum += b;
     }
     if (std::abs(sum - 1.0) > 1e-6) {
-      throw InvalidArgument(Format("belief: sums to {} (expected 1 within 1e-6)", sum));
+      throw InvalidArgument(Format("belief: sums to {} (expected 1 within 1e-6)", FormatDouble(sum)));
     }
   }
   const Goal& goal = problem.goal;
   if (goal.vertex.empty()) throw InvalidArgument("goal.vertex: empty (expected a vertex id)");
   if (vertices.Find(goal.vertex) < 0) {
-    throw InvalidArgument(Format("goal.vertex: unknown vertex '{}'", goal.vertex));
+    throw InvalidArgument(
+        Format("goal.vertex: unknown vertex '{}' (expected the id of one of the problem's vertices)", goal.vertex));
   }
   if (goal.kind == Goal::Kind::kDisplacement) {
     CheckPositive(goal.displacement, "goal.displacement");
   } else {
-    if (!goal.target.matrix().allFinite()) throw InvalidArgument("goal.target: not finite");
+    if (!goal.target.matrix().allFinite()) {
+      throw InvalidArgument(
+          Format("goal.target: not finite ({}) (expected finite numbers)", DescribeNonFinite(goal.target)));
+    }
     CheckPositive(goal.position_tolerance, "goal.position_tolerance");
     CheckPositive(goal.orientation_tolerance, "goal.orientation_tolerance");
   }
   const ActionSet& actions = problem.actions;
   if (!actions.vertex.empty() && vertices.Find(actions.vertex) < 0) {
-    throw InvalidArgument(Format("actions.vertex: unknown vertex '{}'", actions.vertex));
+    throw InvalidArgument(Format(
+        "actions.vertex: unknown vertex '{}' (expected the id of one of the problem's vertices, or empty for the goal "
+        "vertex)",
+        actions.vertex));
   }
   if (actions.forces.empty() && actions.sphere_samples == 0) {
     throw InvalidArgument("actions.sphere_samples: 0 (expected at least one action)");
@@ -60,13 +67,16 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
   for (std::size_t k = 0; k < actions.forces.size(); ++k) {
     const Eigen::Vector3d& f = actions.forces[k];
     if (!f.allFinite()) {
-      throw InvalidArgument(Format("actions.forces[{}]: not finite ({}, {}, {})", k, f.x(), f.y(), f.z()));
+      throw InvalidArgument(
+          Format("actions.forces[{}]: not finite ({}, {}, {}) (expected finite components)", k, FormatDouble(f.x()),
+                 FormatDouble(f.y()), FormatDouble(f.z())));
     }
   }
   CheckPositive(actions.step, "actions.step");
   CheckPositive(problem.cost.per_action, "cost.per_action");
   if (!std::isfinite(problem.cost.per_meter) || problem.cost.per_meter < 0.0) {
-    throw InvalidArgument(Format("cost.per_meter: must be a finite number >= 0 (got {})", problem.cost.per_meter));
+    throw InvalidArgument(Format("cost.per_meter: must be a finite number >= 0 (got {})",
+                                 FormatDouble(problem.cost.per_meter)));
   }
   const PlannerOptions& options = problem.options;
   CheckPositive(options.epsilon, "options.epsilon");
