@@ -27,6 +27,6 @@ target_include_directories(gkplan_proto SYSTEM PUBLIC ${GEN_DIR})
 target_link_libraries(gkplan_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 set_target_properties(gkplan_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(gkplan_convert STATIC convert/convert.cc)
+add_library(gkplan_convert STATIC convert/convert.cc convert/policy_check.cc)
 target_link_libraries(gkplan_convert PUBLIC gkplan_core gkplan_proto PRIVATE gkplan_warnings)
 target_include_directories(gkplan_convert PUBLIC ${CMAKE_SOURCE_DIR})
