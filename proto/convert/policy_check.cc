@@ -296,7 +296,6 @@ class PolicyChecker {
       }
       any_goal = any_goal || nodes_[i].goal();
     }
-    if (response_.status() == v1::OPTIMAL && !any_goal) return std::string("policy: no goal node, but the status is OPTIMAL");
     // Backwards from the goal and dead-end nodes: every node must reach one.
     std::vector<std::vector<int>> parents(static_cast<std::size_t>(nodes_.size()));
     std::vector<int> queue;
@@ -321,6 +320,9 @@ class PolicyChecker {
         return Format("{}: in a cycle of non-terminal nodes that reaches no goal or dead end, but the status is {}",
                       Node(i), status);
       }
+    }
+    if (response_.status() == v1::OPTIMAL && !any_goal) {
+      return std::string("policy: no goal node, but the status is OPTIMAL");
     }
     const double dead_end = problem_.options.dead_end_cost;
     const double per_meter = problem_.cost.per_meter;
