@@ -5,6 +5,7 @@ find_package(CLI11 CONFIG REQUIRED)
 
 set(GKPLAN_CLIENT_SRCS
   backend.cc
+  check_commands.cc
   cli.cc
   plan_commands.cc
   policy_view.cc

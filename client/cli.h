@@ -19,6 +19,8 @@ namespace gkplan::client {
 
 inline constexpr int kExitBackendError = 1;
 inline constexpr int kExitBadInput = 2;
+/// `check-policy`: the policy breaks an invariant (convert::CheckPolicy).
+inline constexpr int kExitPolicyViolation = 1;
 
 /// What the subcommands share. Outlives the parse.
 struct CliContext {
@@ -72,5 +74,8 @@ void RegisterPlanCommands(CLI::App& app, CliContext& ctx);
 void RegisterScenarioCommands(CLI::App& app, CliContext& ctx);
 /// `show FILE`: a human-readable policy summary.
 void RegisterShowCommands(CLI::App& app, CliContext& ctx);
+/// `check-policy FILE --request REQUEST`: exit 0 when well formed, 1 with the
+/// first violation, 2 for a bad file.
+void RegisterCheckCommands(CLI::App& app, CliContext& ctx);
 
 }  // namespace gkplan::client

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   gkplan::client::RegisterPlanCommands(app, ctx);
   gkplan::client::RegisterScenarioCommands(app, ctx);
   gkplan::client::RegisterShowCommands(app, ctx);
+  gkplan::client::RegisterCheckCommands(app, ctx);  // check-policy
   gkplan::client::RegisterRenderCommands(app, ctx);
   gkplan::client::RegisterRecordReplayCommands(app, ctx);  // record, replay
   gkplan::client::RegisterBenchServerCommand(app, ctx);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "proto/convert/convert.h"
+#include "proto/convert/policy_check.h"
 #include "tests/unit/client/run_process.h"
 
 namespace gkplan::client {
@@ -248,6 +249,8 @@ TEST_F(CliTest, ScenarioPlanShowProducesAnOptimalPolicySummary) {
   convert::ParseJson(ReadFile(response), &parsed, response);
   EXPECT_EQ(parsed.status(), v1::OPTIMAL);
   EXPECT_EQ(parsed.request_id(), "cabinet-seed0");
+  const ProcessResult check = Gkplan({"check-policy", response, "--request", request});
+  EXPECT_EQ(check.code, 0) << check.err;
 
   const ProcessResult show = Gkplan({"show", response, "--request", request, "--depth", "3"});
   ASSERT_TRUE(show.exited);
@@ -269,6 +272,9 @@ TEST_F(CliTest, PlanReadsTheRequestFromStdin) {
   v1::PlanResponse response;
   convert::ParseJson(run.out, &response, "stdout");
   EXPECT_EQ(response.status(), v1::OPTIMAL);
+  v1::PlanRequest request;
+  convert::ParseJson(kTwoDrawersRequest, &request, "request");
+  EXPECT_EQ(convert::CheckPolicy(request.problem(), response), "");
 }
 
 TEST_F(CliTest, ShowReadsTheResponseFromStdin) {
@@ -288,6 +294,48 @@ TEST_F(CliTest, ShowOfARequestInsteadOfAResponseExitsTwo) {
   const ProcessResult run = Gkplan({"show", Path("req.json")});
   ExpectBadInput(run);
   EXPECT_THAT(run.err, StartsWith(Path("req.json") + ": invalid gkplan.v1.PlanResponse JSON"));
+}
+
+TEST_F(CliTest, CheckPolicyExitsZeroOnARealPolicyAndOneWithTheViolationOnACorruptedCopy) {
+  WriteFile(Path("req.json"), kTwoDrawersRequest);
+  const ProcessResult plan = Gkplan({"plan", "--request", Path("req.json"), "--out", Path("resp.json")});
+  ASSERT_EQ(plan.code, 0) << plan.err;
+  const ProcessResult good = Gkplan({"check-policy", Path("resp.json"), "--request", Path("req.json")});
+  ASSERT_TRUE(good.exited);
+  EXPECT_EQ(good.code, 0) << good.err;
+  EXPECT_THAT(good.out, MatchesRegex(".*resp.json: well formed \\(OPTIMAL, [0-9]+ nodes\\)\n"));
+  EXPECT_TRUE(good.err.empty()) << good.err;
+
+  // Force +x moves the handle only if it slides along x: two outcomes, 0.5 each.
+  v1::PlanResponse response;
+  convert::ParseJson(ReadFile(Path("resp.json")), &response, "resp.json");
+  ASSERT_EQ(response.policy().nodes(0).outcomes_size(), 2);
+  response.mutable_policy()->mutable_nodes(0)->mutable_outcomes(0)->set_probability(0.25);
+  WriteFile(Path("bad.json"), convert::ToJson(response));
+  const ProcessResult bad = Gkplan({"check-policy", Path("bad.json"), "--request", Path("req.json")});
+  ASSERT_TRUE(bad.exited);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_EQ(bad.err, Path("bad.json") + ": node 0: outcome probabilities sum to 0.75, expected 1 within 1e-09\n");
+  EXPECT_TRUE(bad.out.empty()) << bad.out;
+}
+
+TEST_F(CliTest, CheckPolicyOfBadFilesExitsTwo) {
+  WriteFile(Path("req.json"), kTwoDrawersRequest);
+  const ProcessResult plan = Gkplan({"plan", "--request", Path("req.json"), "--out", Path("resp.json")});
+  ASSERT_EQ(plan.code, 0) << plan.err;
+  ProcessResult run = Gkplan({"check-policy", Path("nope.json"), "--request", Path("req.json")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("nope.json") + ": cannot read"));
+  run = Gkplan({"check-policy", Path("req.json"), "--request", Path("req.json")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("req.json") + ": invalid gkplan.v1.PlanResponse JSON"));
+  v1::PlanRequest request;
+  convert::ParseJson(kTwoDrawersRequest, &request, "request");
+  request.mutable_problem()->mutable_cost()->set_per_action(0.0);
+  WriteFile(Path("bad-req.json"), convert::ToJson(request));
+  run = Gkplan({"check-policy", Path("resp.json"), "--request", Path("bad-req.json")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, StartsWith(Path("bad-req.json") + ": problem.cost.per_action: must be a finite number > 0"));
 }
 
 }  // namespace
