@@ -17,6 +17,7 @@
 
 #include "core/scenarios/scenarios.h"
 #include "proto/convert/convert.h"
+#include "proto/convert/policy_check.h"
 #include "tests/unit/client/run_process.h"
 
 namespace gkplan::client {
@@ -43,6 +44,7 @@ Planned Plan(const std::string& scenario, std::uint64_t seed) {
   const grpc::Status status =
       convert::HandlePlan(planned.request, Termination{}, &planned.response);
   EXPECT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(convert::CheckPolicy(planned.request.problem(), planned.response), "") << scenario;
   return planned;
 }
 

@@ -10,6 +10,7 @@
 
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "checked_plan.h"
 
 namespace gkplan {
 namespace {
@@ -74,7 +75,7 @@ void ExpectTruthIdentified(const std::string& name, std::uint64_t seed) {
       // Only the first actions matter here, and a capped search's best
       // partial policy has them; the cap keeps the test quick when proving a
       // branch hopeless takes the planner long.
-      plan = Plan(p, Termination().WithMaxExpansions(kPlanExpansions));
+      plan = testing::PlanChecked(p, Termination().WithMaxExpansions(kPlanExpansions));
       node = 0;
     }
     const PolicyNode& at = plan.policy.nodes.at(node);

@@ -4,6 +4,7 @@
 
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "checked_plan.h"
 
 namespace gkplan {
 namespace {
@@ -35,7 +36,7 @@ TEST(DeadEndTest, NoActionMovesTheLockedCabinetUnderAnyCandidate) {
 
 TEST(DeadEndTest, LockedCabinetIsInfeasibleAfterAHandfulOfExpansions) {
   const Scenario s = MakeScenario("locked-cabinet", 0);
-  const PlanResult plan = Plan(s.problem);
+  const PlanResult plan = testing::PlanChecked(s.problem);
   EXPECT_EQ(plan.status, PlanStatus::kInfeasible);
   EXPECT_LE(plan.stats.expansions, 5u);
   ASSERT_FALSE(plan.policy.nodes.empty());
@@ -50,7 +51,7 @@ class MaybeLockedCabinetTest : public ::testing::Test {
     return s;
   }
   static const PlanResult& OptimalPlan() {
-    static const PlanResult plan = Plan(Cabinet().problem);
+    static const PlanResult plan = testing::PlanChecked(Cabinet().problem);
     return plan;
   }
   static std::uint32_t Locked() { return IndexOf(Cabinet().problem, "locked"); }

@@ -9,6 +9,7 @@
 #include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
 #include "core/solvers/solvers.h"
+#include "checked_plan.h"
 #include "test_problems.h"
 
 namespace gkplan {
@@ -112,8 +113,10 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
     // then searches the same cells, so both solve exactly one MDP.
     SearchGraph graph(mdp);
     const PlanResult vi = SolveValueIteration(graph, Termination());
+    EXPECT_EQ(convert::CheckPolicy(p, vi), "") << "seed " << seed << ", value iteration";
     graph.ForgetExpansions();
     const PlanResult lao = SolveLaoStar(graph, Termination());
+    EXPECT_EQ(convert::CheckPolicy(p, lao), "") << "seed " << seed << ", LAO*";
     ASSERT_NE(vi.status, PlanStatus::kBudgetExhausted) << "seed " << seed;
     EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6) << "seed " << seed;
     EXPECT_EQ(lao.status, vi.status) << "seed " << seed;
@@ -130,16 +133,16 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
 TEST(LaoStar, PlanWithEitherSolverGivesTheSameCostOnTheCabinetLikeSlide) {
   Problem p = testing::SlideProblem(-0.1, 0.5);
   p.options.solver = SolverKind::kLaoStar;
-  const PlanResult lao = Plan(p);
+  const PlanResult lao = testing::PlanChecked(p);
   p.options.solver = SolverKind::kValueIteration;
-  const PlanResult vi = Plan(p);
+  const PlanResult vi = testing::PlanChecked(p);
   EXPECT_EQ(lao.status, PlanStatus::kOptimal);
   EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6);
   EXPECT_LT(lao.stats.expansions, vi.stats.expansions);
 }
 
 TEST(LaoStar, PolicyFromTheStartFollowsItsOutcomesToGoalsOrDeadEnds) {
-  const PlanResult r = Plan(RandomProblem(3));
+  const PlanResult r = testing::PlanChecked(RandomProblem(3));
   ASSERT_FALSE(r.policy.nodes.empty());
   for (const PolicyNode& node : r.policy.nodes) {
     if (node.goal || node.dead_end) {
@@ -162,7 +165,7 @@ TEST(LaoStar, ExpansionCapReturnsBudgetExhaustedWithAFrontier) {
   Problem p = testing::SlideProblem(0, 0.5);
   p.goal.displacement = 0.45;
   p.options.max_expansions = 2;
-  const PlanResult r = Plan(p);
+  const PlanResult r = testing::PlanChecked(p);
   EXPECT_EQ(r.status, PlanStatus::kBudgetExhausted);
   EXPECT_EQ(r.stats.expansions, 2u);
   bool frontier = false;
@@ -172,7 +175,7 @@ TEST(LaoStar, ExpansionCapReturnsBudgetExhaustedWithAFrontier) {
 
 TEST(LaoStar, SetCancelFlagStopsTheSearch) {
   std::atomic<bool> cancel{true};
-  const PlanResult r = Plan(testing::SlideProblem(0, 0.5), Termination().WithCancelFlag(&cancel));
+  const PlanResult r = testing::PlanChecked(testing::SlideProblem(0, 0.5), Termination().WithCancelFlag(&cancel));
   EXPECT_EQ(r.status, PlanStatus::kCancelled);
   EXPECT_EQ(r.stats.expansions, 0u);
 }
@@ -180,7 +183,7 @@ TEST(LaoStar, SetCancelFlagStopsTheSearch) {
 TEST(LaoStar, SlideReachesItsGoalInTheFewestPushes) {
   // 0.2 m with 0.05 m per unit force: four pushes along +x (the sphere set
   // has no exact +x, so allow the next integer).
-  const PlanResult r = Plan(testing::SlideProblem(0, 0.5));
+  const PlanResult r = testing::PlanChecked(testing::SlideProblem(0, 0.5));
   EXPECT_EQ(r.status, PlanStatus::kOptimal);
   EXPECT_GE(r.expected_cost, 4.0);
   EXPECT_LE(r.expected_cost, 6.0);
@@ -188,7 +191,7 @@ TEST(LaoStar, SlideReachesItsGoalInTheFewestPushes) {
 
 TEST(LaoStar, DrawerThatCannotReachTheGoalIsInfeasible) {
   Problem p = testing::SlideProblem(0, 0.1);  // 0.1 m of travel, 0.2 m asked
-  const PlanResult r = Plan(p);
+  const PlanResult r = testing::PlanChecked(p);
   EXPECT_EQ(r.status, PlanStatus::kInfeasible);
   EXPECT_DOUBLE_EQ(r.expected_cost, p.options.dead_end_cost);
 }

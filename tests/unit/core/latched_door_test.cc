@@ -8,6 +8,7 @@
 #include "core/gkgraph/gkgraph.h"
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "checked_plan.h"
 
 namespace gkplan {
 namespace {
@@ -48,7 +49,7 @@ class LatchedDoorTest : public ::testing::Test {
 
   /// Planning the door takes a while; every test reads the same policy.
   static const PlanResult& OptimalPlan() {
-    static const PlanResult plan = Plan(MakeScenario("latched-door", 0).problem);
+    static const PlanResult plan = testing::PlanChecked(MakeScenario("latched-door", 0).problem);
     return plan;
   }
 
