@@ -3,6 +3,9 @@
 # Regenerates tests/integration/recorded/: builds the requests from the bundled
 # scenarios (`gkplan scenario NAME`), starts a gkplan-server with default
 # limits on a free loopback port and records every answer with `gkplan record`.
+# Writes nothing when record_check.py refuses a pair (an answer cut by the
+# server's clock, or a Plan request not bounded by maxExpansions): the
+# recordings must replay equal on any machine.
 # Usage: tests/integration/record.sh BUILD_DIR
 set -euo pipefail
 bin="$(cd "${1:?usage: record.sh BUILD_DIR}" && pwd)/bin"
@@ -46,7 +49,16 @@ def small(name, solver="LAO_STAR", samples=8, displacement=0.1):
     d["requestId"] = f"{name}-{solver.lower()}"
     return d
 
+# Every Plan request bounds its work by expansions, never by the server's
+# clock: a cap it does not reach when it converges, so the same answer comes
+# back on any machine (record_check below refuses anything cut by a deadline).
+RECORD_CAP = "20000"
+
 def write(name, d):
+    if "simulate" not in name and "update-belief" not in name:
+        opts = d["problem"].setdefault("options", {})
+        if str(opts.get("maxExpansions", "0")) == "0":
+            opts["maxExpansions"] = RECORD_CAP
     json.dump(d, open(f"{req}/{name}.json", "w"), indent=1)
 
 def goal_pose(name):
@@ -78,9 +90,14 @@ for name in ("drawer", "cabinet", "latched-door", "fridge", "locked-cabinet", "m
     write(f"{name}-lao", solver(name, "LAO_STAR"))
     if name != "latched-door":
         write(f"{name}-vi", solver(name, "VALUE_ITERATION"))
-# Value iteration over the latched door's whole reachable belief space takes
-# minutes: a shorter goal with fewer actions.
-write("latched-door-vi", small("latched-door", "VALUE_ITERATION", samples=6))
+# Value iteration enumerates the latched door's whole reachable belief space
+# (over 200000 states at a 0.1 m goal): a 5 cm goal with three actions
+# converges in under 100 expansions, and a 0.1 m goal capped at 500 expansions
+# is a value-iteration search cut short, deterministically.
+write("latched-door-vi", small("latched-door", "VALUE_ITERATION", samples=3, displacement=0.05))
+d = small("latched-door", "VALUE_ITERATION", samples=6); d["problem"]["options"]["maxExpansions"] = "500"
+d["requestId"] = "latched-door-vi-budget"
+write("latched-door-vi-budget", d)
 write("drawer-target-lao", target("drawer", "LAO_STAR"))
 write("cabinet-target-vi", target("cabinet", "VALUE_ITERATION"))
 write("cabinet-target-lao", target("cabinet", "LAO_STAR"))
@@ -197,7 +214,9 @@ done
 server=$!
 for _ in $(seq 100); do grep -q listening "$work/server.out" && break; sleep 0.1; done
 address="$(sed -n 's/^listening on //p' "$work/server.out")"
-rm -rf "$out"
-"$bin/gkplan" record --server "$address" --out "$out" "$work"/requests/*.json
+"$bin/gkplan" record --server "$address" --out "$work/recorded" "$work"/requests/*.json
 kill -TERM "$server"; wait "$server"; server=""
+"$here/record_check.py" "$work/recorded"
+rm -rf "$out"
+mv "$work/recorded" "$out"
 echo "recorded $(ls "$out"/*.request.json | wc -l) pairs in $out"

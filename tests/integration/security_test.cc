@@ -9,6 +9,7 @@
 #include "client/remote.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "proto/convert/convert.h"
+#include "proto/convert/policy_check.h"
 #include "tests/integration/server_process.h"
 #include "tests/integration/test_requests.h"
 
@@ -72,7 +73,12 @@ class Security : public ::testing::Test {
   static grpc::Status Call(const ClientOptions& options) {
     PlannerClient client(options);
     v1::PlanResponse response;
-    return client.Plan(SmallPlan("maybe-locked-cabinet"), &response);
+    const v1::PlanRequest request = SmallPlan("maybe-locked-cabinet");
+    const grpc::Status status = client.Plan(request, &response);
+    if (status.ok()) {
+      EXPECT_EQ(convert::CheckPolicy(request.problem(), response), "");
+    }
+    return status;
   }
 
   Pki pki_;
@@ -178,6 +184,7 @@ TEST_F(Security, CliPlansThroughMutualTlsWithATokenFile) {
   convert::ParseJson(ReadFile(dir.File("response.json")), &response, "response.json");
   EXPECT_EQ(response.request_id(), "drawer-small");
   EXPECT_EQ(response.status(), v1::OPTIMAL);
+  EXPECT_EQ(convert::CheckPolicy(SmallPlan("drawer").problem(), response), "");
 
   // Without the token the CLI reports the server's refusal, exit 1.
   std::vector<std::string> no_token(command.begin(), command.end() - 4);

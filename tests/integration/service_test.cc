@@ -14,6 +14,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "proto/convert/convert.h"
+#include "proto/convert/policy_check.h"
 #include "tests/integration/server_process.h"
 #include "tests/integration/test_requests.h"
 
@@ -81,6 +82,7 @@ void ExpectSameAsInProcess(const v1::PlanRequest& request, const v1::PlanRespons
   v1::PlanResponse copy = got;
   ClearTiming(&copy);
   EXPECT_TRUE(MessageDifferencer::Equals(*expected.response, copy));
+  EXPECT_EQ(convert::CheckPolicy(request.problem(), got), "");
 }
 
 TEST(Service, HealthReportsServing) {
@@ -180,6 +182,11 @@ TEST(Service, SixteenConcurrentClientsGetTheInProcessAnswers) {
                                      static_cast<v1::SimulateResponse*>(got.get()));
           }
           ClearTiming(got.get());
+          if (const auto* plan = dynamic_cast<const v1::PlanRequest*>(expected.request.get());
+              plan != nullptr && status.ok()) {
+            EXPECT_EQ(convert::CheckPolicy(plan->problem(), static_cast<const v1::PlanResponse&>(*got)), "")
+                << expected.label;
+          }
           const bool same = status.error_code() == expected.status.error_code() &&
                             status.error_message() == expected.status.error_message() &&
                             (!status.ok() || MessageDifferencer::Equals(*expected.response, *got));
@@ -348,6 +355,7 @@ TEST(Service, SigtermDrainsInFlightRequestsThenExitsZero) {
   const auto [status, response] = in_flight.get();
   ASSERT_TRUE(status.ok()) << status.error_message();
   EXPECT_EQ(response.status(), v1::BUDGET_EXHAUSTED);
+  EXPECT_EQ(convert::CheckPolicy(capped.problem(), response), "");
   const std::string log = server.log();
   EXPECT_NE(log.find("rpc=Plan id=capped peer=ipv4:127.0.0.1:"), std::string::npos) << log;
   EXPECT_NE(log.find("status=OK"), std::string::npos) << log;
