@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 
 #include "core/planner.h"
@@ -348,6 +350,56 @@ TEST(CheckPolicy, EveryNodeHoldsTheRequestsVertices) {
       CheckCorrupted([](v1::PlanResponse& r) { r.mutable_policy()->mutable_nodes(1)->mutable_vertices()->RemoveLast(); });
   EXPECT_THAT(v, StartsWith("node 1: "));
   EXPECT_THAT(v, HasSubstr("vertices, expected"));
+}
+
+TEST(CheckPolicy, VertexIdsAndPosesAreTheRequests) {
+  std::string v = CheckCorrupted([](v1::PlanResponse& r) {
+    r.mutable_policy()->mutable_nodes(2)->mutable_vertices(0)->set_id("elsewhere");
+  });
+  EXPECT_THAT(v, StartsWith("node 2: vertices[0].id 'elsewhere', expected '"));
+  v = CheckCorrupted([](v1::PlanResponse& r) {
+    auto* q = r.mutable_policy()->mutable_nodes(2)->mutable_vertices(1)->mutable_pose()->mutable_orientation();
+    q->set_w(0.0);
+    q->set_x(0.0);
+    q->set_y(0.0);
+    q->set_z(0.0);
+  });
+  EXPECT_THAT(v, StartsWith("node 2: vertices[1].pose.orientation: "));
+  v = CheckCorrupted([](v1::PlanResponse& r) {
+    auto* q = r.mutable_policy()->mutable_nodes(0)->mutable_vertices(1)->mutable_pose()->mutable_orientation();
+    q->set_w(std::sqrt(0.5));
+    q->set_x(0.0);
+    q->set_y(0.0);
+    q->set_z(std::sqrt(0.5));
+  });
+  EXPECT_THAT(v, StartsWith("node 0: vertices[1] ("));
+  EXPECT_THAT(v, HasSubstr("orientation differs from the request's start orientation"));
+}
+
+TEST(CheckPolicy, BeliefsAndOutcomesHoldProbabilitiesOfExistingCandidates) {
+  std::string v = CheckCorrupted([](v1::PlanResponse& r) {
+    auto* belief = r.mutable_policy()->mutable_nodes(1)->mutable_belief();
+    belief->Set(0, belief->Get(0) + 1.5);
+    belief->Set(1, belief->Get(1) - 1.5);
+  });
+  EXPECT_THAT(v, StartsWith("node 1: belief[0] is "));
+  EXPECT_THAT(v, HasSubstr("expected a probability in [0, 1]"));
+  v = CheckCorrupted([](v1::PlanResponse& r) {
+    r.mutable_policy()->mutable_nodes(0)->mutable_outcomes(0)->add_candidates(99);
+  });
+  EXPECT_THAT(v, StartsWith("node 0: outcomes[0]: candidate 99 does not exist (there are "));
+  v = CheckCorrupted([](v1::PlanResponse& r) {
+    r.mutable_policy()->mutable_nodes(0)->mutable_outcomes(0)->set_probability(0.0);
+  });
+  EXPECT_EQ(v, "node 0: outcomes[0].probability 0, expected a probability in (0, 1]");
+  v = CheckCorrupted([](v1::PlanResponse& r) {
+    r.mutable_policy()->mutable_nodes(0)->mutable_outcomes(0)->clear_candidates();
+  });
+  EXPECT_EQ(v, "node 0: outcomes[0]: no candidates (expected at least one)");
+  v = CheckCorrupted([](v1::PlanResponse& r) {
+    r.mutable_policy()->mutable_nodes(1)->set_value(std::numeric_limits<double>::infinity());
+  });
+  EXPECT_EQ(v, "node 1: value inf is not finite");
 }
 
 TEST(CheckPolicy, AnInvalidRequestThrowsNamingTheField) {
