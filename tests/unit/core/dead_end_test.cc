@@ -4,6 +4,7 @@
 
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "checked_plan.h"
 
 namespace gkplan {
 namespace {
@@ -39,7 +40,7 @@ TEST(DeadEndTest, LockedCabinetIsInfeasibleWithoutExpandingTheStart) {
   // goal: the start is hopeless before anything is expanded, and its cost is
   // the dead-end cost.
   const Scenario s = MakeScenario("locked-cabinet", 0);
-  const PlanResult plan = Plan(s.problem);
+  const PlanResult plan = testing::PlanChecked(s.problem);
   EXPECT_EQ(plan.status, PlanStatus::kInfeasible);
   EXPECT_EQ(plan.stats.expansions, 0u);
   EXPECT_DOUBLE_EQ(plan.expected_cost, s.problem.options.dead_end_cost);
@@ -55,7 +56,7 @@ class MaybeLockedCabinetTest : public ::testing::Test {
     return s;
   }
   static const PlanResult& OptimalPlan() {
-    static const PlanResult plan = Plan(Cabinet().problem);
+    static const PlanResult plan = testing::PlanChecked(Cabinet().problem);
     return plan;
   }
   static std::uint32_t Locked() { return IndexOf(Cabinet().problem, "locked"); }

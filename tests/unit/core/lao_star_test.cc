@@ -10,6 +10,7 @@
 #include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
 #include "core/solvers/solvers.h"
+#include "checked_plan.h"
 #include "test_problems.h"
 
 namespace gkplan {
@@ -113,8 +114,10 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
     // then searches the same cells, so both solve exactly one MDP.
     SearchGraph graph(mdp);
     const PlanResult vi = SolveValueIteration(graph, Termination());
+    EXPECT_EQ(convert::CheckPolicy(p, vi), "") << "seed " << seed << ", value iteration";
     graph.ForgetExpansions();
     const PlanResult lao = SolveLaoStar(graph, Termination());
+    EXPECT_EQ(convert::CheckPolicy(p, lao), "") << "seed " << seed << ", LAO*";
     ASSERT_NE(vi.status, PlanStatus::kBudgetExhausted) << "seed " << seed;
     EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6) << "seed " << seed;
     EXPECT_EQ(lao.status, vi.status) << "seed " << seed;
@@ -131,9 +134,9 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
 TEST(LaoStar, PlanWithEitherSolverGivesTheSameCostOnTheCabinetLikeSlide) {
   Problem p = testing::SlideProblem(-0.1, 0.5);
   p.options.solver = SolverKind::kLaoStar;
-  const PlanResult lao = Plan(p);
+  const PlanResult lao = testing::PlanChecked(p);
   p.options.solver = SolverKind::kValueIteration;
-  const PlanResult vi = Plan(p);
+  const PlanResult vi = testing::PlanChecked(p);
   EXPECT_EQ(lao.status, PlanStatus::kOptimal);
   // Pushing in gives at most 0.1 m, short of the 0.2 m goal; pulling out
   // takes ceil(0.2 / (0.05 × 0.9287)) = 5 pushes, as in
@@ -144,7 +147,7 @@ TEST(LaoStar, PlanWithEitherSolverGivesTheSameCostOnTheCabinetLikeSlide) {
 }
 
 TEST(LaoStar, PolicyFromTheStartFollowsItsOutcomesToGoalsOrDeadEnds) {
-  const PlanResult r = Plan(RandomProblem(3));
+  const PlanResult r = testing::PlanChecked(RandomProblem(3));
   ASSERT_FALSE(r.policy.nodes.empty());
   for (const PolicyNode& node : r.policy.nodes) {
     if (node.goal || node.dead_end) {
@@ -167,7 +170,7 @@ TEST(LaoStar, ExpansionCapReturnsBudgetExhaustedWithAFrontier) {
   Problem p = testing::SlideProblem(0, 0.5);
   p.goal.displacement = 0.45;
   p.options.max_expansions = 2;
-  const PlanResult r = Plan(p);
+  const PlanResult r = testing::PlanChecked(p);
   EXPECT_EQ(r.status, PlanStatus::kBudgetExhausted);
   EXPECT_EQ(r.stats.expansions, 2u);
   bool frontier = false;
@@ -177,7 +180,7 @@ TEST(LaoStar, ExpansionCapReturnsBudgetExhaustedWithAFrontier) {
 
 TEST(LaoStar, SetCancelFlagStopsTheSearch) {
   std::atomic<bool> cancel{true};
-  const PlanResult r = Plan(testing::SlideProblem(0, 0.5), Termination().WithCancelFlag(&cancel));
+  const PlanResult r = testing::PlanChecked(testing::SlideProblem(0, 0.5), Termination().WithCancelFlag(&cancel));
   EXPECT_EQ(r.status, PlanStatus::kCancelled);
   EXPECT_EQ(r.stats.expansions, 0u);
 }
@@ -191,14 +194,14 @@ TEST(LaoStar, SlideReachesItsGoalInTheFewestPushes) {
   double best_x = 0.0;
   for (const Eigen::Vector3d& f : ResolveForces(p.actions)) best_x = std::max(best_x, f.x());
   ASSERT_NEAR(best_x, 0.9287, 1e-4);
-  const PlanResult r = Plan(p);
+  const PlanResult r = testing::PlanChecked(p);
   EXPECT_EQ(r.status, PlanStatus::kOptimal);
   EXPECT_DOUBLE_EQ(r.expected_cost, 5.0);
 }
 
 TEST(LaoStar, DrawerThatCannotReachTheGoalIsInfeasible) {
   Problem p = testing::SlideProblem(0, 0.1);  // 0.1 m of travel, 0.2 m asked
-  const PlanResult r = Plan(p);
+  const PlanResult r = testing::PlanChecked(p);
   EXPECT_EQ(r.status, PlanStatus::kInfeasible);
   EXPECT_DOUBLE_EQ(r.expected_cost, p.options.dead_end_cost);
 }

@@ -9,6 +9,7 @@
 #include "core/gkgraph/gkgraph.h"
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "checked_plan.h"
 #include "test_problems.h"
 
 namespace gkplan {
@@ -50,7 +51,7 @@ class LatchedDoorTest : public ::testing::Test {
 
   /// Planning the door takes a while; every test reads the same policy.
   static const PlanResult& OptimalPlan() {
-    static const PlanResult plan = Plan(MakeScenario("latched-door", 0).problem);
+    static const PlanResult plan = testing::PlanChecked(MakeScenario("latched-door", 0).problem);
     return plan;
   }
 
@@ -153,7 +154,7 @@ TEST(LatchedSlidingDoor, OptimalPolicyPressesTheLatchBeforeItPulls) {
   // ceil((0.3 - 0.02) / 0.05) = ceil(5.6) = 6 pulls: 8 actions. The first
   // pull's 0.02 m never saves a later one.
   const Problem p = SlidingDoorThatGivesBeforeTheLatchBinds();
-  const PlanResult plan = Plan(p);
+  const PlanResult plan = testing::PlanChecked(p);
   ASSERT_EQ(plan.status, PlanStatus::kOptimal);
   EXPECT_DOUBLE_EQ(plan.expected_cost, 7.0);
   const PolicyNode& start = plan.policy.nodes.at(0);
@@ -170,7 +171,7 @@ TEST(LatchedSlidingDoor, OptimalPolicyPressesTheLatchBeforeItPulls) {
   Problem after_pull = p;
   for (std::size_t k = 0; k < pulled.size(); ++k) after_pull.vertices[k].pose = pulled[k];
   after_pull.goal.displacement = 0.3 - 0.02;
-  const PlanResult rest = Plan(after_pull);
+  const PlanResult rest = testing::PlanChecked(after_pull);
   ASSERT_EQ(rest.status, PlanStatus::kOptimal);
   EXPECT_DOUBLE_EQ(1.0 + rest.expected_cost, 8.0);
 }
