@@ -30,3 +30,6 @@ set_target_properties(gkplan_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(gkplan_convert STATIC convert/convert.cc)
 target_link_libraries(gkplan_convert PUBLIC gkplan_core gkplan_proto PRIVATE gkplan_warnings)
 target_include_directories(gkplan_convert PUBLIC ${CMAKE_SOURCE_DIR})
+
+# gkplan_dds_types: the DDS topic types of proto/dds.
+add_subdirectory(dds)

@@ -1,4 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
+# dds/: gkplan_dds, the one Cyclone DDS layer.
+add_subdirectory(dds)
 # gkplan_simcamera: the synthetic RGB-D camera of gkplan-simworld.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 if(NOT TARGET apriltag::apriltag)
