@@ -24,3 +24,9 @@ target_link_libraries(gkplan_client
 
 add_executable(gkplan main.cc)
 target_link_libraries(gkplan PRIVATE gkplan_client gkplan_warnings)
+
+# `gkplan topics`: the one command that speaks DDS, in a library of its own so
+# that gkplan_client does not depend on Cyclone DDS.
+add_library(gkplan_client_topics STATIC topics_commands.cc)
+target_link_libraries(gkplan_client_topics PUBLIC gkplan_client PRIVATE gkplan_dds gkplan_warnings)
+target_link_libraries(gkplan PRIVATE gkplan_client_topics)

@@ -5,6 +5,7 @@
 #include "core/util/allocator.h"
 #include "client/remote.h"
 #include "client/render.h"
+#include "client/topics.h"
 
 int main(int argc, char** argv) {
   // bench-server plans in a loop in this process, as gkplan-server does.
@@ -18,5 +19,6 @@ int main(int argc, char** argv) {
   gkplan::client::RegisterRenderCommands(app, ctx);
   gkplan::client::RegisterRecordReplayCommands(app, ctx);  // record, replay
   gkplan::client::RegisterBenchServerCommand(app, ctx);
+  gkplan::client::RegisterTopicsCommands(app, ctx);  // topics list, topics echo (DDS)
   return gkplan::client::RunCli(app, ctx, argc, argv);
 }
