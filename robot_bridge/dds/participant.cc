@@ -77,7 +77,7 @@ ConfigSource ResolveConfig(const std::string& config_file) {
   if (config_file.empty()) {
     const char* uri = std::getenv("CYCLONEDDS_URI");
     if (uri == nullptr || *uri == '\0') return {"", "Cyclone DDS defaults"};
-    return {uri, fmt::format("CYCLONEDDS_URI={}", uri)};
+    return {uri, uri};
   }
   std::error_code ec;
   const std::filesystem::path path = std::filesystem::absolute(config_file, ec);
@@ -94,7 +94,10 @@ ConfigSource ResolveConfig(const std::string& config_file) {
         "config_file: {}: a path without ',' expected (Cyclone splits its configuration at commas)",
         config_file));
   }
-  return {"file://" + path.string(), path.string()};
+  // Described as CYCLONEDDS_URI would name the same file, so that both ways
+  // to one configuration agree.
+  const std::string uri = "file://" + path.string();
+  return {uri, uri};
 }
 
 }  // namespace
