@@ -4,6 +4,9 @@
 // printer over a google.protobuf.Struct).
 #include "client/topics.h"
 
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
+#include <google/protobuf/util/type_resolver_util.h>
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 
@@ -190,9 +193,22 @@ pb::Struct ToStruct(const dds::EpisodeStatus& m) {
   return s;
 }
 
+/// `s` as one line of JSON with its keys sorted at every level (the JSON
+/// printer writes keys in serialization order, and a deterministic
+/// serialization sorts map keys), so every line reads the same way.
 std::string OneLineJson(const pb::Struct& s) {
+  std::string bytes;
+  {
+    pb::io::StringOutputStream stream(&bytes);
+    pb::io::CodedOutputStream coded(&stream);
+    coded.SetSerializationDeterministic(true);
+    s.SerializeToCodedStream(&coded);
+  }
+  static const std::unique_ptr<pb::util::TypeResolver> resolver(
+      pb::util::NewTypeResolverForDescriptorPool("type.googleapis.com", pb::DescriptorPool::generated_pool()));
   std::string json;
-  const auto status = pb::util::MessageToJsonString(s, &json);
+  const auto status =
+      pb::util::BinaryToJsonString(resolver.get(), "type.googleapis.com/google.protobuf.Struct", bytes, &json);
   if (!status.ok()) throw std::runtime_error(Format("cannot print a sample as JSON: {}", status.message()));
   return json;
 }

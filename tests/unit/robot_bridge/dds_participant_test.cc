@@ -20,12 +20,15 @@ using gkplan::testing::Matched;
 using gkplan::testing::TestDomainId;
 using ::testing::HasSubstr;
 
-/// A file of `text` in a fresh temporary directory of this test.
+/// This process's scratch directory.
+std::filesystem::path TempDir() {
+  return std::filesystem::temp_directory_path() / ("gkplan-dds-test-" + std::to_string(getpid()));
+}
+
+/// A file of `text` in TempDir().
 std::string TempFile(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("gkplan-dds-test-" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
-  const auto path = dir / name;
+  std::filesystem::create_directories(TempDir());
+  const auto path = TempDir() / name;
   std::ofstream(path) << text;
   return path.string();
 }
@@ -40,7 +43,13 @@ std::string ErrorOf(F&& f) {
   return "(no exception)";
 }
 
-using ParticipantTest = DdsTest;
+class ParticipantTest : public DdsTest {
+ protected:
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(TempDir(), ec);
+  }
+};
 
 TEST_F(ParticipantTest, DomainIdAbove232IsRejected) {
   EXPECT_EQ(ErrorOf([] { Participant p({300, ""}); }), "domain_id: 300: expected 0..232");

@@ -122,6 +122,10 @@ class TopicsCliTest : public DdsTest {
     std::filesystem::create_directories(dir_);
     participant_.emplace(Options());
   }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
   std::vector<std::string> Echo(const std::string& topic, std::vector<std::string> extra) const {
     std::vector<std::string> args{"topics", "echo", topic, "--domain", std::to_string(TestDomainId())};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -158,6 +162,10 @@ TEST_F(TopicsCliTest, EchoPrintsEachCommandAsOneJsonLineAndStopsAfterCount) {
   }
   const ProcessResult run = echo.Wait();
   ASSERT_EQ(run.code, 0) << run.err;
+  // Keys sorted at every level, so that every line reads the same way.
+  EXPECT_EQ(run.out.substr(0, run.out.find('\n')),
+            R"({"force":{"x":0,"y":0.5,"z":-1},"frame_id":"base","seq":1,"stamp":{"nanosec":5,"sec":100},)"
+            R"("step":0.02,"topic":"rt/gkplan/ee_command"})");
   const auto lines = JsonLines(run.out);
   ASSERT_EQ(lines.size(), 3u);
   for (int i = 0; i < 3; ++i) {
