@@ -188,7 +188,7 @@ class Writer {
 /// Takes T::Message samples. A sample that fails Validate (messages.h) is
 /// dropped with a warning on the `gkplan-dds` spdlog logger (stderr) and
 /// counted in dropped(); samples Cyclone cannot deserialize (truncated or
-/// malformed CDR) never reach the reader.
+/// malformed CDR) never reach the reader. Take from one thread at a time.
 template <class T>
 class Reader {
  public:
