@@ -15,6 +15,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools
   libboost-graph-dev
   libcli11-dev
+  liburdfdom-dev libkdl-parser-dev liborocos-kdl-dev
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev

@@ -10,3 +10,20 @@ target_include_directories(gkplan_simcamera SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS}
 target_link_libraries(gkplan_simcamera PUBLIC gkplan_core opencv_core opencv_imgproc
                       PRIVATE apriltag::apriltag gkplan_warnings)
 set_target_properties(gkplan_simcamera PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# gkplan_reach: arm reachability from a URDF (urdfdom), its KDL chain
+# (kdl_parser) and KDL's inverse kinematics. kdl_parser's own CMake config
+# pulls in ROS's urdf/pluginlib/ament packages, so it is found by its library
+# and header instead.
+find_package(urdfdom REQUIRED)
+find_package(orocos_kdl REQUIRED)
+find_library(GKPLAN_KDL_PARSER_LIBRARY kdl_parser REQUIRED)
+find_path(GKPLAN_KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp REQUIRED)
+add_library(gkplan_reach STATIC reach/arm_model.cc reach/arm_reachability.cc reach/pr2.cc)
+target_include_directories(gkplan_reach PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(gkplan_reach SYSTEM PRIVATE ${GKPLAN_KDL_PARSER_INCLUDE_DIR} ${orocos_kdl_INCLUDE_DIRS}
+                           ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(gkplan_reach PUBLIC gkplan_core Eigen3::Eigen
+                      PRIVATE ${GKPLAN_KDL_PARSER_LIBRARY} ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES}
+                      gkplan_warnings)
+set_target_properties(gkplan_reach PROPERTIES POSITION_INDEPENDENT_CODE ON)
