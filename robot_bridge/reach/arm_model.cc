@@ -439,6 +439,9 @@ Reach ArmModel::Solve(const Eigen::Isometry3d& X_W_hand, const Seed& seed, const
     const double e_p = (X_W_tip.translation() - X_W_hand.translation()).norm();
     const double e_r = AngleBetween(X_W_tip.linear(), X_W_hand.linear());
     const bool close = e_p <= options.position_tolerance && (!full || e_r <= options.orientation_tolerance);
+    // LMA knows no limits: a solution outside them is one the arm cannot take.
+    // (Re-solving from it clamped into the limits was tried: it returned to
+    // the same solution; a fresh seed is what finds another branch.)
     const int out = FirstOutOfLimits(joints, q);
     if (out >= 0) {
       if (close && outside_joint < 0) {

@@ -48,9 +48,9 @@ struct IkOptions {
   OrientationMode orientation = OrientationMode::kFull;
   double position_tolerance = 1e-3;                 ///< [m] largest accepted |p_achieved − p_target|
   double orientation_tolerance = std::numbers::pi / 180.0;  ///< [rad] largest accepted rotation angle between the two
-  int random_seeds = 48;        ///< restarts from joint vectors drawn uniformly within the limits
+  int random_seeds = 64;        ///< restarts from joint vectors drawn uniformly within the limits
   std::uint64_t rng_seed = 1;   ///< draws those restarts: the same call always gives the same answer
-  int max_iterations = 500;     ///< per restart (KDL LMA iterations)
+  int max_iterations = 300;     ///< per restart (KDL LMA iterations)
 };
 
 /// @throws InvalidArgument naming the field ("options.position_tolerance",

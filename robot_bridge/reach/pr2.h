@@ -37,7 +37,7 @@ Eigen::Isometry3d CalcTorsoPose(const Pr2Stance& stance);
 /// torso raised by kDefaultTorsoLift. docs/reachability.md explains the numbers.
 Pr2Stance DefaultPr2Stance();
 
-inline constexpr double kDefaultStanceX = 0.85;     ///< [m] footprint centre in front of the object's face x = 0
+inline constexpr double kDefaultStanceX = 0.75;     ///< [m] footprint centre in front of the object's face x = 0
 inline constexpr double kDefaultTorsoLift = 0.2;   ///< [m]
 
 }  // namespace gkplan::reach
