@@ -45,7 +45,8 @@ constexpr double kLmaEps = 1e-3;           // KDL LMA stop: weighted error norm,
 constexpr double kLmaEpsJoints = 1e-15;    // KDL LMA stop: joint increment [rad]
 constexpr double kPi = 3.14159265358979323846;
 
-std::string Vec(const Eigen::Vector3d& v) { return Format("({}, {}, {})", v.x(), v.y(), v.z()); }
+// "+ 0.0" prints −0 as 0.
+std::string Vec(const Eigen::Vector3d& v) { return Format("({}, {}, {})", v.x() + 0.0, v.y() + 0.0, v.z() + 0.0); }
 
 /// Roll, pitch, yaw (R = Rz(yaw) Ry(pitch) Rx(roll)) [rad], the URDF convention.
 Eigen::Vector3d Rpy(const Eigen::Matrix3d& R) {
@@ -298,6 +299,7 @@ ArmModel::ArmModel(std::shared_ptr<const Chain> chain, const Eigen::Isometry3d& 
 ArmModel ArmModel::Load(const std::string& urdf_path, const std::string& base_link, const std::string& tip_link,
                         const Eigen::Isometry3d& X_W_base, int expected_joints) {
   CheckPose(X_W_base, "X_W_base");
+  if (expected_joints <= 0) throw InvalidArgument(Format("expected_joints: {}, expected > 0", expected_joints));
   const urdf::ModelInterfaceSharedPtr model = ReadUrdf(urdf_path);
   if (!model->getLink(base_link)) {
     throw InvalidArgument(

@@ -88,7 +88,8 @@ class ArmModel {
   ///   `base_link` or `tip_link` (listing the links), has `tip_link` not below
   ///   `base_link`, or gives a chain with a number of moving joints other than
   ///   `expected_joints` (listing them); and naming "X_W_base" when it is not
-  ///   finite or its rotation is not orthonormal.
+  ///   finite or its rotation is not orthonormal, and "expected_joints" when
+  ///   it is not > 0.
   static ArmModel Load(const std::string& urdf_path, const std::string& base_link, const std::string& tip_link,
                        const Eigen::Isometry3d& X_W_base, int expected_joints = 7);
 

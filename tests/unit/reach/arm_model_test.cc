@@ -178,9 +178,9 @@ TEST(ArmModelTest, APoseOneAndAHalfMetresFromTheShoulderIsUnreachableAndNamed) {
     options.orientation = mode;
     const Reach r = arm.Solve(X, {}, options);
     EXPECT_FALSE(r.reachable);
-    EXPECT_NE(r.message.find("unreachable: hand at p_W = (1.5, -0.188, 0) m"), std::string::npos) << r.message;
-    EXPECT_NE(r.message.find("is 1.5 m from r_shoulder_pan_joint"), std::string::npos) << r.message;
-    EXPECT_NE(r.message.find("reaches at most 1.001 m"), std::string::npos) << r.message;
+    EXPECT_EQ(r.message,
+              "unreachable: hand at p_W = (1.5, -0.188, 0) m, rpy = (0, 0, 0) rad is 1.5 m from r_shoulder_pan_joint "
+              "at p_W = (0, -0.188, 0) m; the arm reaches at most 1.001 m");
   }
 }
 
