@@ -245,6 +245,9 @@ TEST(ArmModelTest, LoadErrorsNameTheFileAndWhatIsWrong) {
             "urdf_path: '" + floating + "': joint 'free' between 'a' and 'b' is floating or planar; an arm chain takes "
                                         "revolute, continuous, prismatic and fixed joints");
 
+  EXPECT_EQ(ErrorOf([&] { ArmModel::Load(Urdf(), "torso_lift_link", "tool_frame", I, 0); }),
+            "expected_joints: 0, expected > 0");
+
   Eigen::Isometry3d sheared = Eigen::Isometry3d::Identity();
   sheared.linear()(0, 1) = 0.5;
   const std::string e5 = ErrorOf([&] { ArmModel::Load(Urdf(), "torso_lift_link", "tool_frame", sheared); });
