@@ -44,6 +44,7 @@ find_package(Threads REQUIRED)
 set(GKPLAN_TEST_DATA "${CMAKE_SOURCE_DIR}/tests/data")
 
 add_subdirectory(core)
+add_subdirectory(bullet)
 add_subdirectory(proto)
 add_subdirectory(client)
 if(GKPLAN_BUILD_SERVER)

@@ -6,10 +6,12 @@ find_package(gRPC CONFIG REQUIRED)
 find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
 
 set(GKPLAN_PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/gkplan.proto)
+set(GKPLAN_WORLD_PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/world.proto)
 set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(GEN_SRCS
   ${GEN_DIR}/gkplan/v1/gkplan.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.pb.h
   ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.h)
+set(GEN_WORLD_SRCS ${GEN_DIR}/gkplan/v1/world.pb.cc ${GEN_DIR}/gkplan/v1/world.pb.h)
 file(MAKE_DIRECTORY ${GEN_DIR})
 add_custom_command(
   OUTPUT ${GEN_SRCS}
@@ -21,12 +23,21 @@ add_custom_command(
     ${GKPLAN_PROTO_SRC}
   DEPENDS ${GKPLAN_PROTO_SRC}
   COMMENT "protoc gkplan/v1/gkplan.proto")
+# The world file (docs/worlds.md): messages only, no service.
+add_custom_command(
+  OUTPUT ${GEN_WORLD_SRCS}
+  COMMAND protobuf::protoc
+    --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
+    --cpp_out=${GEN_DIR}
+    ${GKPLAN_WORLD_PROTO_SRC}
+  DEPENDS ${GKPLAN_WORLD_PROTO_SRC} ${GKPLAN_PROTO_SRC}
+  COMMENT "protoc gkplan/v1/world.proto")
 
-add_library(gkplan_proto STATIC ${GEN_SRCS})
+add_library(gkplan_proto STATIC ${GEN_SRCS} ${GEN_WORLD_SRCS})
 target_include_directories(gkplan_proto SYSTEM PUBLIC ${GEN_DIR})
 target_link_libraries(gkplan_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 set_target_properties(gkplan_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(gkplan_convert STATIC convert/convert.cc)
+add_library(gkplan_convert STATIC convert/convert.cc convert/world.cc)
 target_link_libraries(gkplan_convert PUBLIC gkplan_core gkplan_proto PRIVATE gkplan_warnings)
 target_include_directories(gkplan_convert PUBLIC ${CMAKE_SOURCE_DIR})

@@ -6,9 +6,9 @@
 // Gaussian's normalising constant is the same for every candidate, so it is
 // left out of the log-likelihood: only differences between candidates matter.
 //
-// SIM is the kinematic backend with the problem's step, the one the planner
-// uses (ValidateProblem rejects BULLET in this build), so a surprise here means
-// the same thing as a surprise against the policy's predictions.
+// SIM is the problem's backend (options.sim) with the problem's step, the one
+// the planner uses, so a surprise here means the same thing as a surprise
+// against the policy's predictions.
 //
 // Candidates with zero prior are not simulated: their posterior stays 0 and
 // their log_likelihood is -infinity (no evidence can revive them, so their
@@ -73,7 +73,7 @@ BeliefUpdate UpdateBelief(const Problem& problem, const Eigen::Vector3d& force,
   BeliefUpdate out;
   out.log_likelihood.assign(n, -std::numeric_limits<double>::infinity());
   const State x = table.start_state();
-  const std::unique_ptr<Simulator> sim = MakeKinematicSimulator(problem.actions.step);
+  const std::unique_ptr<Simulator> sim = MakeSimulator(problem.options.sim, {problem.actions.step});
   // Per-vertex scaled errors of each simulated candidate, for worst_vertex.
   std::vector<std::vector<double>> errors(n);
   for (std::size_t i = 0; i < n; ++i) {

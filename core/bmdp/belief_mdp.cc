@@ -73,9 +73,6 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
   CheckPositive(options.dead_end_cost, "options.dead_end_cost");
   CheckPositive(options.state_tolerance, "options.state_tolerance");
   CheckPositive(options.orientation_tolerance, "options.orientation_tolerance");
-  if (options.sim == SimBackend::kBullet) {
-    throw InvalidArgument("options.sim: BULLET is not available in this build (expected KINEMATIC)");
-  }
 }
 
 inline std::size_t Mix(std::size_t h, std::uint64_t v) {
@@ -95,7 +92,10 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     graphs_.emplace_back(vertices_, problem_.candidates[k], Format("candidates[{}]", k));
   }
   forces_ = ResolveForces(problem_.actions);
-  simulator_ = MakeKinematicSimulator(problem_.actions.step);
+  // After every field check: a malformed request is INVALID_ARGUMENT whatever
+  // its backend; only a well-formed one can be refused for a missing backend.
+  simulator_ = MakeSimulator(problem_.options.sim, {problem_.actions.step});
+  for (std::size_t k = 0; k < graphs_.size(); ++k) simulator_->CheckGraph(graphs_[k], Format("candidates[{}]", k));
   const std::size_t n = graphs_.size();
   prior_ = problem_.belief.empty() ? std::vector<double>(n, 1.0 / n) : problem_.belief;
   full_mask_ = n == 64 ? ~CandidateMask{0} : ((CandidateMask{1} << n) - 1);

@@ -28,6 +28,7 @@ struct SceneMarker {
   std::string vertex;  ///< "tag<id>"
   int tag_id = 0;
   double size = 0.05;  ///< edge of the black square [m]
+  std::string family = "tag36h11";  ///< the tag family (the camera renders tag36h11)
 };
 
 struct Scenario {

@@ -2,9 +2,13 @@
 // SIM(x, θ, a): the deterministic simulator of DESIGN.md §4.
 #pragma once
 
+#include <functional>
 #include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "core/gkgraph/gkgraph.h"
+#include "core/problem.h"
 
 namespace gkplan {
 
@@ -23,7 +27,38 @@ class Simulator {
     StepInto(graph, x, vertex, force, &y);
     return y;
   }
+  /// Checks, once per problem, that this backend can simulate `graph`; `path`
+  /// names it in the message (e.g. "candidates[2]"). The default accepts every
+  /// valid graph.
+  /// @throws InvalidArgument naming the path when the backend cannot.
+  virtual void CheckGraph(const GkGraph& graph, const std::string& path) const {}
 };
+
+/// A well-formed request for a SIM backend that this binary was built or
+/// started without (the handlers answer it with gRPC UNIMPLEMENTED).
+class BackendUnavailable : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// What a backend factory gets from the problem.
+struct SimulatorSettings {
+  double step = 0.05;  ///< [m] travel per unit force (ActionSet.step)
+};
+
+using SimulatorFactory = std::function<std::unique_ptr<Simulator>(const SimulatorSettings&)>;
+
+/// Registers (or replaces) the factory of `backend`. KINEMATIC is built in;
+/// BULLET comes from gkplan_bullet (bullet::RegisterBulletBackend), which the
+/// server and the CLI call from main(). Thread-safe.
+void RegisterSimulatorBackend(SimBackend backend, SimulatorFactory factory);
+/// True when MakeSimulator(backend, ...) would succeed.
+bool HasSimulatorBackend(SimBackend backend);
+/// A simulator of `backend` for `settings`.
+/// @throws BackendUnavailable when no factory is registered for `backend`.
+std::unique_ptr<Simulator> MakeSimulator(SimBackend backend, const SimulatorSettings& settings);
+/// "KINEMATIC" or "BULLET", as the API spells them.
+const char* SimBackendName(SimBackend backend);
 
 /// Quasi-static kinematic backend: the joints of the chain from the fixed body
 /// to the action vertex move so that the vertex travels `step` [m] times the

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <utility>
 
+#include "core/sim/simulator.h"
 #include "core/util/format.h"
 
 namespace gkplan::convert {
@@ -53,6 +54,8 @@ auto WithPrefix(const std::string& path, F&& f) -> decltype(f()) {
   }
 }
 
+}  // namespace
+
 Eigen::Vector3d VecFromProto(const v1::Vec3& msg) { return {msg.x(), msg.y(), msg.z()}; }
 
 v1::Vec3 VecToProto(const Eigen::Vector3d& v) {
@@ -62,6 +65,8 @@ v1::Vec3 VecToProto(const Eigen::Vector3d& v) {
   msg.set_z(v.z());
   return msg;
 }
+
+namespace {
 
 const char* JointTypeName(int type) {
   switch (type) {
@@ -115,6 +120,8 @@ v1::Joint JointToProto(const Joint& joint) {
   msg.set_upper(joint.upper);
   return msg;
 }
+
+}  // namespace
 
 Vertex VertexFromProto(const v1::Vertex& msg, const std::string& path) {
   Vertex vertex;
@@ -218,6 +225,8 @@ v1::Goal GoalToProto(const Goal& goal) {
   return msg;
 }
 
+namespace {
+
 ActionSet ActionsFromProto(const v1::ActionSet& msg, const std::string& path) {
   ActionSet actions;
   actions.vertex = msg.vertex();
@@ -311,6 +320,8 @@ grpc::Status Guarded(F&& f) {
     return f();
   } catch (const InvalidArgument& e) {
     return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
+  } catch (const BackendUnavailable& e) {
+    return {grpc::StatusCode::UNIMPLEMENTED, e.what()};
   } catch (const std::exception& e) {
     return {grpc::StatusCode::INTERNAL, e.what()};
   } catch (...) {

@@ -39,8 +39,24 @@ v1::PlanResponse ToProto(const PlanResult& result, const std::string& request_id
 Eigen::Isometry3d PoseFromProto(const v1::Pose& msg, const std::string& path);
 v1::Pose PoseToProto(const Eigen::Isometry3d& X);
 
+/// Pieces of a PlanningProblem, for messages that embed them (gkplan.v1.World).
+/// They check what protobuf alone can get wrong (all-zero quaternion,
+/// unspecified joint type, ...) with `path` in front of the field; the core
+/// checks the rest.
+/// @throws InvalidArgument naming the field path.
+Eigen::Vector3d VecFromProto(const v1::Vec3& msg);
+v1::Vec3 VecToProto(const Eigen::Vector3d& v);
+Vertex VertexFromProto(const v1::Vertex& msg, const std::string& path);
+v1::Vertex VertexToProto(const std::string& id, const Eigen::Isometry3d& pose, bool fixed);
+Mechanism MechanismFromProto(const v1::Mechanism& msg, const std::string& path);
+v1::Mechanism MechanismToProto(const Mechanism& mechanism);
+Goal GoalFromProto(const v1::Goal& msg, const std::string& path);
+v1::Goal GoalToProto(const Goal& goal);
+
 /// Handlers shared by gkplan-server and the in-process CLI. Errors come back
-/// as INVALID_ARGUMENT with the field path; planning outcomes (budget,
+/// as INVALID_ARGUMENT with the field path; a well-formed request for a SIM
+/// backend this binary lacks (BULLET without gkplan_bullet registered) as
+/// UNIMPLEMENTED; planning outcomes (budget,
 /// infeasible) as OK with the status in the response; a set cancel flag as
 /// CANCELLED; any other exception as INTERNAL. They never throw.
 /// UpdateBelief and Simulate need `action` or `force` (else INVALID_ARGUMENT
