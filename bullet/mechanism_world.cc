@@ -9,6 +9,7 @@
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <LinearMath/btQuickprof.h>
 #include <btBulletCollisionCommon.h>
 
@@ -108,11 +109,16 @@ struct MechanismWorld::Impl {
   std::unique_ptr<btMultiBody> body;
   std::vector<std::unique_ptr<btMultiBodyJointLimitConstraint>> limits;
   std::vector<std::unique_ptr<btMultiBodyJointMotor>> friction;
+  // Colliders that collide with nothing: Bullet solves a multibody's
+  // constraints per simulation island, and islands are made of colliders.
+  std::unique_ptr<btSphereShape> shape;
+  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
 
   ~Impl() {
     if (world) {
       for (auto& c : limits) world->removeMultiBodyConstraint(c.get());
       for (auto& c : friction) world->removeMultiBodyConstraint(c.get());
+      for (auto& c : colliders) world->removeCollisionObject(c.get());
       world->removeMultiBody(body.get());
     }
   }
@@ -285,6 +291,18 @@ MechanismWorld::MechanismWorld(const GkGraph& graph, const State& x, const Physi
   }
   w.body->finalizeMultiDof();
   w.world->addMultiBody(w.body.get());
+  w.shape = std::make_unique<btSphereShape>(0.01);
+  for (int l = 0; l < links; ++l) {
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(w.body.get(), l);
+    collider->setCollisionShape(w.shape.get());
+    btTransform X_WL = btTransform::getIdentity();
+    X_WL.setOrigin(ToBt(com[static_cast<std::size_t>(w.body_of_link[static_cast<std::size_t>(l)])]));
+    collider->setWorldTransform(X_WL);
+    collider->setActivationState(DISABLE_DEACTIVATION);
+    w.world->addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter, 0);
+    w.body->getLink(l).m_collider = collider.get();
+    w.colliders.push_back(std::move(collider));
+  }
   for (int l = 0; l < links; ++l) {
     w.limits.push_back(std::make_unique<btMultiBodyJointLimitConstraint>(w.body.get(), l, 0.0, 0.0));
     const JointPhysics& jp = w.link_type[static_cast<std::size_t>(l)] == JointType::kPrismatic ? physics.prismatic

@@ -54,7 +54,7 @@ struct JointPhysics {
 /// backend use the same settings (the backend the defaults).
 struct PhysicsSpec {
   JointPhysics prismatic{5.0, 0.5};
-  JointPhysics revolute{0.5, 0.05};
+  JointPhysics revolute{0.5, 0.01};
   double time_step = 0.002;        ///< [s] fixed physics step
   double hand_stiffness = 1000.0;  ///< [N/m] Cartesian stiffness of the hand
   double hand_damping = 60.0;      ///< [N s/m]

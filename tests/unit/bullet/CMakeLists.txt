@@ -1,0 +1,16 @@
+# SPDX-License-Identifier: Apache-2.0
+# gkplan_bullet in real Bullet worlds: the mechanism, the BULLET SIM backend
+# against the kinematic one on the bundled scenarios, and the backend registry.
+add_executable(bullet_mechanism_world_test mechanism_world_test.cc)
+target_link_libraries(bullet_mechanism_world_test PRIVATE gkplan_bullet GTest::gtest GTest::gtest_main gkplan_warnings)
+gtest_discover_tests(bullet_mechanism_world_test DISCOVERY_TIMEOUT 60)
+
+add_executable(bullet_backends_test backends_test.cc)
+target_link_libraries(bullet_backends_test
+  PRIVATE gkplan_bullet gkplan_convert GTest::gtest GTest::gtest_main gkplan_warnings)
+gtest_discover_tests(bullet_backends_test DISCOVERY_TIMEOUT 60)
+
+# Deliberately without gkplan_bullet.
+add_executable(bullet_unavailable_test unavailable_test.cc)
+target_link_libraries(bullet_unavailable_test PRIVATE gkplan_convert GTest::gtest GTest::gtest_main gkplan_warnings)
+gtest_discover_tests(bullet_unavailable_test DISCOVERY_TIMEOUT 60)
