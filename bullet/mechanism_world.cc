@@ -339,15 +339,19 @@ PushResult MechanismWorld::Push(int vertex, const Eigen::Vector3d& force, double
   PushResult out;
   const auto v = static_cast<std::size_t>(vertex);
   const int link = w.link_of_vertex[v];
+  const PhysicsSpec& ph = w.physics;
+  const Eigen::Vector3d set_point = w.x[v].translation() + step * force;
+  out.set_point = set_point;
   if (link < 0 || force.squaredNorm() == 0.0 || step == 0.0) {
+    // Nothing can move: the hand stretches its spring all the way.
+    out.hand_force = ph.hand_stiffness * step * force;
+    out.released = ph.grasp_break_force > 0.0 && out.hand_force.norm() > ph.grasp_break_force;
     out.state = w.x;
     out.X_WG = w.x[v];
     return out;
   }
-  const PhysicsSpec& ph = w.physics;
   const double dt = ph.time_step;
   const int max_steps = std::max(1, static_cast<int>(std::ceil(ph.max_settle_time / dt - 1e-9)));
-  const Eigen::Vector3d set_point = w.x[v].translation() + step * force;
   const bool dynamic_modes = w.graph->state_dependent();
   State previous = w.x;
   bool holding = true;

@@ -36,6 +36,7 @@ struct PushResult {
   State state;                 ///< X_WV of every vertex after the push
   Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();  ///< the pushed vertex after the push
   Eigen::Vector3d hand_force = Eigen::Vector3d::Zero();    ///< [N] last force the hand applied, W
+  Eigen::Vector3d set_point = Eigen::Vector3d::Zero();     ///< [m] the hand's set point, W
   int steps = 0;               ///< physics steps integrated
   bool settled = true;         ///< false when max_settle_time ran out first
   bool released = false;       ///< the hand let go (|force| > grasp_break_force)

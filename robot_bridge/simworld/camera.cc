@@ -117,7 +117,12 @@ RgbdFrame SyntheticCamera::Render(const Scenario& scenario, const Eigen::Isometr
 
 RgbdFrame SyntheticCamera::Render(const Scenario& scenario, const State& x, const Eigen::Isometry3d& X_WC,
                                   std::uint64_t seed) const {
-  const auto& vertices = scenario.problem.vertices;
+  return Render(scenario.problem.vertices, scenario.boxes, scenario.markers, x, X_WC, seed);
+}
+
+RgbdFrame SyntheticCamera::Render(const std::vector<Vertex>& vertices, const std::vector<SceneBox>& scene_boxes,
+                                  const std::vector<SceneMarker>& scene_markers, const State& x,
+                                  const Eigen::Isometry3d& X_WC, std::uint64_t seed) const {
   if (x.size() != vertices.size()) {
     throw InvalidArgument("x: " + std::to_string(x.size()) + " poses, expected one per vertex (" +
                           std::to_string(vertices.size()) + ")");
@@ -130,8 +135,8 @@ RgbdFrame SyntheticCamera::Render(const Scenario& scenario, const State& x, cons
   };
 
   std::vector<PosedBox> boxes;
-  for (std::size_t b = 0; b < scenario.boxes.size(); ++b) {
-    const SceneBox& box = scenario.boxes[b];
+  for (std::size_t b = 0; b < scene_boxes.size(); ++b) {
+    const SceneBox& box = scene_boxes[b];
     Eigen::Isometry3d X_WB = box.X_WB;
     if (!box.attached_to.empty()) {
       const std::size_t i = index_of(box.attached_to, "boxes[" + std::to_string(b) + "].attached_to");
@@ -148,8 +153,8 @@ RgbdFrame SyntheticCamera::Render(const Scenario& scenario, const State& x, cons
 
   static const TagBook book;
   std::vector<PosedMarker> markers;
-  for (std::size_t m = 0; m < scenario.markers.size(); ++m) {
-    const SceneMarker& sm = scenario.markers[m];
+  for (std::size_t m = 0; m < scene_markers.size(); ++m) {
+    const SceneMarker& sm = scene_markers[m];
     if (sm.tag_id < 0 || sm.tag_id >= book.ncodes()) {
       throw InvalidArgument("markers[" + std::to_string(m) + "].tag_id: " + std::to_string(sm.tag_id) +
                             ", expected 0.." + std::to_string(book.ncodes() - 1));

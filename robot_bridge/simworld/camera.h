@@ -53,6 +53,13 @@ class SyntheticCamera {
                    std::uint64_t seed = 0) const;
   /// Renders the scenario in its start state.
   RgbdFrame Render(const Scenario& scenario, const Eigen::Isometry3d& X_WC, std::uint64_t seed = 0) const;
+  /// Renders a scene given as its parts (a world's boxes and markers over its
+  /// start-state `vertices`) with the vertices at `x`; as above otherwise.
+  /// @throws InvalidArgument as above, with paths `boxes[k].attached_to`,
+  ///   `markers[k].vertex` and `markers[k].tag_id`.
+  RgbdFrame Render(const std::vector<Vertex>& vertices, const std::vector<SceneBox>& boxes,
+                   const std::vector<SceneMarker>& markers, const State& x, const Eigen::Isometry3d& X_WC,
+                   std::uint64_t seed = 0) const;
 
   const perception::Intrinsics& intrinsics() const { return K_; }
 

@@ -14,3 +14,8 @@ gtest_discover_tests(bullet_backends_test DISCOVERY_TIMEOUT 60)
 add_executable(bullet_unavailable_test unavailable_test.cc)
 target_link_libraries(bullet_unavailable_test PRIVATE gkplan_convert GTest::gtest GTest::gtest_main gkplan_warnings)
 gtest_discover_tests(bullet_unavailable_test DISCOVERY_TIMEOUT 60)
+
+# The simulated world of gkplan-simworld (robot_bridge/simworld/world.h).
+add_executable(bullet_simworld_world_test simworld_world_test.cc)
+target_link_libraries(bullet_simworld_world_test PRIVATE gkplan_simworld GTest::gtest GTest::gtest_main gkplan_warnings)
+gtest_discover_tests(bullet_simworld_world_test DISCOVERY_TIMEOUT 60)
