@@ -23,4 +23,4 @@ target_link_libraries(gkplan_client
   PRIVATE gkplan_warnings)
 
 add_executable(gkplan main.cc)
-target_link_libraries(gkplan PRIVATE gkplan_client gkplan_warnings)
+target_link_libraries(gkplan PRIVATE gkplan_client gkplan_bullet gkplan_warnings)

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // gkplan: plan, simulate and update beliefs in-process or against
 // gkplan-server, write bundled scenarios, render policies.
+#include "bullet/mechanism_world.h"
 #include "client/cli.h"
 #include "core/util/allocator.h"
 #include "client/remote.h"
@@ -9,6 +10,7 @@
 int main(int argc, char** argv) {
   // bench-server plans in a loop in this process, as gkplan-server does.
   gkplan::KeepFreedMemoryForReuse();
+  gkplan::bullet::RegisterBulletBackend();  // options.sim = BULLET
   CLI::App app{"gkplan: task-oriented planning for articulated mechanisms"};
   gkplan::client::CliContext ctx;
   // One line per command family; each lives in its own client/*_commands.cc.

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// `gkplan scenario NAME`: a bundled object as a PlanRequest JSON.
+// `gkplan scenario NAME`: a bundled object as a PlanRequest JSON (and, with
+// --world-out, its simulated world); `gkplan world FILE`: check a world file.
 #include <algorithm>
 #include <iostream>
 #include <memory>
@@ -7,6 +8,7 @@
 
 #include "client/cli.h"
 #include "core/util/format.h"
+#include "proto/convert/world.h"
 
 namespace gkplan::client {
 namespace {
@@ -17,6 +19,11 @@ struct ScenarioArgs {
   bool truth = false;
   bool list = false;
   std::string out;
+  std::string world_out;
+};
+
+struct WorldArgs {
+  std::string file;
 };
 
 std::string KnownNames() {
@@ -51,9 +58,28 @@ void WriteScenario(const ScenarioArgs& args) {
   *request.mutable_problem() = convert::ToProto(scenario.problem);
   request.set_request_id(Format("{}-seed{}{}", args.name, args.seed, args.truth ? "-truth" : ""));
   WriteOutput(args.out, convert::ToJson(request));
+  if (!args.world_out.empty()) {
+    const WorldSpec world = MakeWorld(MakeScenario(args.name, args.seed));
+    WriteOutput(args.world_out, convert::ToJson(convert::WorldToProto(world)));
+  }
   std::cerr << "scenario " << args.name << " (seed " << args.seed << "): true candidate "
             << scenario.truth << " '" << truth_name << "'"
             << (args.truth ? ", the only candidate written" : "") << '\n';
+}
+
+/// Reads and validates a world file; one line on stdout describes it.
+void CheckWorld(const WorldArgs& args) {
+  v1::World msg;
+  ReadMessage(args.file, &msg);
+  WorldSpec world;
+  try {
+    world = convert::WorldFromProto(msg, "world");
+  } catch (const InvalidArgument& e) {
+    throw CliError(kExitBadInput, Format("{}: {}", args.file == "-" ? "<stdin>" : args.file, e.what()));
+  }
+  WriteOutput("", Format("world '{}': {} vertices, truth '{}' ({} edges), {} boxes, {} markers, grasp '{}'",
+                         world.name, world.vertices.size(), world.truth.name, world.truth.edges.size(),
+                         world.boxes.size(), world.markers.size(), world.grasp_vertex));
 }
 
 }  // namespace
@@ -68,6 +94,9 @@ void RegisterScenarioCommands(CLI::App& app, CliContext& ctx) {
                     "Keep only the true mechanism as the single candidate (belief [1])");
   command->add_flag("--list", args->list, "List the scenarios with their descriptions");
   command->add_option("--out", args->out, "Write the JSON here instead of stdout");
+  command->add_option("--world-out", args->world_out,
+                      "Also write the scenario's world (gkplan.v1.World JSON, the true mechanism drawn by --seed) "
+                      "to this file (docs/worlds.md)");
   AddBackendOptions(command, ctx);
   command->callback([args] {
     if (args->list) {
@@ -80,6 +109,11 @@ void RegisterScenarioCommands(CLI::App& app, CliContext& ctx) {
     }
     WriteScenario(*args);
   });
+
+  auto world_args = std::make_shared<WorldArgs>();
+  CLI::App* world = app.add_subcommand("world", "Check a world file (gkplan.v1.World JSON, docs/worlds.md)");
+  world->add_option("file", world_args->file, "The world file ('-' = stdin)")->required();
+  world->callback([world_args] { CheckWorld(*world_args); });
 }
 
 }  // namespace gkplan::client

@@ -15,5 +15,5 @@ target_link_libraries(gkplan_server
   PRIVATE gkplan_warnings gRPC::grpc++_reflection spdlog::spdlog)
 
 add_executable(gkplan-server main.cc)
-target_link_libraries(gkplan-server PRIVATE gkplan_server CLI11::CLI11 gkplan_warnings)
+target_link_libraries(gkplan-server PRIVATE gkplan_server gkplan_bullet CLI11::CLI11 gkplan_warnings)
 install(TARGETS gkplan-server RUNTIME DESTINATION bin)

@@ -5,11 +5,13 @@
 #include <cstdio>
 #include <exception>
 
+#include "bullet/mechanism_world.h"
 #include "core/util/allocator.h"
 #include "server/server.h"
 
 int main(int argc, char** argv) {
   gkplan::KeepFreedMemoryForReuse();
+  gkplan::bullet::RegisterBulletBackend();  // options.sim = BULLET
   gkplan::server::ServerConfig config;
   auto& limits = config.limits;
   long long default_budget_ms = config.default_budget.count();
