@@ -248,9 +248,15 @@ MechanismWorld::MechanismWorld(const GkGraph& graph, const State& x, const Physi
     return true;
   }();
   (void)profiler_off;
-  w.config = std::make_unique<btDefaultCollisionConfiguration>();
+  // Nothing collides (the limits stand in for contacts), so the collision
+  // pools can be tiny; their default size (4096 each) is most of the cost of a
+  // world otherwise.
+  btDefaultCollisionConstructionInfo pools;
+  pools.m_defaultMaxPersistentManifoldPoolSize = 4;
+  pools.m_defaultMaxCollisionAlgorithmPoolSize = 4;  // and the broadphase below holds 16 proxies
+  w.config = std::make_unique<btDefaultCollisionConfiguration>(pools);
   w.dispatcher = std::make_unique<btCollisionDispatcher>(w.config.get());
-  w.broadphase = std::make_unique<btSimpleBroadphase>();
+  w.broadphase = std::make_unique<btSimpleBroadphase>(/*maxProxies=*/16);
   w.solver = std::make_unique<btMultiBodyConstraintSolver>();
   w.world = std::make_unique<btMultiBodyDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(), w.solver.get(),
                                                        w.config.get());

@@ -8,6 +8,7 @@ find_package(benchmark REQUIRED)
 set(GKPLAN_BENCHMARKS
   "perception_bench|gkplan_perception,gkplan_simcamera"
   "core_bench|gkplan_core"
+  "bullet_bench|gkplan_bullet"
 )
 
 foreach(entry IN LISTS GKPLAN_BENCHMARKS)
