@@ -17,7 +17,9 @@ gtest_discover_tests(bullet_unavailable_test DISCOVERY_TIMEOUT 60)
 
 # The simulated world of gkplan-simworld (robot_bridge/simworld/world.h).
 add_executable(bullet_simworld_world_test simworld_world_test.cc)
-target_link_libraries(bullet_simworld_world_test PRIVATE gkplan_simworld GTest::gtest GTest::gtest_main gkplan_warnings)
+target_link_libraries(bullet_simworld_world_test
+  PRIVATE gkplan_simworld gkplan_convert GTest::gtest GTest::gtest_main gkplan_warnings)
+target_compile_definitions(bullet_simworld_world_test PRIVATE GKPLAN_DOCS_DIR="${CMAKE_SOURCE_DIR}/docs")
 gtest_discover_tests(bullet_simworld_world_test DISCOVERY_TIMEOUT 60)
 
 # World files and options.sim = BULLET through the real gkplan binary.

@@ -4,10 +4,13 @@
 // mechanism, limits, locks, the latch, determinism, and the camera.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
 #include <random>
 
 #include "core/scenarios/scenarios.h"
 #include "core/sim/simulator.h"
+#include "proto/convert/world.h"
 #include "robot_bridge/simworld/world.h"
 
 namespace gkplan::simworld {
@@ -211,6 +214,41 @@ TEST(SimWorld, AnInvalidWorldIsRefusedWithItsFieldPath) {
   } catch (const InvalidArgument& e) {
     EXPECT_EQ(std::string(e.what()), "markers[2].vertex: \"tag9\" is not a vertex");
   }
+}
+
+}  // namespace
+}  // namespace gkplan::simworld
+
+namespace gkplan::simworld {
+namespace {
+
+/// The first ```json block of docs/worlds.md after its "A world, field by
+/// field" heading: the hand-written example.
+std::string DocExample() {
+  std::ifstream in(std::string(GKPLAN_DOCS_DIR) + "/worlds.md");
+  const std::string doc{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::size_t section = doc.find("## A world, field by field");
+  const std::size_t begin = doc.find("```json\n", section);
+  const std::size_t end = doc.find("```", begin + 8);
+  if (section == std::string::npos || begin == std::string::npos || end == std::string::npos) return "";
+  return doc.substr(begin + 8, end - begin - 8);
+}
+
+TEST(WorldDoc, TheExampleWorldIsValidAndItsDrawerSlides) {
+  const std::string json = DocExample();
+  ASSERT_FALSE(json.empty());
+  const WorldSpec spec = convert::ParseWorldJson(json, "docs/worlds.md");
+  EXPECT_EQ(spec.name, "small-drawer");
+  EXPECT_EQ(spec.camera.noise_seed, 7u);
+  EXPECT_DOUBLE_EQ(spec.camera.cx, 319.5);  // defaulted from the width
+  SimWorld world(spec);
+  const Eigen::Vector3d start = world.true_state()[2].translation();
+  world.Execute({1, Eigen::Vector3d::UnitY(), 0.05});  // across the slide
+  EXPECT_LT((world.true_state()[2].translation() - start).norm(), 1e-6);
+  const EeState ee = world.Execute({2, Eigen::Vector3d::UnitX(), 0.05});  // along it
+  // One step less friction / stiffness = 0.5 N / 1000 N/m.
+  EXPECT_NEAR(ee.X_WE.translation().x() - start.x(), 0.05 - 0.0005, 5e-4);
+  EXPECT_EQ(ee.sequence, 2u);
 }
 
 }  // namespace
