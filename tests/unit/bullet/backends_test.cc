@@ -3,6 +3,8 @@
 // and options.sim = BULLET through the request handlers once registered.
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include "bullet/mechanism_world.h"
 #include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
@@ -48,6 +50,34 @@ TEST(BulletBackend, AgreesWithTheKinematicBackendOnEveryScenarioForSmallSteps) {
           EXPECT_LT(worst, 4 * kAgreement) << what;
         }
       }
+    }
+  }
+}
+
+// The planner calls SIM from several threads at once; each call builds its own
+// Bullet world, so threads change nothing, bit for bit.
+TEST(BulletBackend, CallsFromSeveralThreadsGiveTheSameStatesAsOneThread) {
+  const Scenario s = MakeScenario("latched-door", 1);
+  const VertexTable table(s.problem.vertices);
+  const GkGraph graph(table, s.problem.candidates[s.truth], "truth");
+  const int vertex = table.Find(s.problem.goal.vertex);
+  const auto bullet = MakeBulletSimulator(kSmallStep);
+  const std::vector<Eigen::Vector3d> forces = SphereForces(20);
+  auto run = [&](std::vector<State>* out) {
+    for (const Eigen::Vector3d& f : forces) out->push_back(bullet->Step(graph, table.start_state(), vertex, f));
+  };
+  std::vector<State> serial;
+  run(&serial);
+  std::vector<State> a, b;
+  std::thread ta(run, &a), tb(run, &b);
+  ta.join();
+  tb.join();
+  ASSERT_EQ(a.size(), serial.size());
+  ASSERT_EQ(b.size(), serial.size());
+  for (std::size_t k = 0; k < serial.size(); ++k) {
+    for (std::size_t v = 0; v < serial[k].size(); ++v) {
+      EXPECT_EQ(a[k][v].matrix(), serial[k][v].matrix());
+      EXPECT_EQ(b[k][v].matrix(), serial[k][v].matrix());
     }
   }
 }
