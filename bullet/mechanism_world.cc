@@ -388,6 +388,14 @@ PushResult MechanismWorld::Push(int vertex, const Eigen::Vector3d& force, double
     ++out.steps;
     previous = w.x;
     w.UpdateState();
+    bool finite = true;
+    for (const Eigen::Isometry3d& X : w.x) finite = finite && X.matrix().allFinite();
+    if (!finite) {
+      // Validated physics keeps the integration stable; should it still blow
+      // up, report the last sound state as unsettled rather than NaN.
+      w.x = previous;
+      break;
+    }
     if (dynamic_modes) w.UpdateModes(/*force=*/false);
     double speed2 = 0.0;
     for (std::size_t k = 0; k < w.x.size(); ++k) {

@@ -11,6 +11,9 @@ namespace {
 
 constexpr const char* kTagFamily = "tag36h11";
 constexpr int kTag36h11Codes = 587;
+constexpr int kMaxImageSide = 8192;           // [px]
+constexpr double kMaxStepsPerCommand = 1e5;   // max_settle_time / time_step
+constexpr double kMaxHandStepRatio = 0.5;     // time_step × sqrt(stiffness / mass): explicit spring stays stable
 
 void CheckPositive(double value, const std::string& path) {
   if (!std::isfinite(value) || value <= 0.0) {
@@ -35,8 +38,12 @@ void CheckVertex(const VertexTable& table, const std::string& id, const std::str
 }
 
 void ValidateCamera(const CameraSpec& c) {
-  if (c.width <= 0) throw InvalidArgument(Format("camera.intrinsics.width: {} (expected > 0 px)", c.width));
-  if (c.height <= 0) throw InvalidArgument(Format("camera.intrinsics.height: {} (expected > 0 px)", c.height));
+  if (c.width <= 0 || c.width > kMaxImageSide) {
+    throw InvalidArgument(Format("camera.intrinsics.width: {} (expected 1..{} px)", c.width, kMaxImageSide));
+  }
+  if (c.height <= 0 || c.height > kMaxImageSide) {
+    throw InvalidArgument(Format("camera.intrinsics.height: {} (expected 1..{} px)", c.height, kMaxImageSide));
+  }
   CheckPositive(c.fx, "camera.intrinsics.fx");
   CheckPositive(c.fy, "camera.intrinsics.fy");
   if (!std::isfinite(c.cx)) throw InvalidArgument(Format("camera.intrinsics.cx: not finite ({})", c.cx));
@@ -74,6 +81,17 @@ void ValidatePhysics(const PhysicsSpec& p) {
                                  p.max_settle_time, p.time_step));
   }
   CheckPositive(p.body_mass, "physics.body_mass");
+  if (p.max_settle_time / p.time_step > kMaxStepsPerCommand) {
+    throw InvalidArgument(Format("physics.time_step: {} s (expected max_settle_time / time_step <= {} steps per "
+                                 "command; max_settle_time = {} s)",
+                                 p.time_step, kMaxStepsPerCommand, p.max_settle_time));
+  }
+  const double ratio = p.time_step * std::sqrt(p.hand_stiffness / p.body_mass);
+  if (ratio > kMaxHandStepRatio) {
+    throw InvalidArgument(Format("physics.time_step: {} s is too long for the hand (time_step x sqrt(hand_stiffness / "
+                                 "body_mass) = {}; expected <= {})",
+                                 p.time_step, ratio, kMaxHandStepRatio));
+  }
   if (!p.gravity.allFinite()) throw InvalidArgument("physics.gravity: not finite");
   CheckNonNegative(p.grasp_break_force, "physics.grasp_break_force");
 }

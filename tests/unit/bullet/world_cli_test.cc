@@ -103,6 +103,10 @@ TEST_F(WorldCli, AMalformedWorldIsRefusedWithTheFieldPathAndExitCode2) {
   step.mutable_physics()->set_time_step(-0.001);
   ExpectRefused(CheckWorld(step), "world.physics.time_step: must be a finite number > 0 (got -0.001)");
 
+  v1::World stiff = good;
+  stiff.mutable_physics()->set_time_step(0.05);
+  ExpectRefused(CheckWorld(stiff), "world.physics.time_step: 0.05 s is too long for the hand");
+
   v1::World camera = good;
   camera.mutable_camera()->clear_pose();
   ExpectRefused(CheckWorld(camera), "world.camera.pose: missing");
