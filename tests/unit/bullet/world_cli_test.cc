@@ -122,6 +122,61 @@ TEST_F(WorldCli, AMalformedWorldIsRefusedWithTheFieldPathAndExitCode2) {
   ExpectRefused(Gkplan({"world", Path("syntax.json")}), "syntax.json: invalid gkplan.v1.World JSON");
 }
 
+TEST(WorldJson, EveryBundledWorldRoundTripsForSeveralSeeds) {
+  for (const std::string& name : ScenarioNames()) {
+    for (std::uint64_t seed = 0; seed < 5; ++seed) {
+      const v1::World msg = convert::WorldToProto(MakeWorld(MakeScenario(name, seed)));
+      const WorldSpec back = convert::ParseWorldJson(convert::ToJson(msg), name);
+      EXPECT_TRUE(MessageDifferencer::ApproximatelyEquals(msg, convert::WorldToProto(back))) << name << " " << seed;
+    }
+  }
+}
+
+/// The error of WorldFromProto on `msg`, or "" when it is accepted.
+std::string WorldError(const v1::World& msg) {
+  try {
+    convert::WorldFromProto(msg);
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(WorldJson, EachBadFieldIsNamedWithItsValue) {
+  const v1::World good = convert::WorldToProto(MakeWorld(MakeScenario("latched-door", 0)));
+  EXPECT_EQ(WorldError(good), "");
+  v1::World m = good;
+  m.mutable_markers(1)->set_tag_id(600);
+  EXPECT_EQ(WorldError(m), "world.markers[1].tag_id: 600 (expected 0..586 for tag36h11)");
+  m = good;
+  m.mutable_markers(0)->set_family("tag25h9");
+  EXPECT_EQ(WorldError(m), "world.markers[0].family: \"tag25h9\" (expected \"tag36h11\")");
+  m = good;
+  m.mutable_camera()->mutable_noise()->set_dropout(1.5);
+  EXPECT_EQ(WorldError(m), "world.camera.noise.dropout: 1.5 (expected a number in [0, 1])");
+  m = good;
+  m.mutable_camera()->mutable_intrinsics()->set_width(100000);
+  EXPECT_EQ(WorldError(m), "world.camera.intrinsics.width: 100000 (expected 1..8192 px)");
+  m = good;
+  m.mutable_boxes(0)->set_attached_to("nowhere");
+  EXPECT_EQ(WorldError(m), "world.boxes[0].attached_to: \"nowhere\" is not a vertex");
+  m = good;
+  m.set_grasp_vertex("");
+  EXPECT_EQ(WorldError(m), "world.grasp_vertex: empty (expected a vertex id)");
+  m = good;
+  m.mutable_goal()->clear_kind();
+  EXPECT_EQ(WorldError(m), "world.goal: neither displacement nor target set (expected one)");
+  m = good;
+  m.mutable_truth()->mutable_edges(0)->set_to("ghost");
+  EXPECT_EQ(WorldError(m), "world.truth.edges[0].to: unknown vertex 'ghost'");
+  m = good;
+  m.mutable_physics()->mutable_revolute()->set_friction(-1);
+  EXPECT_EQ(WorldError(m), "world.physics.revolute.friction: must be a finite number >= 0 (got -1)");
+  m = good;
+  m.mutable_vertices(3)->set_id("tag0");
+  EXPECT_EQ(WorldError(m), "world.vertices[3].id: duplicate vertex id 'tag0'");
+}
+
 TEST_F(WorldCli, BulletPlansThroughTheCli) {
   Scenario s = MakeScenario("drawer", 0);
   s.problem.options.sim = SimBackend::kBullet;
