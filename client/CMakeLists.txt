@@ -24,7 +24,7 @@ target_link_libraries(gkplan_client
   PRIVATE gkplan_warnings)
 
 add_executable(gkplan main.cc)
-target_link_libraries(gkplan PRIVATE gkplan_client gkplan_warnings)
+target_link_libraries(gkplan PRIVATE gkplan_client gkplan_bullet gkplan_warnings)
 
 # `gkplan topics`: the one command that speaks DDS, in a library of its own so
 # that gkplan_client does not depend on Cyclone DDS.

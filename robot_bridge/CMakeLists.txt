@@ -29,3 +29,9 @@ target_link_libraries(gkplan_reach PUBLIC gkplan_core Eigen3::Eigen
                       PRIVATE ${GKPLAN_KDL_PARSER_LIBRARY} ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES}
                       gkplan_warnings)
 set_target_properties(gkplan_reach PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# gkplan_simworld: the transport-free simulated world (Bullet truth + camera)
+# that gkplan-simworld wraps.
+add_library(gkplan_simworld STATIC simworld/world.cc)
+target_link_libraries(gkplan_simworld PUBLIC gkplan_simcamera gkplan_bullet PRIVATE gkplan_warnings)
+set_target_properties(gkplan_simworld PROPERTIES POSITION_INDEPENDENT_CODE ON)

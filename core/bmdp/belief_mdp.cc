@@ -102,12 +102,10 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     graphs_.emplace_back(vertices_, problem_.candidates[k], Format("candidates[{}]", k));
   }
   forces_ = ResolveForces(problem_.actions);
-  // Checked last: only a problem that is otherwise valid learns that its
-  // backend is missing (UNIMPLEMENTED, not INVALID_ARGUMENT).
-  if (problem_.options.sim == SimBackend::kBullet) {
-    throw Unimplemented("options.sim: BULLET is not available in this build (expected KINEMATIC)");
-  }
-  simulator_ = MakeKinematicSimulator(problem_.actions.step);
+  // After every field check: a malformed request is INVALID_ARGUMENT whatever
+  // its backend; only a well-formed one can be refused for a missing backend.
+  simulator_ = MakeSimulator(problem_.options.sim, {problem_.actions.step});
+  for (std::size_t k = 0; k < graphs_.size(); ++k) simulator_->CheckGraph(graphs_[k], Format("candidates[{}]", k));
   const std::size_t n = graphs_.size();
   prior_ = problem_.belief.empty() ? std::vector<double>(n, 1.0 / n) : problem_.belief;
   full_mask_ = n == 64 ? ~CandidateMask{0} : ((CandidateMask{1} << n) - 1);

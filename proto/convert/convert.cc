@@ -8,6 +8,7 @@
 #include <string_view>
 #include <utility>
 
+#include "core/sim/simulator.h"
 #include "core/util/format.h"
 
 namespace gkplan::convert {
@@ -47,6 +48,8 @@ auto WithPrefix(const std::string& path, F&& f) -> decltype(f()) {
   }
 }
 
+}  // namespace
+
 Eigen::Vector3d VecFromProto(const v1::Vec3& msg) { return {msg.x(), msg.y(), msg.z()}; }
 
 v1::Vec3 VecToProto(const Eigen::Vector3d& v) {
@@ -56,6 +59,8 @@ v1::Vec3 VecToProto(const Eigen::Vector3d& v) {
   msg.set_z(v.z());
   return msg;
 }
+
+namespace {
 
 const char* JointTypeName(int type) {
   switch (type) {
@@ -109,6 +114,8 @@ v1::Joint JointToProto(const Joint& joint) {
   msg.set_upper(joint.upper);
   return msg;
 }
+
+}  // namespace
 
 Vertex VertexFromProto(const v1::Vertex& msg, const std::string& path) {
   Vertex vertex;
@@ -211,6 +218,8 @@ v1::Goal GoalToProto(const Goal& goal) {
   if (goal.orientation_tolerance <= kPi) msg.set_orientation_tolerance(goal.orientation_tolerance);
   return msg;
 }
+
+namespace {
 
 ActionSet ActionsFromProto(const v1::ActionSet& msg, const std::string& path) {
   ActionSet actions;
