@@ -25,7 +25,7 @@ TEST(WithoutBullet, PlanSimulateAndUpdateBeliefAreUnimplemented) {
   v1::PlanResponse plan_response;
   const grpc::Status a = convert::HandlePlan(plan, Termination{}, &plan_response);
   EXPECT_EQ(a.error_code(), grpc::StatusCode::UNIMPLEMENTED) << a.error_message();
-  EXPECT_EQ(a.error_message().rfind("options.sim = BULLET: this simulator backend is not available", 0), 0u)
+  EXPECT_EQ(a.error_message().rfind("problem.options.sim = BULLET: this simulator backend is not available", 0), 0u)
       << a.error_message();
 
   v1::SimulateRequest simulate;
@@ -48,7 +48,7 @@ TEST(WithoutBullet, AMalformedBulletRequestIsStillInvalidArgument) {
   v1::PlanResponse response;
   const grpc::Status status = convert::HandlePlan(plan, Termination{}, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_EQ(status.error_message(), "problem.goal.vertex: unknown vertex 'nowhere'");
+  EXPECT_EQ(status.error_message(), "problem.goal.vertex: unknown vertex 'nowhere' (expected the id of one of the problem's vertices)");
 }
 
 TEST(WithoutBullet, KinematicStillPlans) {

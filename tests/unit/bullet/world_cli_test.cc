@@ -168,13 +168,13 @@ TEST(WorldJson, EachBadFieldIsNamedWithItsValue) {
   EXPECT_EQ(WorldError(m), "world.goal: neither displacement nor target set (expected one)");
   m = good;
   m.mutable_truth()->mutable_edges(0)->set_to("ghost");
-  EXPECT_EQ(WorldError(m), "world.truth.edges[0].to: unknown vertex 'ghost'");
+  EXPECT_EQ(WorldError(m), "world.truth.edges[0].to: unknown vertex 'ghost' (expected the id of one of the problem's vertices)");
   m = good;
   m.mutable_physics()->mutable_revolute()->set_friction(-1);
   EXPECT_EQ(WorldError(m), "world.physics.revolute.friction: must be a finite number >= 0 (got -1)");
   m = good;
   m.mutable_vertices(3)->set_id("tag0");
-  EXPECT_EQ(WorldError(m), "world.vertices[3].id: duplicate vertex id 'tag0'");
+  EXPECT_EQ(WorldError(m), "world.vertices[3].id: duplicate vertex id 'tag0' (expected unique ids; vertices[0] has it too)");
 }
 
 TEST_F(WorldCli, BulletPlansThroughTheCli) {
