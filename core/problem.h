@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,10 @@ struct Goal {
   std::string vertex;
   Kind kind = Kind::kDisplacement;
   double displacement = 0.0;  ///< [m] move at least this far from the start
+  /// Displacement goals: measured from this point in W [m] instead of the goal
+  /// vertex's position in the problem's vertices (a replan mid-episode keeps
+  /// the episode's start as the origin).
+  std::optional<Eigen::Vector3d> origin;
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();  ///< X_WG
   double position_tolerance = 0.01;    ///< [m]
   double orientation_tolerance = 3.2;  ///< [rad]; > π means "any orientation"

@@ -5,11 +5,13 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
 
-set(GKPLAN_PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/gkplan.proto)
+set(GKPLAN_PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/gkplan.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/episode.proto)
 set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(GEN_SRCS
   ${GEN_DIR}/gkplan/v1/gkplan.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.pb.h
-  ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.h)
+  ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.h
+  ${GEN_DIR}/gkplan/v1/episode.pb.cc ${GEN_DIR}/gkplan/v1/episode.pb.h)
 file(MAKE_DIRECTORY ${GEN_DIR})
 add_custom_command(
   OUTPUT ${GEN_SRCS}
@@ -20,7 +22,7 @@ add_custom_command(
     --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
     ${GKPLAN_PROTO_SRC}
   DEPENDS ${GKPLAN_PROTO_SRC}
-  COMMENT "protoc gkplan/v1/gkplan.proto")
+  COMMENT "protoc gkplan/v1/gkplan.proto gkplan/v1/episode.proto")
 
 add_library(gkplan_proto STATIC ${GEN_SRCS})
 target_include_directories(gkplan_proto SYSTEM PUBLIC ${GEN_DIR})

@@ -45,6 +45,7 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
   }
   if (goal.kind == Goal::Kind::kDisplacement) {
     CheckPositive(goal.displacement, "goal.displacement");
+    if (goal.origin && !goal.origin->allFinite()) throw InvalidArgument("goal.origin: not finite");
   } else {
     if (!goal.target.matrix().allFinite()) throw InvalidArgument("goal.target: not finite");
     CheckPositive(goal.position_tolerance, "goal.position_tolerance");
@@ -106,8 +107,9 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
   goal_vertex_ = vertices_.Find(problem_.goal.vertex);
   const Goal& goal = problem_.goal;
   travel_goal_.displacement = goal.kind == Goal::Kind::kDisplacement;
-  travel_goal_.anchor = travel_goal_.displacement ? Eigen::Vector3d(problem_.vertices[goal_vertex_].pose.translation())
-                                                  : Eigen::Vector3d(goal.target.translation());
+  travel_goal_.anchor = !travel_goal_.displacement ? Eigen::Vector3d(goal.target.translation())
+                        : goal.origin                ? *goal.origin
+                                                     : Eigen::Vector3d(problem_.vertices[goal_vertex_].pose.translation());
   travel_goal_.distance = travel_goal_.displacement ? goal.displacement - 1e-9 : goal.position_tolerance + 1e-9;
   action_vertex_ = problem_.actions.vertex.empty() ? goal_vertex_ : vertices_.Find(problem_.actions.vertex);
   start_ = vertices_.start_state();
@@ -132,7 +134,7 @@ bool BeliefMdp::IsGoal(const State& x) const {
   const Goal& goal = problem_.goal;
   const Eigen::Vector3d& p = x[goal_vertex_].translation();
   if (goal.kind == Goal::Kind::kDisplacement) {
-    return (p - start_[goal_vertex_].translation()).norm() >= goal.displacement - 1e-9;
+    return (p - travel_goal_.anchor).norm() >= goal.displacement - 1e-9;
   }
   if ((p - goal.target.translation()).norm() > goal.position_tolerance + 1e-9) return false;
   if (goal.orientation_tolerance >= 3.14159265358979323846) return true;
@@ -153,7 +155,7 @@ double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask) const {
   const bool forces_at_goal = action_vertex_ == goal_vertex_;
   // Euclidean fallback: each action moves the vertex at most step × max |f|.
   double remaining = goal.kind == Goal::Kind::kDisplacement
-                         ? goal.displacement - (p - start_[goal_vertex_].translation()).norm()
+                         ? goal.displacement - (p - travel_goal_.anchor).norm()
                          : (p - goal.target.translation()).norm() - goal.position_tolerance;
   remaining = std::max(0.0, remaining);
   auto actions_for = [&](double travel, double rate) {

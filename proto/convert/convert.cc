@@ -192,6 +192,7 @@ Goal GoalFromProto(const v1::Goal& msg, const std::string& path) {
     case v1::Goal::kDisplacement:
       goal.kind = Goal::Kind::kDisplacement;
       goal.displacement = msg.displacement();
+      if (msg.has_origin()) goal.origin = VecFromProto(msg.origin());
       break;
     case v1::Goal::kTarget:
       goal.kind = Goal::Kind::kTarget;
@@ -209,7 +210,10 @@ v1::Goal GoalToProto(const Goal& goal) {
   v1::Goal msg;
   msg.set_vertex(goal.vertex);
   switch (goal.kind) {
-    case Goal::Kind::kDisplacement: msg.set_displacement(goal.displacement); break;
+    case Goal::Kind::kDisplacement:
+      msg.set_displacement(goal.displacement);
+      if (goal.origin) *msg.mutable_origin() = VecToProto(*goal.origin);
+      break;
     case Goal::Kind::kTarget: *msg.mutable_target() = PoseToProto(goal.target); break;
   }
   msg.set_position_tolerance(goal.position_tolerance);

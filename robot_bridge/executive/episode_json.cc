@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "robot_bridge/executive/episode_json.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <stdexcept>
+
+#include "proto/convert/convert.h"
+
+namespace gkplan::executive {
+namespace {
+
+v1::Vec3 Vec(const Eigen::Vector3d& p) {
+  v1::Vec3 v;
+  v.set_x(p.x());
+  v.set_y(p.y());
+  v.set_z(p.z());
+  return v;
+}
+
+void AddBelief(const BeliefEntries& entries, google::protobuf::RepeatedPtrField<v1::CandidateProbability>* out) {
+  for (const auto& [name, p] : entries) {
+    v1::CandidateProbability* c = out->Add();
+    c->set_candidate(name);
+    c->set_probability(p);
+  }
+}
+
+}  // namespace
+
+v1::Episode EpisodeToProto(const EpisodeResult& r) {
+  v1::Episode msg;
+  msg.set_success(r.success);
+  msg.set_stop(ToString(r.stop));
+  msg.set_reason(r.reason);
+  msg.set_actions(static_cast<std::uint32_t>(r.actions));
+  msg.set_replans(static_cast<std::uint32_t>(r.replans));
+  for (const PlanRecord& p : r.plans) msg.add_planning_ms(p.planning_ms);
+  msg.set_true_candidate(r.true_candidate);
+  AddBelief(r.final_belief, msg.mutable_final_belief());
+  for (const StepRecord& s : r.steps) {
+    v1::EpisodeStep* step = msg.add_steps();
+    step->set_index(static_cast<std::uint32_t>(s.index));
+    step->set_plan(static_cast<std::uint32_t>(s.plan));
+    step->set_node(s.node);
+    step->set_action(s.action);
+    *step->mutable_force() = Vec(s.force);
+    *step->mutable_commanded_hand() = convert::PoseToProto(s.X_W_hand);
+    for (const VertexObservation& v : s.observed) {
+      v1::ObservedVertex* o = step->add_observed();
+      o->set_id(v.id);
+      *o->mutable_pose() = convert::PoseToProto(v.X_WV);
+    }
+    for (const std::string& id : s.estimated) step->add_estimated(id);
+    *step->mutable_grasp() = Vec(s.grasp_W);
+    step->set_matched(s.matched);
+    step->set_replanned(s.replanned);
+    step->set_match(s.match);
+    for (const std::string& id : s.update_vertices) step->add_update_vertices(id);
+    AddBelief(s.belief, step->mutable_belief());
+  }
+  for (const PlanRecord& p : r.plans) {
+    v1::EpisodePlan* plan = msg.add_plans();
+    plan->set_step(static_cast<std::uint32_t>(p.step));
+    plan->set_why(p.why);
+    plan->set_status(p.status);
+    plan->set_planning_ms(p.planning_ms);
+    plan->set_expansions(p.expansions);
+    plan->set_sim_calls(p.sim_calls);
+    plan->set_solution_size(p.solution_size);
+    plan->set_expected_cost(p.expected_cost);
+    plan->set_believed(p.believed);
+    AddBelief(p.belief, plan->mutable_belief());
+  }
+  *msg.mutable_grasp_start() = Vec(r.grasp_start_W);
+  return msg;
+}
+
+std::string EpisodeToJson(const EpisodeResult& result) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = true;
+  // success = false, replans = 0 and the like are facts of the episode: print them.
+  options.always_print_primitive_fields = true;
+  options.preserve_proto_field_names = false;
+  std::string json;
+  const auto status = google::protobuf::util::MessageToJsonString(EpisodeToProto(result), &json, options);
+  if (!status.ok()) throw std::runtime_error("episode.json: " + status.ToString());
+  return json;
+}
+
+}  // namespace gkplan::executive

@@ -1,0 +1,683 @@
+// SPDX-License-Identifier: Apache-2.0
+// Algorithm 3 (docs/executive.md). Frames: W world, V a vertex, E the hand.
+#include "robot_bridge/executive/executive.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <unordered_map>
+
+#include "core/gkgraph/gkgraph.h"
+#include "core/planner.h"
+#include "core/util/format.h"
+#include "proto/convert/convert.h"
+
+namespace gkplan::executive {
+namespace {
+
+Eigen::Vector3d VecOf(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+/// "4.1 mm" below 1 cm, else "3.2 cm".
+std::string Distance(double m) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(1);
+  if (m < 0.01) {
+    out << m * 1000.0 << " mm";
+  } else {
+    out << m * 100.0 << " cm";
+  }
+  return out.str();
+}
+
+std::string Metres(double m) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << m << " m";
+  return out.str();
+}
+
+std::string Point(const Eigen::Vector3d& p) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << "(" << p.x() << ", " << p.y() << ", " << p.z() << ")";
+  return out.str();
+}
+
+void CheckOption(bool ok, const char* path, double value, const char* expected) {
+  if (!ok) throw InvalidArgument(Format("{}: {} (expected {})", path, value, expected));
+}
+
+void ValidateOptions(const ExecutiveOptions& o) {
+  CheckOption(o.match_tolerance > 0.0 && std::isfinite(o.match_tolerance), "match_tolerance", o.match_tolerance,
+              "a finite distance > 0 m");
+  CheckOption(o.position_sigma > 0.0 && std::isfinite(o.position_sigma), "position_sigma", o.position_sigma,
+              "a finite standard deviation > 0 m");
+  CheckOption(o.orientation_sigma > 0.0 && std::isfinite(o.orientation_sigma), "orientation_sigma",
+              o.orientation_sigma, "a finite standard deviation > 0 rad");
+  CheckOption(o.explain_sigmas > 0.0, "explain_sigmas", o.explain_sigmas, "> 0");
+  CheckOption(o.prune_below >= 0.0 && o.prune_below < 1.0, "prune_below", o.prune_below, "a probability in [0, 1)");
+  CheckOption(o.max_actions >= 0, "max_actions", o.max_actions, ">= 0");
+}
+
+/// The problem with every edge's reference pinned to the relative pose in the
+/// problem's vertices, so that joint coordinates and limits keep their meaning
+/// when the executive replans from a later state.
+Problem PinReferences(Problem p) {
+  std::unordered_map<std::string, int> index;
+  for (std::size_t k = 0; k < p.vertices.size(); ++k) index.emplace(p.vertices[k].id, static_cast<int>(k));
+  for (Mechanism& m : p.candidates) {
+    for (Edge& e : m.edges) {
+      if (e.reference) continue;
+      const auto from = index.find(e.from);
+      const auto to = index.find(e.to);
+      if (from == index.end() || to == index.end()) continue;  // ValidateProblem has named it already
+      e.reference = p.vertices[from->second].pose.inverse() * p.vertices[to->second].pose;
+    }
+  }
+  return p;
+}
+
+/// A vertex seen in an observation: its index and the pose as seen.
+struct Seen {
+  int k = -1;
+  Eigen::Isometry3d X_WV = Eigen::Isometry3d::Identity();
+};
+
+class Episode {
+ public:
+  Episode(const Problem& problem, World& world, Planner& planner, const ExecutiveOptions& options)
+      : problem_(PinReferences(problem)),
+        table_(problem_.vertices),
+        world_(world),
+        planner_(planner),
+        options_(options) {
+    for (std::size_t i = 0; i < problem_.candidates.size(); ++i) {
+      graphs_.emplace_back(table_, problem_.candidates[i], Format("candidates[{}]", i));
+    }
+    goal_ = table_.Find(problem_.goal.vertex);
+    action_ = problem_.actions.vertex.empty() ? goal_ : table_.Find(problem_.actions.vertex);
+    belief_ = problem_.belief;
+    if (belief_.empty()) belief_.assign(problem_.candidates.size(), 1.0 / problem_.candidates.size());
+  }
+
+  EpisodeResult Run();
+
+ private:
+  bool IsFixed(int k) const { return table_.vertices()[k].fixed; }
+  BeliefEntries Entries(const std::vector<double>& b) const;
+  int MostLikely() const;
+  std::string Names(const std::vector<double>& b) const;
+  std::string CandidateNames(const v1::Outcome& o) const;
+  double Displacement() const { return (x_[goal_].translation() - p0_).norm(); }
+  bool GoalHolds() const;
+  Problem ProblemAt(const State& x) const;
+
+  /// Plans from x_ with belief_; false (and the episode stopped) on failure.
+  bool MakePlan(const std::string& why);
+  /// Stops when the fresh plan cannot be followed; false then.
+  bool CheckFreshPlan();
+  const v1::PolicyNode& Node(std::uint32_t id) const { return plan_.policy().nodes(node_index_.at(id)); }
+  State NodeState(std::uint32_t id) const;
+  /// The observation in the executive's state: seen vertices, the hand, and
+  /// estimates of the hidden ones (docs/executive.md, "Occlusion").
+  State Ingest(const WorldObservation& z, const State& x_prev, const std::optional<State>& predicted,
+               std::vector<Seen>* seen, std::vector<std::string>* estimated) const;
+  void Stop(StopReason reason, std::string why);
+  void StopCannotOpen(const std::vector<double>& b, const std::string& what);
+  /// UpdateBelief from x_prev after `force`; false (and the episode stopped)
+  /// when it fails or nothing explains the observation.
+  bool UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, const std::vector<Seen>& seen,
+                    StepRecord* record);
+
+  Problem problem_;
+  VertexTable table_;
+  World& world_;
+  Planner& planner_;
+  const ExecutiveOptions& options_;
+  std::vector<GkGraph> graphs_;
+  int goal_ = -1;
+  int action_ = -1;
+
+  EpisodeResult result_;
+  bool stopped_ = false;
+  State x_;
+  Eigen::Vector3d p0_ = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d X_WE_ = Eigen::Isometry3d::Identity();
+  std::vector<double> belief_;
+  v1::PlanResponse plan_;
+  std::unordered_map<std::uint32_t, int> node_index_;
+  std::uint32_t node_ = 0;
+  std::uint64_t seq_ = 0;
+  int updates_ = 0;
+};
+
+BeliefEntries Episode::Entries(const std::vector<double>& b) const {
+  BeliefEntries out;
+  for (std::size_t i = 0; i < problem_.candidates.size(); ++i) {
+    out.emplace_back(problem_.candidates[i].name, i < b.size() ? b[i] : 0.0);
+  }
+  return out;
+}
+
+int Episode::MostLikely() const {
+  int best = 0;
+  for (std::size_t i = 1; i < belief_.size(); ++i) {
+    if (belief_[i] > belief_[best]) best = static_cast<int>(i);
+  }
+  return best;
+}
+
+std::string Episode::Names(const std::vector<double>& b) const {
+  std::string out;
+  for (std::size_t i = 0; i < problem_.candidates.size() && i < b.size(); ++i) {
+    if (!(b[i] > 0.0)) continue;
+    if (!out.empty()) out += ", ";
+    out += problem_.candidates[i].name;
+  }
+  return out;
+}
+
+std::string Episode::CandidateNames(const v1::Outcome& o) const {
+  std::string out;
+  for (std::uint32_t c : o.candidates()) {
+    if (!out.empty()) out += ", ";
+    out += c < problem_.candidates.size() ? problem_.candidates[c].name : Format("#{}", c);
+  }
+  return out;
+}
+
+bool Episode::GoalHolds() const {
+  const Goal& goal = problem_.goal;
+  if (goal.kind == Goal::Kind::kDisplacement) return Displacement() >= goal.displacement - 1e-9;
+
+  const Eigen::Isometry3d& X = x_[goal_];
+  if ((X.translation() - goal.target.translation()).norm() > goal.position_tolerance + 1e-9) return false;
+  if (goal.orientation_tolerance >= 3.14159265358979323846) return true;
+  return Eigen::Quaterniond(X.linear()).angularDistance(Eigen::Quaterniond(goal.target.linear())) <=
+         goal.orientation_tolerance + 1e-9;
+}
+
+Problem Episode::ProblemAt(const State& x) const {
+  Problem p = problem_;
+  for (std::size_t k = 0; k < x.size(); ++k) p.vertices[k].pose = x[k];
+  p.belief = belief_;
+  // The displacement is the episode's: measured from where the goal vertex
+  // was at the start, not from the state this request plans from.
+  if (p.goal.kind == Goal::Kind::kDisplacement) p.goal.origin = p0_;
+  return p;
+}
+
+void Episode::Stop(StopReason reason, std::string why) {
+  stopped_ = true;
+  result_.success = reason == StopReason::kGoalReached;
+  result_.stop = reason;
+  result_.reason = std::move(why);
+}
+
+void Episode::StopCannotOpen(const std::vector<double>& b, const std::string& what) {
+  Stop(StopReason::kCannotOpen, Format("cannot open: {} (candidates left: {})", what, Names(b)));
+}
+
+bool Episode::MakePlan(const std::string& why) {
+  v1::PlanRequest request;
+  *request.mutable_problem() = convert::ToProto(ProblemAt(x_));
+  request.set_request_id(Format("{}-plan-{}", options_.request_id, result_.plans.size()));
+  v1::PlanResponse response;
+  const grpc::Status status = planner_.Plan(request, &response);
+  if (!status.ok()) {
+    const bool transient = IsTransient(status.error_code());
+    Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,
+         Format("{}: Plan failed: {}: {}", transient ? "planning service unreachable" : "planner error",
+                convert::StatusCodeName(status.error_code()), status.error_message()));
+    return false;
+  }
+  PlanRecord record;
+  record.step = static_cast<int>(result_.steps.size());
+  record.why = why;
+  record.status = v1::PlanStatus_Name(response.status());
+  record.planning_ms = response.stats().planning_ms();
+  record.expansions = response.stats().expansions();
+  record.sim_calls = response.stats().sim_calls();
+  record.solution_size = response.stats().solution_size();
+  record.expected_cost = response.expected_cost();
+  record.believed = problem_.candidates[MostLikely()].name;
+  record.belief = Entries(belief_);
+  result_.plans.push_back(std::move(record));
+  plan_ = std::move(response);
+  node_index_.clear();
+  for (int i = 0; i < plan_.policy().nodes_size(); ++i) node_index_.emplace(plan_.policy().nodes(i).id(), i);
+  node_ = 0;
+  return CheckFreshPlan();
+}
+
+bool Episode::CheckFreshPlan() {
+  if (plan_.status() == v1::INFEASIBLE) {
+    StopCannotOpen(belief_, "no policy reaches the goal under any candidate still consistent with what was seen");
+    return false;
+  }
+  if (node_index_.count(0) == 0) {
+    Stop(StopReason::kPlannerError, "planner error: the policy has no start node");
+    return false;
+  }
+  const v1::PolicyNode& start = Node(0);
+  if (start.dead_end()) {
+    StopCannotOpen(belief_, "the object does not move under any candidate still consistent with what was seen");
+    return false;
+  }
+  if (start.action() < 0 && !start.goal()) {
+    Stop(StopReason::kPlannerError,
+         Format("planner error: the {} policy has no action at its start node", v1::PlanStatus_Name(plan_.status())));
+    return false;
+  }
+  return true;
+}
+
+State Episode::NodeState(std::uint32_t id) const {
+  State x = x_;
+  for (const v1::Vertex& v : Node(id).vertices()) {
+    const int k = table_.Find(v.id());
+    if (k >= 0) x[k] = convert::PoseFromProto(v.pose(), "policy.nodes.vertices.pose");
+  }
+  return x;
+}
+
+State Episode::Ingest(const WorldObservation& z, const State& x_prev, const std::optional<State>& predicted,
+                      std::vector<Seen>* seen, std::vector<std::string>* estimated) const {
+  State x = x_prev;
+  std::vector<char> is_seen(x.size(), 0);
+  for (const VertexObservation& v : z.vertices) {
+    const int k = table_.Find(v.id);
+    // Markers that are not vertices of the problem (other objects) are ignored.
+    if (k < 0 || !v.visible || is_seen[k] || !v.X_WV.matrix().allFinite()) continue;
+    is_seen[k] = 1;
+    seen->push_back({k, v.X_WV});
+    // Fixed vertices stay where the candidates were built: their axes live
+    // in these frames, and parallel joints re-anchored to independently
+    // noisy sightings would disagree and lock the object.
+    if (!IsFixed(k)) x[k] = v.X_WV;
+  }
+  if (!is_seen[action_] && z.grasped && z.X_WE.matrix().allFinite()) {
+    // The hand holds the grasp point: the arm's own pose is a sighting of it.
+    is_seen[action_] = 1;
+    seen->push_back({action_, z.X_WE});
+    if (!IsFixed(action_)) x[action_] = z.X_WE;
+  }
+
+  const GkGraph& graph = graphs_[MostLikely()];
+  const State& tree_state = predicted ? *predicted : x_prev;
+  const BodyTreeResult tree = graph.BuildBodyTree(tree_state, graph.ActiveModes(tree_state));
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    if (is_seen[k] || IsFixed(static_cast<int>(k))) continue;
+    int mate = -1;
+    if (tree.error == TreeError::kNone) {
+      const int body = tree.tree.body_of_vertex[k];
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const Seen& s : *seen) {
+        if (tree.tree.body_of_vertex[s.k] != body) continue;
+        const double d = (x_prev[s.k].translation() - x_prev[k].translation()).norm();
+        if (d < nearest) {
+          nearest = d;
+          mate = s.k;
+        }
+      }
+    }
+    if (mate >= 0) {
+      x[k] = x[mate] * (x_prev[mate].inverse() * x_prev[k]);
+    } else if (predicted) {
+      x[k] = (*predicted)[k];
+    }
+    estimated->push_back(table_.vertices()[k].id);
+  }
+  return x;
+}
+
+bool Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, const std::vector<Seen>& seen,
+                           StepRecord* record) {
+  v1::UpdateBeliefRequest request;
+  *request.mutable_problem() = convert::ToProto(ProblemAt(x_prev));
+  *request.mutable_force() = [&] {
+    v1::Vec3 f;
+    f.set_x(force.x());
+    f.set_y(force.y());
+    f.set_z(force.z());
+    return f;
+  }();
+  // Every candidate predicts the fixed vertices where they are; they would
+  // add the same term to every log-likelihood, so only movable ones go in.
+  for (const Seen& s : seen) {
+    if (IsFixed(s.k)) continue;
+    v1::Vertex* v = request.add_observed();
+    v->set_id(table_.vertices()[s.k].id);
+    *v->mutable_pose() = convert::PoseToProto(s.X_WV);
+    record->update_vertices.push_back(table_.vertices()[s.k].id);
+  }
+  if (request.observed_size() == 0) {
+    Stop(StopReason::kWorldError, Format("nothing to update the belief with: no movable vertex seen after step {}",
+                                         record->index));
+    return false;
+  }
+  request.set_position_sigma(options_.position_sigma);
+  request.set_orientation_sigma(options_.orientation_sigma);
+  v1::UpdateBeliefResponse response;
+  const grpc::Status status = planner_.UpdateBelief(request, &response);
+  ++updates_;
+  if (!status.ok()) {
+    const bool transient = IsTransient(status.error_code());
+    Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,
+         Format("{}: UpdateBelief failed: {}: {}", transient ? "planning service unreachable" : "planner error",
+                convert::StatusCodeName(status.error_code()), status.error_message()));
+    return false;
+  }
+  if (!response.explained()) {
+    Stop(StopReason::kUnexplained,
+         Format("no candidate explains the observation after step {}: every likelihood underflows; vertex '{}' "
+                "disagrees most",
+                record->index, response.worst_vertex()));
+    return false;
+  }
+  if (response.belief_size() != static_cast<int>(belief_.size()) ||
+      response.log_likelihood_size() != static_cast<int>(belief_.size())) {
+    Stop(StopReason::kPlannerError, Format("planner error: UpdateBelief answered {} probabilities for {} candidates",
+                                           response.belief_size(), belief_.size()));
+    return false;
+  }
+  int best = -1;
+  for (std::size_t i = 0; i < belief_.size(); ++i) {
+    if (!(belief_[i] > 0.0)) continue;
+    if (best < 0 || response.log_likelihood(static_cast<int>(i)) > response.log_likelihood(best)) {
+      best = static_cast<int>(i);
+    }
+  }
+  // -2 log N = Σ (error / σ)² over the observed vertices (up to a constant
+  // the planner leaves out): its RMS per vertex, in sigmas.
+  const double rms = std::sqrt(std::max(0.0, -2.0 * response.log_likelihood(best)) / request.observed_size());
+  if (!(rms <= options_.explain_sigmas)) {
+    std::ostringstream sigmas;
+    sigmas << std::fixed << std::setprecision(1) << rms;
+    Stop(StopReason::kUnexplained,
+         Format("no candidate explains the observation after step {}: the most likely, '{}', is off by {} sigma "
+                "per seen vertex (sigma = {} m, limit {}); vertex '{}' disagrees most",
+                record->index, problem_.candidates[best].name, sigmas.str(), options_.position_sigma,
+                options_.explain_sigmas, response.worst_vertex()));
+    return false;
+  }
+  std::vector<double> posterior(response.belief().begin(), response.belief().end());
+  const double top = *std::max_element(posterior.begin(), posterior.end());
+  double total = 0.0;
+  for (double& b : posterior) {
+    if (b < options_.prune_below && b < top) b = 0.0;
+    total += b;
+  }
+  for (double& b : posterior) b /= total;
+  belief_ = std::move(posterior);
+  return true;
+}
+
+EpisodeResult Episode::Run() {
+  WorldObservation z;
+  try {
+    z = world_.Observe();
+  } catch (const std::exception& e) {
+    Stop(StopReason::kWorldError, Format("world error: cannot observe: {}", e.what()));
+    result_.final_belief = Entries(belief_);
+    return result_;
+  }
+  {
+    std::vector<Seen> seen;
+    std::vector<std::string> estimated;
+    x_ = Ingest(z, table_.start_state(), std::nullopt, &seen, &estimated);
+    X_WE_ = z.X_WE.matrix().allFinite() ? z.X_WE : x_[action_];
+  }
+  p0_ = problem_.goal.origin ? *problem_.goal.origin : Eigen::Vector3d(x_[goal_].translation());
+  result_.grasp_start_W = p0_;
+  const double d_goal = problem_.goal.displacement;
+  auto goal_reached = [&] {
+    Stop(StopReason::kGoalReached,
+         problem_.goal.kind == Goal::Kind::kDisplacement
+             ? Format("goal reached: '{}' moved {} (goal {}) in {} actions", problem_.goal.vertex,
+                      Metres(Displacement()), Metres(d_goal), result_.actions)
+             : Format("goal reached: '{}' at its target in {} actions", problem_.goal.vertex, result_.actions));
+  };
+
+  if (GoalHolds()) {
+    goal_reached();
+  } else {
+    MakePlan("start");
+  }
+  while (!stopped_) {
+    if (GoalHolds()) {
+      goal_reached();
+      break;
+    }
+    const v1::PolicyNode* node = &Node(node_);
+    if (node->dead_end()) {
+      StopCannotOpen(std::vector<double>(node->belief().begin(), node->belief().end()),
+                     "the object does not move under any candidate still consistent with what was seen");
+      break;
+    }
+    if (node->goal() || node->frontier() || node->action() < 0) {
+      const std::string why =
+          node->goal() ? Format("policy end: goal predicted, displacement seen {} of {}", Metres(Displacement()),
+                                Metres(d_goal))
+                       : std::string("policy end: frontier node (the plan's budget ran out there)");
+      if (!MakePlan(why)) break;
+      node = &Node(node_);
+      if (node->goal()) {
+        // Only possible when the goal is already met; GoalHolds said no.
+        Stop(StopReason::kPlannerError, "planner error: a fresh plan starts at a goal the observation does not show");
+        break;
+      }
+    }
+    if (result_.actions >= options_.max_actions) {
+      Stop(StopReason::kStepBudget,
+           Format("step budget: {} actions without reaching the goal ('{}' moved {} of {})", result_.actions,
+                  problem_.goal.vertex, Metres(Displacement()), Metres(d_goal)));
+      break;
+    }
+
+    StepRecord record;
+    record.index = static_cast<int>(result_.steps.size());
+    record.plan = static_cast<int>(result_.plans.size()) - 1;
+    record.node = node_;
+    record.action = node->action();
+    record.force = VecOf(node->force());
+    record.X_W_hand = X_WE_;
+    record.X_W_hand.translation() = x_[action_].translation() + problem_.actions.step * record.force;
+    static const AlwaysReachable kEverywhere;
+    const Reachability& reach = options_.reachability != nullptr ? *options_.reachability : kEverywhere;
+    std::string why;
+    if (!reach.Check(record.X_W_hand, &why)) {
+      Stop(StopReason::kUnreachable,
+           Format("unreachable: step {} commands the hand to {} in W, out of the arm's reach: {}", record.index,
+                  Point(record.X_W_hand.translation()), why));
+      break;
+    }
+
+    EeCommand command;
+    command.seq = ++seq_;
+    command.force = record.force;
+    command.step = problem_.actions.step;
+    try {
+      z = world_.Execute(command);
+    } catch (const std::exception& e) {
+      Stop(StopReason::kWorldError, Format("world error: step {} could not be executed: {}", record.index, e.what()));
+      break;
+    }
+    ++result_.actions;
+    if (z.seq != command.seq) {
+      Stop(StopReason::kWorldError,
+           Format("world error: command {} answered with the observation of command {}", command.seq, z.seq));
+      break;
+    }
+
+    // The most likely candidate's predicted outcome, for the occlusion estimate.
+    const int best = MostLikely();
+    std::optional<State> predicted;
+    for (const v1::Outcome& o : node->outcomes()) {
+      if (std::find(o.candidates().begin(), o.candidates().end(), static_cast<std::uint32_t>(best)) !=
+              o.candidates().end() &&
+          node_index_.count(o.node()) != 0) {
+        predicted = NodeState(o.node());
+      }
+    }
+    const State x_prev = x_;
+    std::vector<Seen> seen;
+    State x_next = Ingest(z, x_prev, predicted, &seen, &record.estimated);
+    if (z.X_WE.matrix().allFinite()) X_WE_ = z.X_WE;
+    for (const Seen& s : seen) record.observed.push_back({table_.vertices()[s.k].id, s.X_WV, true});
+
+    // Match: the largest distance of a seen movable vertex from its predicted
+    // position, per outcome; exactly one outcome may lie within tolerance.
+    std::vector<std::pair<double, int>> distances;
+    for (int i = 0; i < node->outcomes_size(); ++i) {
+      const v1::Outcome& o = node->outcomes(i);
+      if (node_index_.count(o.node()) == 0) continue;
+      const State predicted_x = NodeState(o.node());
+      double d = 0.0;
+      for (const Seen& s : seen) {
+        if (!IsFixed(s.k)) d = std::max(d, (predicted_x[s.k].translation() - s.X_WV.translation()).norm());
+      }
+      distances.emplace_back(d, i);
+    }
+    std::sort(distances.begin(), distances.end());
+    const bool within = !distances.empty() && distances[0].first <= options_.match_tolerance;
+    const bool unique = distances.size() < 2 || distances[1].first > options_.match_tolerance;
+    x_ = x_next;
+    if (within && unique) {
+      const v1::Outcome& o = node->outcomes(distances[0].second);
+      record.matched = true;
+      record.match = Format("outcome -> node {} ({}), {}", o.node(), CandidateNames(o), Distance(distances[0].first));
+      node_ = o.node();
+      const v1::PolicyNode& next = Node(node_);
+      belief_.assign(next.belief().begin(), next.belief().end());
+    } else {
+      if (distances.empty()) {
+        record.match = "surprise: the policy predicted no outcome";
+      } else if (!within) {
+        const v1::Outcome& o = node->outcomes(distances[0].second);
+        record.match = Format("surprise: nearest outcome {} away (node {}: {})", Distance(distances[0].first),
+                              o.node(), CandidateNames(o));
+      } else {
+        record.match = Format("surprise: ambiguous, outcomes {} and {} away both within {}",
+                              Distance(distances[0].first), Distance(distances[1].first),
+                              Distance(options_.match_tolerance));
+      }
+      if (UpdateBelief(x_prev, record.force, seen, &record)) {
+        record.replanned = true;
+        MakePlan("surprise");
+      }
+    }
+    record.grasp_W = x_[goal_].translation();
+    record.belief = Entries(belief_);
+    result_.steps.push_back(std::move(record));
+  }
+  result_.replans = std::max(0, static_cast<int>(result_.plans.size()) - 1);
+  result_.final_belief = Entries(belief_);
+  return result_;
+}
+
+/// The joint of one mode in W: type, unit axis, a point on it, limits.
+struct WorldJoint {
+  JointType type = JointType::kRigid;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  double lower = 0.0;
+  double upper = 0.0;
+};
+
+WorldJoint InWorld(const Joint& j, const Eigen::Isometry3d& X_WF) {
+  WorldJoint w;
+  w.type = j.type;
+  w.axis = (X_WF.linear() * j.axis).normalized();
+  w.point = X_WF * j.point;
+  w.lower = j.lower;
+  w.upper = j.upper;
+  return w;
+}
+
+bool SameJoint(const WorldJoint& a, const WorldJoint& b, const TruthTolerance& t) {
+  if (a.type != b.type) return false;
+  if (a.type == JointType::kRigid) return true;
+  const double cosine = std::clamp(a.axis.dot(b.axis), -1.0, 1.0);
+  const bool parallel = std::acos(cosine) <= t.axis_angle;
+  const bool reversed = std::acos(-cosine) <= t.axis_angle;
+  bool limits = false;
+  if (parallel) limits = std::abs(a.lower - b.lower) <= t.limit && std::abs(a.upper - b.upper) <= t.limit;
+  // The reversed axis with negated limits is the same joint.
+  if (reversed) limits = limits || (std::abs(a.lower + b.upper) <= t.limit && std::abs(a.upper + b.lower) <= t.limit);
+  if (!limits) return false;
+  if (a.type == JointType::kRevolute && (b.point - a.point).cross(a.axis).norm() > t.point_distance) return false;
+  return true;
+}
+
+bool SameModes(const Edge& a, const Edge& b, const std::vector<Vertex>& vertices, const TruthTolerance& t) {
+  if (a.modes.size() != b.modes.size()) return false;
+  auto pose_of = [&](const std::string& id) {
+    for (const Vertex& v : vertices) {
+      if (v.id == id) return v.pose;
+    }
+    return Eigen::Isometry3d(Eigen::Isometry3d::Identity());
+  };
+  for (std::size_t m = 0; m < a.modes.size(); ++m) {
+    if (!SameJoint(InWorld(a.modes[m].joint, pose_of(a.from)), InWorld(b.modes[m].joint, pose_of(b.from)), t)) {
+      return false;
+    }
+    const auto& wa = a.modes[m].when;
+    const auto& wb = b.modes[m].when;
+    if (wa.size() != wb.size()) return false;
+    for (std::size_t c = 0; c < wa.size(); ++c) {
+      if (wa[c].edge != wb[c].edge || std::abs(wa[c].lower - wb[c].lower) > t.limit ||
+          std::abs(wa[c].upper - wb[c].upper) > t.limit) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+const char* ToString(StopReason reason) {
+  switch (reason) {
+    case StopReason::kGoalReached: return "GOAL_REACHED";
+    case StopReason::kCannotOpen: return "CANNOT_OPEN";
+    case StopReason::kUnexplained: return "UNEXPLAINED";
+    case StopReason::kPlannerUnavailable: return "PLANNER_UNAVAILABLE";
+    case StopReason::kPlannerError: return "PLANNER_ERROR";
+    case StopReason::kUnreachable: return "UNREACHABLE";
+    case StopReason::kStepBudget: return "STEP_BUDGET";
+    case StopReason::kWorldError: return "WORLD_ERROR";
+  }
+  return "UNKNOWN";
+}
+
+EpisodeResult Run(const Problem& problem, World& world, Planner& planner, const ExecutiveOptions& options) {
+  ValidateOptions(options);
+  ValidateProblem(problem);
+  Episode episode(problem, world, planner, options);
+  return episode.Run();
+}
+
+std::string TrueCandidate(const Mechanism& truth, const std::vector<Vertex>& vertices,
+                          const std::vector<Mechanism>& candidates, const TruthTolerance& tolerance) {
+  for (const Mechanism& c : candidates) {
+    if (c.edges.size() != truth.edges.size()) continue;
+    bool all = true;
+    for (const Edge& e : truth.edges) {
+      const auto it = std::find_if(c.edges.begin(), c.edges.end(), [&](const Edge& o) {
+        return (o.from == e.from && o.to == e.to) || (o.from == e.to && o.to == e.from);
+      });
+      // An edge written the other way round has its joint in the other
+      // vertex's frame; compare those only when written the same way.
+      if (it == c.edges.end() || it->from != e.from || !SameModes(e, *it, vertices, tolerance)) {
+        all = false;
+        break;
+      }
+    }
+    if (all) return c.name;
+  }
+  return "";
+}
+
+}  // namespace gkplan::executive
