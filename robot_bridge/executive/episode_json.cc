@@ -51,7 +51,11 @@ v1::Episode EpisodeToProto(const EpisodeResult& r) {
       o->set_id(v.id);
       *o->mutable_pose() = convert::PoseToProto(v.X_WV);
     }
-    for (const std::string& id : s.estimated) step->add_estimated(id);
+    for (const VertexObservation& v : s.estimated) {
+      v1::ObservedVertex* o = step->add_estimated();
+      o->set_id(v.id);
+      *o->mutable_pose() = convert::PoseToProto(v.X_WV);
+    }
     *step->mutable_grasp() = Vec(s.grasp_W);
     step->set_matched(s.matched);
     step->set_replanned(s.replanned);

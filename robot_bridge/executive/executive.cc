@@ -122,7 +122,7 @@ class Episode {
   /// The observation in the executive's state: seen vertices, the hand, and
   /// estimates of the hidden ones (docs/executive.md, "Occlusion").
   State Ingest(const WorldObservation& z, const State& x_prev, const std::optional<State>& predicted,
-               std::vector<Seen>* seen, std::vector<std::string>* estimated) const;
+               std::vector<Seen>* seen, std::vector<VertexObservation>* estimated) const;
   void Stop(StopReason reason, std::string why);
   void StopCannotOpen(const std::vector<double>& b, const std::string& what);
   /// UpdateBelief from x_prev after `force`; false (and the episode stopped)
@@ -283,7 +283,7 @@ State Episode::NodeState(std::uint32_t id) const {
 }
 
 State Episode::Ingest(const WorldObservation& z, const State& x_prev, const std::optional<State>& predicted,
-                      std::vector<Seen>* seen, std::vector<std::string>* estimated) const {
+                      std::vector<Seen>* seen, std::vector<VertexObservation>* estimated) const {
   State x = x_prev;
   std::vector<char> is_seen(x.size(), 0);
   for (const VertexObservation& v : z.vertices) {
@@ -327,7 +327,7 @@ State Episode::Ingest(const WorldObservation& z, const State& x_prev, const std:
     } else if (predicted) {
       x[k] = (*predicted)[k];
     }
-    estimated->push_back(table_.vertices()[k].id);
+    estimated->push_back({table_.vertices()[k].id, x[k], false});
   }
   return x;
 }
@@ -425,7 +425,7 @@ EpisodeResult Episode::Run() {
   }
   {
     std::vector<Seen> seen;
-    std::vector<std::string> estimated;
+    std::vector<VertexObservation> estimated;
     x_ = Ingest(z, table_.start_state(), std::nullopt, &seen, &estimated);
     X_WE_ = z.X_WE.matrix().allFinite() ? z.X_WE : x_[action_];
   }
@@ -652,7 +652,7 @@ const char* ToString(StopReason reason) {
   return "UNKNOWN";
 }
 
-EpisodeResult Run(const Problem& problem, World& world, Planner& planner, const ExecutiveOptions& options) {
+EpisodeResult RunEpisode(const Problem& problem, World& world, Planner& planner, const ExecutiveOptions& options) {
   ValidateOptions(options);
   ValidateProblem(problem);
   Episode episode(problem, world, planner, options);

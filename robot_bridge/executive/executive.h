@@ -83,7 +83,9 @@ struct StepRecord {
   Eigen::Vector3d force = Eigen::Vector3d::Zero();  ///< W [unit force]
   Eigen::Isometry3d X_W_hand = Eigen::Isometry3d::Identity();  ///< the commanded hand pose
   std::vector<VertexObservation> observed;  ///< the vertices seen after the command
-  std::vector<std::string> estimated;  ///< vertices not seen, estimated (see docs/executive.md)
+  /// Movable vertices not seen, with their estimated poses (visible = false;
+  /// see docs/executive.md, "Occlusion").
+  std::vector<VertexObservation> estimated;
   Eigen::Vector3d grasp_W = Eigen::Vector3d::Zero();  ///< the goal vertex after the step [m]
   bool matched = false;
   bool replanned = false;
@@ -117,7 +119,8 @@ struct EpisodeResult {
 /// options; its vertices are the poses the candidates were built from (fixed
 /// vertices keep them for the whole episode).
 /// @throws InvalidArgument for an invalid problem or options (field path named).
-EpisodeResult Run(const Problem& problem, World& world, Planner& planner, const ExecutiveOptions& options = {});
+EpisodeResult RunEpisode(const Problem& problem, World& world, Planner& planner,
+                         const ExecutiveOptions& options = {});
 
 struct TruthTolerance {
   double axis_angle = 5.0 * 3.14159265358979323846 / 180.0;  ///< [rad]

@@ -8,6 +8,7 @@
 
 #include "core/scenarios/scenarios.h"
 #include "core/util/format.h"
+#include "robot_bridge/executive/episode_json.h"
 #include "robot_bridge/executive/executive.h"
 #include "robot_bridge/executive/kinematic_world.h"
 
@@ -27,7 +28,7 @@ EpisodeResult RunScenario(const Scenario& s, std::uint64_t seed, KinematicWorldO
   InProcessPlannerOptions planner_options;
   planner_options.max_expansions = kMaxExpansions;
   InProcessPlanner planner(planner_options);
-  EpisodeResult r = Run(s.problem, world, planner, options);
+  EpisodeResult r = RunEpisode(s.problem, world, planner, options);
   r.true_candidate = TrueCandidate(s.problem.candidates[s.truth], s.problem.vertices, s.problem.candidates);
   return r;
 }
@@ -52,6 +53,150 @@ TEST(EpisodeTest, EveryOpenableScenarioOpensForSeedsOneToTen) {
       EXPECT_EQ(r.true_candidate, s.problem.candidates[s.truth].name);
     }
   }
+}
+
+TEST(EpisodeTest, LockedCabinetStopsWithCannotOpenNamingTheCandidates) {
+  const Scenario s = MakeScenario("locked-cabinet", 1);
+  const EpisodeResult r = RunScenario(s, 1);
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.stop, StopReason::kCannotOpen);
+  EXPECT_THAT(r.reason, HasSubstr("cannot open: "));
+  EXPECT_THAT(r.reason, HasSubstr("locked, hinges-left-right, slide-and-hinge-top"));
+  EXPECT_EQ(r.actions, 0);  // infeasible at once: nothing to try
+  ASSERT_EQ(r.plans.size(), 1u);
+  EXPECT_EQ(r.plans[0].status, "INFEASIBLE");
+}
+
+TEST(EpisodeTest, MaybeLockedCabinetThatIsLockedStopsWithCannotOpenAfterTrying) {
+  std::uint64_t seed = 1;
+  while (MakeScenario("maybe-locked-cabinet", seed).truth != 5) ++seed;
+  const Scenario s = MakeScenario("maybe-locked-cabinet", seed);
+  const EpisodeResult r = RunScenario(s, seed);
+  EXPECT_EQ(r.stop, StopReason::kCannotOpen) << Describe(r);
+  EXPECT_THAT(r.reason, HasSubstr("(candidates left: locked)"));
+  EXPECT_GT(r.actions, 0);
+  ASSERT_FALSE(r.final_belief.empty());
+  EXPECT_EQ(r.final_belief.back().first, "locked");
+  EXPECT_DOUBLE_EQ(r.final_belief.back().second, 1.0);
+}
+
+TEST(EpisodeTest, TrueMechanismMissingFromTheCandidatesStopsWithNoCandidateExplains) {
+  // The cabinet hinged on its left, planned with every candidate but the
+  // left hinge: what the camera sees after the first moves fits none.
+  Scenario s = MakeScenario("cabinet", 2);
+  ASSERT_EQ(s.problem.candidates[s.truth].name, "hinge-left");
+  const Mechanism truth = s.problem.candidates[s.truth];
+  KinematicWorldOptions world_options;
+  world_options.seed = 2;
+  world_options.position_noise = kCameraNoise;
+  KinematicWorld world(s.problem.vertices, truth, "grasp", world_options);
+  s.problem.candidates.erase(s.problem.candidates.begin() + s.truth);
+  s.problem.belief.assign(s.problem.candidates.size(), 1.0 / s.problem.candidates.size());
+  InProcessPlannerOptions planner_options;
+  planner_options.max_expansions = kMaxExpansions;
+  InProcessPlanner planner(planner_options);
+  const EpisodeResult r = RunEpisode(s.problem, world, planner);
+  EXPECT_EQ(r.stop, StopReason::kUnexplained) << Describe(r);
+  EXPECT_THAT(r.reason, HasSubstr("no candidate explains the observation"));
+  EXPECT_THAT(r.reason, ::testing::ContainsRegex("vertex '(tag[0-9]+|grasp)' disagrees most"));
+  EXPECT_EQ(TrueCandidate(truth, s.problem.vertices, s.problem.candidates), "");
+}
+
+TEST(EpisodeTest, AMarkerHiddenForSeveralStepsIsEstimatedAndLeftOutOfTheBeliefUpdates) {
+  // The drawer's second marker v8, hidden in the observations of commands 1
+  // to 4: it is estimated through its rigid body (v8 rides with the handle
+  // v7), and the belief updates of those steps use only what was seen.
+  constexpr std::uint64_t kHiddenUntil = 4;
+  int updates_while_hidden = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const Scenario s = MakeScenario("drawer", seed);
+    KinematicWorldOptions world_options;
+    world_options.occlusions.push_back({{"v8"}, 1, kHiddenUntil});
+    const EpisodeResult r = RunScenario(s, seed, world_options);
+    EXPECT_TRUE(r.success) << "seed " << seed << ": " << Describe(r);
+    for (const StepRecord& step : r.steps) {
+      const bool hidden = step.index < static_cast<int>(kHiddenUntil);
+      std::vector<std::string> seen;
+      for (const VertexObservation& v : step.observed) seen.push_back(v.id);
+      if (hidden) {
+        EXPECT_THAT(seen, ::testing::Not(::testing::Contains("v8"))) << step.index;
+        ASSERT_EQ(step.estimated.size(), 1u) << step.index;
+        EXPECT_EQ(step.estimated[0].id, "v8");
+        EXPECT_THAT(step.update_vertices, ::testing::Not(::testing::Contains("v8"))) << step.index;
+        if (!step.update_vertices.empty()) ++updates_while_hidden;
+      } else {
+        EXPECT_THAT(seen, ::testing::Contains("v8")) << step.index;
+        EXPECT_TRUE(step.estimated.empty()) << step.index;
+        if (!step.update_vertices.empty()) {
+          EXPECT_THAT(step.update_vertices, ::testing::Contains("v8"));
+        }
+      }
+    }
+  }
+  // Some surprise fell while v8 was out of view, so the rule was exercised.
+  EXPECT_GT(updates_while_hidden, 0);
+}
+
+TEST(EpisodeTest, AHiddenMarkerIsEstimatedThroughItsRigidBody) {
+  // v8 hidden from the first command on: its estimate keeps its pose relative
+  // to v7 (seen) from the last time both were known, so it tracks the truth
+  // within the camera noise.
+  const Scenario s = MakeScenario("drawer", 2);
+  KinematicWorldOptions world_options;
+  world_options.seed = 2;
+  world_options.position_noise = kCameraNoise;
+  world_options.occlusions.push_back({{"v8"}, 1, 100});
+  KinematicWorld world = MakeScenarioWorld(s, world_options);
+  InProcessPlanner planner;
+  ExecutiveOptions options;
+  options.max_actions = 3;
+  const EpisodeResult r = RunEpisode(s.problem, world, planner, options);
+  ASSERT_EQ(r.actions, 3) << r.reason;
+  // Seen v7 and the v7-v8 offset carry noise: 2 draws of 3 coordinates at
+  // 2 mm, well inside 5 sigma of each.
+  for (const StepRecord& step : r.steps) {
+    ASSERT_EQ(step.estimated.size(), 1u);
+    EXPECT_EQ(step.estimated[0].id, "v8");
+    EXPECT_FALSE(step.estimated[0].visible);
+  }
+  const Eigen::Vector3d estimate = r.steps.back().estimated[0].X_WV.translation();
+  EXPECT_LT((estimate - world.state()[7].translation()).norm(), 10 * kCameraNoise);
+  // Not merely left where it was: the drawer moved it by more than that.
+  EXPECT_GT((world.state()[7].translation() - s.problem.vertices[7].pose.translation()).norm(), 0.1);
+}
+
+TEST(EpisodeTest, AStepBeyondTheArmsReachStopsNamingThePose) {
+  const Scenario s = MakeScenario("drawer", 1);
+  const Eigen::Vector3d handle = s.problem.vertices[6].pose.translation();  // v7
+  // A shoulder 0.5 m to the side of the handle with 0.55 m of reach: the hand
+  // runs out of arm once the drawer is 0.23 m out, before the 0.3 m goal.
+  const SphereReachability arm(handle + Eigen::Vector3d(0.0, 0.5, 0.0), 0.55);
+  ExecutiveOptions options;
+  options.reachability = &arm;
+  const EpisodeResult r = RunScenario(s, 1, {}, options);
+  EXPECT_EQ(r.stop, StopReason::kUnreachable) << Describe(r);
+  EXPECT_THAT(r.reason, ::testing::ContainsRegex(
+                            R"(unreachable: step [0-9]+ commands the hand to \([-0-9.]+, [-0-9.]+, [-0-9.]+\) in W)"));
+  EXPECT_THAT(r.reason, HasSubstr("beyond the 0.55 m reach"));
+  EXPECT_GE(r.actions, 4);
+  EXPECT_LT(r.actions, 7);
+}
+
+/// The episode record without the planning times, which are the only
+/// clock-dependent values in it.
+std::string Timeless(EpisodeResult r) {
+  for (PlanRecord& p : r.plans) p.planning_ms = 0.0;
+  return EpisodeToJson(r);
+}
+
+TEST(EpisodeTest, TheSameSeedGivesTheSameEpisode) {
+  const Scenario s = MakeScenario("fridge", 4);
+  const EpisodeResult a = RunScenario(s, 4);
+  const EpisodeResult b = RunScenario(s, 4);
+  EXPECT_EQ(Timeless(a), Timeless(b));
+  EXPECT_GT(a.steps.size(), 0u);
+  const EpisodeResult c = RunScenario(s, 5);  // other noise, another record
+  EXPECT_NE(Timeless(a), Timeless(c));
 }
 
 }  // namespace
