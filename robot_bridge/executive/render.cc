@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "robot_bridge/executive/render.h"
 
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 
@@ -8,6 +9,7 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
@@ -200,8 +202,14 @@ void WriteSvgAndPng(const std::string& svg, const std::string& svg_path, const s
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
+  // rsvg-convert's complaint goes into the exception, not onto our stderr.
+  const std::string err_path = png_path + ".rsvg-stderr";
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid = 0;
-  const int spawned = posix_spawnp(&pid, "rsvg-convert", nullptr, nullptr, argv.data(), environ);
+  const int spawned = posix_spawnp(&pid, "rsvg-convert", &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
   if (spawned != 0) {
     throw std::runtime_error(png_path + ": cannot run rsvg-convert (" + std::strerror(spawned) +
                              "; install the Debian package librsvg2-bin)");
@@ -210,8 +218,14 @@ void WriteSvgAndPng(const std::string& svg, const std::string& svg_path, const s
   while (::waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) throw std::runtime_error(png_path + ": waiting for rsvg-convert: " + std::strerror(errno));
   }
+  std::string complaint;
+  {
+    std::ifstream err(err_path);
+    std::getline(err, complaint);
+  }
+  std::remove(err_path.c_str());
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw std::runtime_error(png_path + ": rsvg-convert failed (exit status " + std::to_string(status) + ")");
+    throw std::runtime_error(png_path + ": rsvg-convert failed: " + complaint);
   }
 }
 
