@@ -42,6 +42,10 @@ std::string Describe(const EpisodeResult& r) {
   return out;
 }
 
+// Regression: replans once asked the planner for the rest of the displacement
+// measured from the current state, which the latched door's lever satisfied by
+// swinging back; it see-sawed until the step budget ran out. Replans now send
+// the episode's start as Goal.origin.
 TEST(EpisodeTest, EveryOpenableScenarioOpensForSeedsOneToTen) {
   for (const std::string name : {"drawer", "cabinet", "latched-door", "fridge", "maybe-locked-cabinet"}) {
     for (std::uint64_t seed = 1; seed <= 10; ++seed) {

@@ -613,5 +613,18 @@ TEST(HandleUpdateBelief, MotionAlongXFavoursSlideX) {
   EXPECT_TRUE(response.explained());
 }
 
+TEST(ConvertTest, GoalOriginRoundTrips) {
+  Problem p = MakeScenario("drawer", 0).problem;
+  EXPECT_FALSE(FromProto(ToProto(p)).goal.origin.has_value());
+  EXPECT_FALSE(ToProto(p).goal().has_origin());
+  p.goal.origin = Eigen::Vector3d(0.12, -0.5, 0.75);
+  const v1::PlanningProblem msg = ToProto(p);
+  ASSERT_TRUE(msg.goal().has_origin());
+  EXPECT_EQ(msg.goal().origin().y(), -0.5);
+  const Problem back = FromProto(msg);
+  ASSERT_TRUE(back.goal.origin.has_value());
+  EXPECT_EQ(*back.goal.origin, *p.goal.origin);
+}
+
 }  // namespace
 }  // namespace gkplan::convert
