@@ -144,6 +144,9 @@ class Episode {
   State x_;
   Eigen::Vector3d p0_ = Eigen::Vector3d::Zero();
   Eigen::Isometry3d X_WE_ = Eigen::Isometry3d::Identity();
+  /// The posterior of every observation so far (Eq. 4 after every step):
+  /// what plans start from. A matched branch's own belief (its candidate set
+  /// S) is not adopted: a match on noise must not rule the truth out for good.
   std::vector<double> belief_;
   v1::PlanResponse plan_;
   std::unordered_map<std::uint32_t, int> node_index_;
@@ -286,6 +289,13 @@ State Episode::Ingest(const WorldObservation& z, const State& x_prev, const std:
                       std::vector<Seen>* seen, std::vector<VertexObservation>* estimated) const {
   State x = x_prev;
   std::vector<char> is_seen(x.size(), 0);
+  if (z.grasped && z.X_WE.matrix().allFinite()) {
+    // The hand holds the grasp point: the arm's own pose is its sighting,
+    // and a better one than the camera's (joint encoders, not pixels).
+    is_seen[action_] = 1;
+    seen->push_back({action_, z.X_WE});
+    if (!IsFixed(action_)) x[action_] = z.X_WE;
+  }
   for (const VertexObservation& v : z.vertices) {
     const int k = table_.Find(v.id);
     // Markers that are not vertices of the problem (other objects) are ignored.
@@ -296,12 +306,6 @@ State Episode::Ingest(const WorldObservation& z, const State& x_prev, const std:
     // in these frames, and parallel joints re-anchored to independently
     // noisy sightings would disagree and lock the object.
     if (!IsFixed(k)) x[k] = v.X_WV;
-  }
-  if (!is_seen[action_] && z.grasped && z.X_WE.matrix().allFinite()) {
-    // The hand holds the grasp point: the arm's own pose is a sighting of it.
-    is_seen[action_] = 1;
-    seen->push_back({action_, z.X_WE});
-    if (!IsFixed(action_)) x[action_] = z.X_WE;
   }
 
   const GkGraph& graph = graphs_[MostLikely()];
@@ -451,16 +455,27 @@ EpisodeResult Episode::Run() {
       break;
     }
     const v1::PolicyNode* node = &Node(node_);
-    if (node->dead_end()) {
-      StopCannotOpen(std::vector<double>(node->belief().begin(), node->belief().end()),
-                     "the object does not move under any candidate still consistent with what was seen");
-      break;
-    }
-    if (node->goal() || node->frontier() || node->action() < 0) {
-      const std::string why =
-          node->goal() ? Format("policy end: goal predicted, displacement seen {} of {}", Metres(Displacement()),
-                                Metres(d_goal))
-                       : std::string("policy end: frontier node (the plan's budget ran out there)");
+    if (node->dead_end() || node->goal() || node->frontier() || node->action() < 0) {
+      std::string why;
+      if (node->dead_end()) {
+        // The branch's candidates are all stuck; the evidence may still
+        // allow others (the branch was matched within the noise).
+        bool others = false;
+        for (std::size_t i = 0; i < belief_.size(); ++i) {
+          others = others || (belief_[i] > 0.0 && !(i < static_cast<std::size_t>(node->belief_size()) &&
+                                                      node->belief(static_cast<int>(i)) > 0.0));
+        }
+        if (!others) {
+          StopCannotOpen(belief_, "the object does not move under any candidate still consistent with what was seen");
+          break;
+        }
+        why = Format("policy end: dead end predicted, but the evidence still allows {}", Names(belief_));
+      } else if (node->goal()) {
+        why = Format("policy end: goal predicted, displacement seen {} of {}", Metres(Displacement()),
+                     Metres(d_goal));
+      } else {
+        why = "policy end: frontier node (the plan's budget ran out there)";
+      }
       if (!MakePlan(why)) break;
       node = &Node(node_);
       if (node->goal()) {
@@ -544,13 +559,14 @@ EpisodeResult Episode::Run() {
     const bool within = !distances.empty() && distances[0].first <= options_.match_tolerance;
     const bool unique = distances.size() < 2 || distances[1].first > options_.match_tolerance;
     x_ = x_next;
-    if (within && unique) {
+    const bool updated = UpdateBelief(x_prev, record.force, seen, &record);
+    if (!updated) {
+      record.match = "not matched: the belief update stopped the episode";
+    } else if (within && unique) {
       const v1::Outcome& o = node->outcomes(distances[0].second);
       record.matched = true;
       record.match = Format("outcome -> node {} ({}), {}", o.node(), CandidateNames(o), Distance(distances[0].first));
       node_ = o.node();
-      const v1::PolicyNode& next = Node(node_);
-      belief_.assign(next.belief().begin(), next.belief().end());
     } else {
       if (distances.empty()) {
         record.match = "surprise: the policy predicted no outcome";
@@ -563,10 +579,8 @@ EpisodeResult Episode::Run() {
                               Distance(distances[0].first), Distance(distances[1].first),
                               Distance(options_.match_tolerance));
       }
-      if (UpdateBelief(x_prev, record.force, seen, &record)) {
-        record.replanned = true;
-        MakePlan("surprise");
-      }
+      record.replanned = true;
+      MakePlan("surprise");
     }
     record.grasp_W = x_[goal_].translation();
     record.belief = Entries(belief_);
