@@ -91,9 +91,12 @@ struct StepRecord {
   bool replanned = false;
   /// "outcome -> node 5 (slide), 4.1 mm" or "surprise: nearest outcome 3.2 cm away".
   std::string match;
-  /// The vertices the belief update used (empty after a match).
+  /// The vertices the step's belief update used: the movable ones seen
+  /// (hidden and fixed vertices never count).
   std::vector<std::string> update_vertices;
-  BeliefEntries belief;  ///< after the step
+  /// The posterior after the step (Eq. 4 over every observation so far); the
+  /// next plan, if any, starts from it.
+  BeliefEntries belief;
 };
 
 struct EpisodeResult {
@@ -112,8 +115,9 @@ struct EpisodeResult {
 };
 
 /// Runs one episode: observe, plan from the observed state with
-/// `problem.candidates` and `problem.belief`, execute the policy node by node,
-/// follow the branch the observation matches or update the belief and replan,
+/// `problem.candidates` and `problem.belief`, execute the policy node by node;
+/// after each command update the belief (Eq. 4) and follow the branch the
+/// observation matches, or replan from the observed state on a surprise,
 /// until the goal holds on the observed state or a stop reason applies.
 /// `problem` supplies the candidates, prior, goal, actions, cost and planner
 /// options; its vertices are the poses the candidates were built from (fixed

@@ -4,7 +4,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <string>
+#include <utility>
 
 #include "core/scenarios/scenarios.h"
 #include "core/util/format.h"
@@ -201,6 +203,67 @@ TEST(EpisodeTest, TheSameSeedGivesTheSameEpisode) {
   EXPECT_GT(a.steps.size(), 0u);
   const EpisodeResult c = RunScenario(s, 5);  // other noise, another record
   EXPECT_NE(Timeless(a), Timeless(c));
+}
+
+/// The kinematic world with a faulty camera or link: `glitch` edits the
+/// answer to command `at` (1-based) before the executive sees it.
+class FaultyWorld final : public World {
+ public:
+  FaultyWorld(KinematicWorld inner, std::uint64_t at, std::function<void(WorldObservation&)> glitch)
+      : inner_(std::move(inner)), at_(at), glitch_(std::move(glitch)) {}
+  WorldObservation Observe() override { return inner_.Observe(); }
+  WorldObservation Execute(const EeCommand& command) override {
+    WorldObservation z = inner_.Execute(command);
+    if (inner_.commands() == at_) glitch_(z);
+    return z;
+  }
+
+ private:
+  KinematicWorld inner_;
+  std::uint64_t at_;
+  std::function<void(WorldObservation&)> glitch_;
+};
+
+EpisodeResult RunFaulty(std::uint64_t at, std::function<void(WorldObservation&)> glitch) {
+  const Scenario s = MakeScenario("drawer", 1);
+  FaultyWorld world(MakeScenarioWorld(s), at, std::move(glitch));
+  InProcessPlanner planner;
+  return RunEpisode(s.problem, world, planner);
+}
+
+TEST(EpisodeTest, AMarkerSeenFarFromEveryPredictionIsUnexplainedAndNamed) {
+  // v8 reported 1 m off: every candidate's likelihood underflows.
+  const EpisodeResult r = RunFaulty(2, [](WorldObservation& z) { z.vertices[7].X_WV.translation().z() += 1.0; });
+  EXPECT_EQ(r.stop, StopReason::kUnexplained);
+  EXPECT_EQ(r.reason,
+            "no candidate explains the observation after step 1: every likelihood underflows; vertex 'v8' disagrees "
+            "most");
+  EXPECT_EQ(r.actions, 2);
+}
+
+TEST(EpisodeTest, AWorldThatFailsStopsTheEpisodeWithItsMessage) {
+  const EpisodeResult r = RunFaulty(1, [](WorldObservation&) { throw WorldError("controller fault"); });
+  EXPECT_EQ(r.stop, StopReason::kWorldError);
+  EXPECT_EQ(r.reason, "world error: step 0 could not be executed: controller fault");
+}
+
+TEST(EpisodeTest, AnAnswerToAnotherCommandStopsTheEpisode) {
+  const EpisodeResult r = RunFaulty(1, [](WorldObservation& z) { z.seq = 99; });
+  EXPECT_EQ(r.stop, StopReason::kWorldError);
+  EXPECT_EQ(r.reason, "world error: command 1 answered with the observation of command 99");
+}
+
+TEST(EpisodeTest, TheStepBudgetStopsTheEpisodeSayingHowFarItGot) {
+  const Scenario s = MakeScenario("fridge", 1);
+  KinematicWorld world = MakeScenarioWorld(s);
+  InProcessPlanner planner;
+  ExecutiveOptions options;
+  options.max_actions = 2;
+  const EpisodeResult r = RunEpisode(s.problem, world, planner, options);
+  EXPECT_EQ(r.stop, StopReason::kStepBudget);
+  EXPECT_THAT(r.reason, ::testing::MatchesRegex(
+                            R"(step budget: 2 actions without reaching the goal \('grasp' moved 0\.[0-9]{3} m of 0\.400 m\))"));
+  EXPECT_EQ(r.actions, 2);
 }
 
 }  // namespace
