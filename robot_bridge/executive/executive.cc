@@ -152,7 +152,6 @@ class Episode {
   std::unordered_map<std::uint32_t, int> node_index_;
   std::uint32_t node_ = 0;
   std::uint64_t seq_ = 0;
-  int updates_ = 0;
 };
 
 BeliefEntries Episode::Entries(const std::vector<double>& b) const {
@@ -365,7 +364,6 @@ bool Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, co
   request.set_orientation_sigma(options_.orientation_sigma);
   v1::UpdateBeliefResponse response;
   const grpc::Status status = planner_.UpdateBelief(request, &response);
-  ++updates_;
   if (!status.ok()) {
     const bool transient = IsTransient(status.error_code());
     Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,

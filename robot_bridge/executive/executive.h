@@ -39,7 +39,7 @@ struct ExecutiveOptions {
   /// Checked before every command; nullptr = everything reachable. Must
   /// outlive Run.
   const Reachability* reachability = nullptr;
-  /// Prefix of request ids: "<prefix>-plan-<k>", "<prefix>-update-<k>".
+  /// Prefix of the plan requests' ids: "<prefix>-plan-<k>" for plan k.
   std::string request_id = "episode";
 };
 

@@ -116,6 +116,21 @@ std::optional<AxisLine> FirstAxis(const Mechanism& mechanism, const std::vector<
   return std::nullopt;
 }
 
+std::vector<std::optional<AxisLine>> BelievedAxes(const EpisodeResult& result, const Problem& problem) {
+  std::vector<std::optional<AxisLine>> axes;
+  for (const PlanRecord& plan : result.plans) {
+    std::optional<AxisLine> axis;
+    for (const Mechanism& c : problem.candidates) {
+      if (c.name == plan.believed) {
+        axis = FirstAxis(c, problem.vertices);
+        break;
+      }
+    }
+    axes.push_back(axis);
+  }
+  return axes;
+}
+
 std::string RenderPathSvg(const EpisodeResult& r, const std::optional<AxisLine>& true_axis,
                           const std::vector<std::optional<AxisLine>>& believed_axes) {
   // Seen from above: W y to the right, W x up the page.

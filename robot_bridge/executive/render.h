@@ -42,6 +42,10 @@ std::string RenderPathSvg(const EpisodeResult& result, const std::optional<AxisL
 /// joints' frames are read from); empty when every edge is rigid.
 std::optional<AxisLine> FirstAxis(const Mechanism& mechanism, const std::vector<Vertex>& vertices);
 
+/// FirstAxis of the most likely candidate of every plan of `result`
+/// (PlanRecord::believed), looked up by name in `problem.candidates`.
+std::vector<std::optional<AxisLine>> BelievedAxes(const EpisodeResult& result, const Problem& problem);
+
 /// Writes `svg` to `svg_path`, then `rsvg-convert -f png -o png_path svg_path`.
 /// @throws std::runtime_error naming the file when it cannot be written, or
 ///   when rsvg-convert is missing (install librsvg2-bin) or fails.

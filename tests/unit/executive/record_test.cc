@@ -106,12 +106,12 @@ TEST(RenderTest, BeliefAndPathPicturesAreWellFormedAndConvertToPng) {
   ASSERT_TRUE(std::regex_search(belief, m, points));
   EXPECT_EQ(Count(m[1].str(), ",") , static_cast<int>(r.steps.size()) + 1);
 
-  std::vector<std::optional<AxisLine>> believed;
-  for (const PlanRecord& p : r.plans) {
-    for (const Mechanism& c : s.problem.candidates) {
-      if (c.name == p.believed) believed.push_back(FirstAxis(c, s.problem.vertices));
-    }
-  }
+  const std::vector<std::optional<AxisLine>> believed = BelievedAxes(r, s.problem);
+  ASSERT_EQ(believed.size(), r.plans.size());
+  // The first plan starts from the uniform prior: its most likely candidate
+  // is the first, the slide, whose axis pulls along W +x.
+  ASSERT_TRUE(believed[0].has_value());
+  EXPECT_EQ(believed[0]->label, "slide");
   const std::optional<AxisLine> truth = FirstAxis(s.problem.candidates[s.truth], s.problem.vertices);
   ASSERT_TRUE(truth.has_value());
   EXPECT_FALSE(truth->revolute);
