@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <set>
 #include <string>
 #include <utility>
 
@@ -50,13 +51,20 @@ std::string Describe(const EpisodeResult& r) {
 // the episode's start as Goal.origin.
 TEST(EpisodeTest, EveryOpenableScenarioOpensForSeedsOneToTen) {
   for (const std::string name : {"drawer", "cabinet", "latched-door", "fridge", "maybe-locked-cabinet"}) {
+    std::set<std::string> truths;
     for (std::uint64_t seed = 1; seed <= 10; ++seed) {
       const Scenario s = MakeScenario(name, seed);
+      truths.insert(s.problem.candidates[s.truth].name);
       if (name == "maybe-locked-cabinet" && s.problem.candidates[s.truth].name == "locked") continue;
       const EpisodeResult r = RunScenario(s, seed);
       EXPECT_TRUE(r.success) << name << " seed " << seed << " truth " << s.problem.candidates[s.truth].name << ": "
                              << Describe(r);
       EXPECT_EQ(r.true_candidate, s.problem.candidates[s.truth].name);
+    }
+    // The seeds draw both hinge sides of the doors (and several truths of
+    // the maybe-locked cabinet), so both are exercised.
+    if (name != "drawer") {
+      EXPECT_GE(truths.size(), 2u) << name;
     }
   }
 }
