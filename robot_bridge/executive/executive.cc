@@ -101,9 +101,12 @@ class Episode {
     if (belief_.empty()) belief_.assign(problem_.candidates.size(), 1.0 / problem_.candidates.size());
   }
 
+  /// The episode, with a malformed planner response (a bad pose in a policy
+  /// node) turned into a kPlannerError stop.
   EpisodeResult Run();
 
  private:
+  void Loop();
   bool IsFixed(int k) const { return table_.vertices()[k].fixed; }
   BeliefEntries Entries(const std::vector<double>& b) const;
   int MostLikely() const;
@@ -417,13 +420,23 @@ bool Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, co
 }
 
 EpisodeResult Episode::Run() {
+  try {
+    Loop();
+  } catch (const InvalidArgument& e) {
+    Stop(StopReason::kPlannerError, Format("planner error: malformed response: {}", e.what()));
+  }
+  result_.replans = std::max(0, static_cast<int>(result_.plans.size()) - 1);
+  result_.final_belief = Entries(belief_);
+  return result_;
+}
+
+void Episode::Loop() {
   WorldObservation z;
   try {
     z = world_.Observe();
   } catch (const std::exception& e) {
     Stop(StopReason::kWorldError, Format("world error: cannot observe: {}", e.what()));
-    result_.final_belief = Entries(belief_);
-    return result_;
+    return;
   }
   {
     std::vector<Seen> seen;
@@ -584,9 +597,6 @@ EpisodeResult Episode::Run() {
     record.belief = Entries(belief_);
     result_.steps.push_back(std::move(record));
   }
-  result_.replans = std::max(0, static_cast<int>(result_.plans.size()) - 1);
-  result_.final_belief = Entries(belief_);
-  return result_;
 }
 
 /// The joint of one mode in W: type, unit axis, a point on it, limits.

@@ -186,5 +186,35 @@ TEST(InProcessPlannerTest, ABadRequestIsInvalidArgumentWithThePath) {
   EXPECT_THAT(status.error_message(), HasSubstr("problem.belief[0]"));
 }
 
+/// The real planner whose policies come back with an all-zero quaternion in
+/// every predicted vertex pose, as a broken server might send them.
+class CorruptingPlanner final : public Planner {
+ public:
+  grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
+    const grpc::Status status = real_.Plan(request, response);
+    for (v1::PolicyNode& node : *response->mutable_policy()->mutable_nodes()) {
+      // Present but all zero: an error, not identity (gkplan.proto).
+      for (v1::Vertex& v : *node.mutable_vertices()) v.mutable_pose()->mutable_orientation()->Clear();
+    }
+    return status;
+  }
+  grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& request, v1::UpdateBeliefResponse* response) override {
+    return real_.UpdateBelief(request, response);
+  }
+
+ private:
+  InProcessPlanner real_;
+};
+
+TEST(PlannerFaultTest, AMalformedPolicyStopsTheEpisodeAsAPlannerError) {
+  const Scenario s = MakeScenario("cabinet", 1);
+  KinematicWorld world = MakeScenarioWorld(s);
+  CorruptingPlanner planner;
+  const EpisodeResult r = RunEpisode(s.problem, world, planner);
+  EXPECT_EQ(r.stop, StopReason::kPlannerError);
+  EXPECT_THAT(r.reason, ::testing::StartsWith("planner error: malformed response: "));
+  EXPECT_THAT(r.reason, HasSubstr("orientation"));
+}
+
 }  // namespace
 }  // namespace gkplan::executive
