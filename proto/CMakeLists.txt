@@ -6,12 +6,14 @@ find_package(gRPC CONFIG REQUIRED)
 find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
 
 set(GKPLAN_PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/gkplan.proto)
-set(GKPLAN_WORLD_PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/world.proto)
+set(GKPLAN_WORLD_PROTO_SRC ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/world.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/gkplan/v1/episode.proto)
 set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(GEN_SRCS
   ${GEN_DIR}/gkplan/v1/gkplan.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.pb.h
   ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.cc ${GEN_DIR}/gkplan/v1/gkplan.grpc.pb.h)
-set(GEN_WORLD_SRCS ${GEN_DIR}/gkplan/v1/world.pb.cc ${GEN_DIR}/gkplan/v1/world.pb.h)
+set(GEN_WORLD_SRCS ${GEN_DIR}/gkplan/v1/world.pb.cc ${GEN_DIR}/gkplan/v1/world.pb.h
+  ${GEN_DIR}/gkplan/v1/episode.pb.cc ${GEN_DIR}/gkplan/v1/episode.pb.h)
 file(MAKE_DIRECTORY ${GEN_DIR})
 add_custom_command(
   OUTPUT ${GEN_SRCS}
@@ -23,7 +25,7 @@ add_custom_command(
     ${GKPLAN_PROTO_SRC}
   DEPENDS ${GKPLAN_PROTO_SRC}
   COMMENT "protoc gkplan/v1/gkplan.proto")
-# The world file (docs/worlds.md): messages only, no service.
+# The world file (docs/worlds.md) and the episode report: messages only, no service.
 add_custom_command(
   OUTPUT ${GEN_WORLD_SRCS}
   COMMAND protobuf::protoc
@@ -31,7 +33,7 @@ add_custom_command(
     --cpp_out=${GEN_DIR}
     ${GKPLAN_WORLD_PROTO_SRC}
   DEPENDS ${GKPLAN_WORLD_PROTO_SRC} ${GKPLAN_PROTO_SRC}
-  COMMENT "protoc gkplan/v1/world.proto")
+  COMMENT "protoc gkplan/v1/world.proto gkplan/v1/episode.proto")
 
 add_library(gkplan_proto STATIC ${GEN_SRCS} ${GEN_WORLD_SRCS})
 target_include_directories(gkplan_proto SYSTEM PUBLIC ${GEN_DIR})
