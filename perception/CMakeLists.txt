@@ -45,8 +45,17 @@ set_target_properties(gkplan_perception PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # after inlining into our function.
 set_source_files_properties(candidates.cc PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 
-# The node needs core <-> proto conversion for its PlanRequest output.
+# gkplan_perception_node: the pipeline on DDS camera frames (`gkplan-perception
+# node`); the only perception code that links the DDS layer.
+find_package(fmt CONFIG REQUIRED)
+add_library(gkplan_perception_node STATIC node.cc)
+target_link_libraries(gkplan_perception_node
+  PUBLIC gkplan_perception gkplan_dds gkplan_dds_image
+  PRIVATE gkplan_convert fmt::fmt gkplan_warnings)
+set_target_properties(gkplan_perception_node PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# `problem` needs core <-> proto conversion for its PlanRequest output.
 find_package(CLI11 REQUIRED)
 add_executable(gkplan-perception main.cc)
-target_link_libraries(gkplan-perception PRIVATE gkplan_perception gkplan_convert CLI11::CLI11
-                      gkplan_warnings)
+target_link_libraries(gkplan-perception PRIVATE gkplan_perception gkplan_perception_node gkplan_convert
+                      CLI11::CLI11 gkplan_warnings)

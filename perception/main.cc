@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 // gkplan-perception: `markers` prints AprilTag detections; `scene` writes the
 // pipeline's intermediate results (docs/perception.md); `problem` runs the
-// whole pipeline of docs/design.md §7 and writes a PlanRequest for `gkplan plan`.
+// whole pipeline of docs/design.md §7 and writes a PlanRequest for `gkplan plan`;
+// `node` runs it on camera frames over DDS (perception/node.h).
 #include <google/protobuf/struct.pb.h>
+#include <signal.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -15,9 +18,11 @@
 #include "core/planner.h"
 #include "perception/io.h"
 #include "perception/markers.h"
+#include "perception/node.h"
 #include "perception/pipeline.h"
 #include "perception/scene_json.h"
 #include "proto/convert/convert.h"
+#include "robot_bridge/dds/participant.h"
 
 namespace {
 
@@ -248,6 +253,44 @@ int RunProblem(const ProblemArgs& a, const gp::PipelineOptions& base) {
   return 0;
 }
 
+struct NodeArgs {
+  std::string camera_pose, grasp, dds_config, frame_id = "base";
+  std::uint32_t domain = gkplan::dds::DefaultDomainId();
+  double displacement = 0.3;
+  int stable_frames = 3;
+  double stable_position = 0.005, stable_angle_deg = 2.0;
+};
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnStopSignal(int) { g_stop.store(true); }
+
+int RunNodeCommand(const NodeArgs& a, const gp::PipelineOptions& base) {
+  gp::NodeRunOptions run;
+  run.domain_id = a.domain;
+  run.config_file = a.dds_config;
+  run.frame_id = a.frame_id;
+  if (!a.camera_pose.empty()) run.camera_pose = ParseCameraPose(a.camera_pose);
+  run.node.pipeline = base;
+  run.node.pipeline.displacement = a.displacement;
+  run.node.grasp_W = ParseList(a.grasp, 3, "--grasp");
+  run.node.stable_frames = a.stable_frames;
+  run.node.stable_position = a.stable_position;
+  run.node.stable_angle = a.stable_angle_deg * M_PI / 180.0;
+  struct sigaction action {};
+  action.sa_handler = OnStopSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGTERM, &action, nullptr);
+  sigaction(SIGINT, &action, nullptr);
+  try {
+    gp::RunNode(run, g_stop, std::cerr);
+  } catch (const gkplan::dds::DdsError& e) {
+    std::cerr << "gkplan-perception: " << e.what() << "\n";
+    return 1;
+  }
+  std::cerr << "gkplan-perception: node stopped" << std::endl;
+  return 0;
+}
+
 /// The options `scene` and `problem` share.
 void AddFrameOptions(CLI::App* app, FrameArgs& a, gp::PipelineOptions& options) {
   app->add_option("--color", a.color, "colour image (PNG, JPEG, TIFF)")->required();
@@ -295,6 +338,28 @@ int main(int argc, char** argv) {
   problem->add_option("--overlay", pa.overlay, "PNG with tags, planes, rectangles and axes drawn");
   problem->add_option("--request-id", pa.request_id, "request id written into the PlanRequest");
 
+  NodeArgs na;
+  CLI::App* node = app.add_subcommand(
+      "node", "run the pipeline on the camera topics over DDS; publish observations and candidate sets");
+  node->add_option("--grasp", na.grasp, "grasp point X,Y,Z in the world (base) frame [m]")->required();
+  node->add_option("--displacement", na.displacement, "goal: move the grasp this far [m]")->check(kPositive);
+  node->add_option("--camera-pose", na.camera_pose,
+                   "camera pose in the world X,Y,Z,QW,QX,QY,QZ [m] (X_WC); default: rt/gkplan/camera/pose");
+  node->add_option("--frame-id", na.frame_id, "name of the world frame with --camera-pose");
+  node->add_option("--stable-frames", na.stable_frames, "frames the markers must hold still before candidates")
+      ->check(CLI::Range(1, 1000));
+  node->add_option("--stable-position", na.stable_position, "stable: each marker within this of its pose [m]")
+      ->check(kPositive);
+  node->add_option("--stable-angle", na.stable_angle_deg, "stable: each marker within this of its pose [deg]")
+      ->check(kPositive);
+  node->add_option("--domain", na.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
+      ->check(CLI::Range(0u, gkplan::dds::kMaxDomainId));
+  node->add_option("--dds-config", na.dds_config, "Cyclone DDS XML configuration (default: $CYCLONEDDS_URI)");
+  node->add_option("--tag-size", options.markers.tag_size, "edge of the black square [m]")->check(kPositive);
+  node->add_option("--family", options.markers.family, "tag family")->check(CLI::IsMember(gp::MarkerFamilies()));
+  node->add_option("--alpha", options.candidates.alpha, "min-cut distance weight [1/m]");
+  node->add_option("--beta", options.candidates.beta, "min-cut kinematic weight");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -305,6 +370,7 @@ int main(int argc, char** argv) {
   try {
     if (*markers) return RunMarkers(color, intrinsics, depth, options.markers);
     if (*scene) return RunScene(sa, options);
+    if (*node) return RunNodeCommand(na, options);
     return RunProblem(pa, options);
   } catch (const InvalidArgument& e) {
     std::cerr << "gkplan-perception: " << e.what() << "\n";
