@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <set>
 
 #include "core/planner.h"
@@ -175,6 +176,7 @@ void RunNode(const NodeRunOptions& options, const std::atomic<bool>& stop, std::
   std::optional<dds::Image> color, depth;
   std::optional<dds::CameraInfo> info;
   std::optional<dds::PoseStamped> pose;
+  std::int64_t last_processed = std::numeric_limits<std::int64_t>::min();  ///< stamp [ns]
   auto newest = [](auto& reader, auto& slot) {
     while (auto m = reader.Take()) slot = std::move(m);
   };
@@ -202,6 +204,8 @@ void RunNode(const NodeRunOptions& options, const std::atomic<bool>& stop, std::
     const dds::Image c = std::move(*color), d = std::move(*depth);
     color.reset();
     depth.reset();
+    // A frame sent again (best-effort senders repeat) or out of order: seen already.
+    if (tc <= last_processed) continue;
     if (!info) {
       skip(c.header.stamp, "no camera_info yet (rt/gkplan/camera/color/camera_info)");
       continue;
@@ -214,6 +218,7 @@ void RunNode(const NodeRunOptions& options, const std::atomic<bool>& stop, std::
     const std::string& frame_id = options.camera_pose ? options.frame_id : pose->header.frame_id;
     try {
       const NodeOutput out = tracker.Process(DecodeFrame(c, d, *info, X_WC, frame_id));
+      last_processed = tc;
       observations.Write(out.observation);
       for (const std::string& w : out.warnings) {
         log << "gkplan-perception: frame " << Stamp(c.header.stamp) << ": markers stable, no candidate set: " << w

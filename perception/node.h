@@ -126,7 +126,8 @@ struct NodeRunOptions {
 /// Subscribes the camera topics, runs a NodeTracker on the newest colour/depth
 /// pair with equal stamps (older frames are never queued: the readers keep
 /// the last sample only), publishes an observation per processed frame and
-/// candidate sets as NodeTracker decides, until `stop` becomes true (checked
+/// candidate sets as NodeTracker decides (a pair whose stamp is not newer
+/// than the last one processed is ignored: a repeated frame), until `stop` becomes true (checked
 /// at least every 100 ms and between frames). Unusable frames are logged to
 /// `log` and skipped. Writes "gkplan-perception: node ready ..." to `log`
 /// once subscribed.

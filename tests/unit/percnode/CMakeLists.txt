@@ -7,3 +7,14 @@ target_link_libraries(percnode_tracker_test
   PRIVATE gkplan_perception_node gkplan_simworld gkplan_convert GTest::gtest GTest::gtest_main gkplan_warnings)
 target_include_directories(percnode_tracker_test PRIVATE ${CMAKE_SOURCE_DIR})
 gtest_discover_tests(percnode_tracker_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+add_executable(percnode_process_test node_process_test.cc)
+target_link_libraries(percnode_process_test
+  PRIVATE gkplan_dds gkplan_dds_image gkplan_simworld gkplan_convert GTest::gmock GTest::gtest GTest::gtest_main
+          gkplan_warnings)
+target_include_directories(percnode_process_test PRIVATE ${CMAKE_SOURCE_DIR})
+target_compile_definitions(percnode_process_test PRIVATE
+  GKPLAN_DDS_LOOPBACK_CONFIG="${GKPLAN_DDS_LOOPBACK_CONFIG}"
+  GKPLAN_PERCEPTION_BIN="$<TARGET_FILE:gkplan-perception>")
+add_dependencies(percnode_process_test gkplan-perception)
+gtest_discover_tests(percnode_process_test DISCOVERY_TIMEOUT 60)

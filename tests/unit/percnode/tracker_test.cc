@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/scenarios/scenarios.h"
 #include "perception/node.h"
@@ -60,6 +62,9 @@ void CheckWorld(const std::string& name, int seed, Tally& tally) {
         EXPECT_EQ(out.observation.header.frame_id, "base");
         const ::testing::AssertionResult match = ObservationMatches(out.observation, world, now, frame);
         EXPECT_TRUE(match) << "frame " << k;
+        if (const char* dump = std::getenv("GKPLAN_PERCNODE_DUMP"); dump && !match && k == 0) {
+          cv::imwrite(std::string(dump) + "/" + name + std::to_string(seed) + ".png", frame.color);
+        }
         if (!match) std::printf("FINDING %s seed %d frame %d: %s\n", name.c_str(), seed, k, match.message());
         for (const std::string& w : out.warnings) std::printf("%s seed %d: %s\n", name.c_str(), seed, w.c_str());
         if (k + 1 == kStableFrames) {
