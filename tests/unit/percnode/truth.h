@@ -88,10 +88,29 @@ inline std::optional<Eigen::Isometry3d> TruePose(const WorldSpec& world, const s
   return std::nullopt;
 }
 
-/// Tag ids whose centre projects into the image (10 px margin), whose face
-/// turns toward the camera (cos > 0.3) and whose centre is not hidden behind
-/// something nearer (the frame's depth there, a 5×5 median, not 2 cm short of
-/// the tag's).
+/// Whether p_W is in the image (10 px margin) and not hidden behind something
+/// nearer: the frame's depth there (a 5×5 median) not 2 cm short of p_W's.
+inline bool Visible(const Eigen::Vector3d& p_W, const simworld::RgbdFrame& frame) {
+  const Eigen::Vector3d p_C = frame.X_WC.inverse() * p_W;
+  if (p_C.z() <= 0.1) return false;
+  const Eigen::Vector2d uv = frame.K.Project(p_C);
+  if (!(uv.x() > 10 && uv.y() > 10 && uv.x() < frame.K.width - 10 && uv.y() < frame.K.height - 10)) return false;
+  std::vector<double> z;
+  for (int dv = -2; dv <= 2; ++dv) {
+    for (int du = -2; du <= 2; ++du) {
+      const std::uint16_t d = frame.depth.at<std::uint16_t>(static_cast<int>(uv.y()) + dv, static_cast<int>(uv.x()) + du);
+      if (d > 0) z.push_back(d * frame.K.depth_scale);
+    }
+  }
+  if (z.empty()) return true;  // no reading: nothing seen in front of it either
+  std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2), z.end());
+  return z[z.size() / 2] >= p_C.z() - 0.02;
+}
+
+/// Tag ids a detector can be asked to find: the face turns toward the camera
+/// (cos > 0.3), and the centre and the four outer corners of the white
+/// border (a tag36h11 tag is 10/8 of its black square) are in the image and
+/// unoccluded (Visible).
 inline std::vector<int> InViewTags(const WorldSpec& world, const std::vector<Vertex>& vertices_now,
                                    const simworld::RgbdFrame& frame) {
   std::vector<int> ids;
@@ -100,21 +119,13 @@ inline std::vector<int> InViewTags(const WorldSpec& world, const std::vector<Ver
     if (v == nullptr) continue;
     const Eigen::Vector3d p_C = frame.X_WC.inverse() * v->pose.translation();
     const Eigen::Vector3d n_C = frame.X_WC.linear().transpose() * v->pose.linear().col(2);
-    if (p_C.z() <= 0.1 || n_C.dot(-p_C.normalized()) < 0.3) continue;
-    const Eigen::Vector2d uv = frame.K.Project(p_C);
-    if (!(uv.x() > 10 && uv.y() > 10 && uv.x() < frame.K.width - 10 && uv.y() < frame.K.height - 10)) continue;
-    std::vector<double> z;
-    for (int dv = -2; dv <= 2; ++dv) {
-      for (int du = -2; du <= 2; ++du) {
-        const std::uint16_t d = frame.depth.at<std::uint16_t>(static_cast<int>(uv.y()) + dv, static_cast<int>(uv.x()) + du);
-        if (d > 0) z.push_back(d * frame.K.depth_scale);
-      }
+    if (n_C.dot(-p_C.normalized()) < 0.3) continue;
+    const double h = 0.5 * m.size * 10.0 / 8.0;
+    bool all = Visible(v->pose.translation(), frame);
+    for (double sx : {-h, h}) {
+      for (double sy : {-h, h}) all = all && Visible(v->pose * Eigen::Vector3d(sx, sy, 0.0), frame);
     }
-    if (!z.empty()) {
-      std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2), z.end());
-      if (z[z.size() / 2] < p_C.z() - 0.02) continue;  // occluded
-    }
-    ids.push_back(m.tag_id);
+    if (all) ids.push_back(m.tag_id);
   }
   std::sort(ids.begin(), ids.end());
   return ids;
