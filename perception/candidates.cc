@@ -4,11 +4,12 @@
 #include <algorithm>
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/boykov_kolmogorov_max_flow.hpp>
-#include <boost/graph/kruskal_min_spanning_tree.hpp>
 #include <cmath>
 #include <limits>
 #include <iterator>
 #include <set>
+
+#include "core/gkgraph/neighbours.h"
 
 namespace gkplan::perception {
 namespace {
@@ -24,43 +25,6 @@ using FlowGraph = boost::adjacency_list<
     boost::property<boost::edge_capacity_t, double,
                     boost::property<boost::edge_residual_capacity_t, double,
                                     boost::property<boost::edge_reverse_t, Traits::edge_descriptor>>>>;
-
-struct Pair {
-  int i = 0, j = 0;
-  double distance = 0.0;  ///< [m]
-};
-
-using DistanceGraph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS, boost::no_property,
-                                            boost::property<boost::edge_weight_t, double>>;
-
-/// Edges within the radius, plus a minimum spanning tree over all pairs
-/// (Boost Graph's Kruskal) so that the graph is connected and no vertex is
-/// left without a body. Sorted by (i, j).
-std::vector<Pair> ConnectVertices(const std::vector<Vertex>& v, double radius) {
-  const int n = static_cast<int>(v.size());
-  DistanceGraph complete(static_cast<std::size_t>(n));
-  std::vector<std::vector<bool>> kept(static_cast<std::size_t>(n), std::vector<bool>(static_cast<std::size_t>(n)));
-  for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) {
-      const double d = (v[i].pose.translation() - v[j].pose.translation()).norm();
-      boost::add_edge(static_cast<std::size_t>(i), static_cast<std::size_t>(j), d, complete);
-      if (d < radius) kept[i][j] = true;
-    }
-  }
-  std::vector<boost::graph_traits<DistanceGraph>::edge_descriptor> tree;
-  boost::kruskal_minimum_spanning_tree(complete, std::back_inserter(tree));
-  for (const auto& e : tree) {
-    const auto a = static_cast<int>(boost::source(e, complete)), b = static_cast<int>(boost::target(e, complete));
-    kept[std::min(a, b)][std::max(a, b)] = true;
-  }
-  std::vector<Pair> out;
-  for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) {
-      if (kept[i][j]) out.push_back({i, j, (v[i].pose.translation() - v[j].pose.translation()).norm()});
-    }
-  }
-  return out;
-}
 
 double Weight(const Eigen::Vector3d& xi, const Eigen::Vector3d& xj, const Axis& axis, const CandidateOptions& o) {
   const double d = (xi - xj).norm();
@@ -80,7 +44,7 @@ double Weight(const Eigen::Vector3d& xi, const Eigen::Vector3d& xj, const Axis& 
 }
 
 /// Minimum s–t cut: true for the vertices that end on the sink (moving) side.
-std::vector<bool> MinCut(int n, const std::vector<Pair>& pairs, const std::vector<double>& weight,
+std::vector<bool> MinCut(int n, const std::vector<NeighbourPair>& pairs, const std::vector<double>& weight,
                          const std::vector<bool>& source, const std::vector<bool>& sink) {
   FlowGraph g(static_cast<std::size_t>(n + 2));
   const auto s = static_cast<Traits::vertex_descriptor>(n);
@@ -201,7 +165,9 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
   }
   out.vertices.push_back(g);
 
-  const std::vector<Pair> pairs = ConnectVertices(markers, options.radius);
+  std::vector<Eigen::Vector3d> positions;
+  for (const Vertex& m : markers) positions.push_back(m.pose.translation());
+  const std::vector<NeighbourPair> pairs = ConnectNeighbours(positions, options.radius);
   // A grasp over a panel says which panel the task moves: only its axes are
   // candidates then (otherwise a strip of frame beside the door proposes
   // hinges that swing the frame and the handle with it).
@@ -240,7 +206,7 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
     }
     if (!any_sink || !any_source) continue;
     std::vector<double> w;
-    for (const Pair& p : pairs) w.push_back(Weight(markers[p.i].pose.translation(), markers[p.j].pose.translation(), axis, options));
+    for (const NeighbourPair& p : pairs) w.push_back(Weight(markers[p.i].pose.translation(), markers[p.j].pose.translation(), axis, options));
     const std::vector<bool> moving = MinCut(n, pairs, w, source, sink);
     // The grasp joins its nearest marker (the paper) — but a grasp over the
     // panel (a handle stands a few cm proud of it) belongs to the panel even

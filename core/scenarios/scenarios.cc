@@ -15,6 +15,8 @@
 // condition stay absolute when a caller replans from a later snapshot.
 #include "core/scenarios/scenarios.h"
 
+#include "core/gkgraph/neighbours.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -150,35 +152,11 @@ double Distance(const std::vector<Vertex>& v, int a, int b) {
 /// minimum spanning tree so a body whose markers lie far apart stays one body.
 void AddBodyEdges(const std::vector<Vertex>& v, const std::vector<int>& body,
                   std::vector<std::pair<int, int>>& edges) {
-  std::vector<std::pair<int, int>> out;
-  for (std::size_t a = 0; a < body.size(); ++a) {
-    for (std::size_t b = a + 1; b < body.size(); ++b) {
-      if (Distance(v, body[a], body[b]) <= kNeighbourRadius) out.emplace_back(body[a], body[b]);
-    }
+  std::vector<Eigen::Vector3d> points;
+  for (int k : body) points.push_back(v[k].pose.translation());
+  for (const NeighbourPair& p : ConnectNeighbours(points, kNeighbourRadius)) {
+    edges.emplace_back(body[p.i], body[p.j]);
   }
-  // Prim's algorithm over the (small) body.
-  std::vector<char> in(body.size(), 0);
-  if (!body.empty()) in[0] = 1;
-  for (std::size_t added = 1; added < body.size(); ++added) {
-    double best = std::numeric_limits<double>::infinity();
-    std::pair<int, int> pick{-1, -1};
-    for (std::size_t a = 0; a < body.size(); ++a) {
-      if (!in[a]) continue;
-      for (std::size_t b = 0; b < body.size(); ++b) {
-        if (in[b]) continue;
-        const double d = Distance(v, body[a], body[b]);
-        if (d < best) {
-          best = d;
-          pick = {static_cast<int>(a), static_cast<int>(b)};
-        }
-      }
-    }
-    in[pick.second] = 1;
-    std::pair<int, int> e{body[pick.first], body[pick.second]};
-    if (e.first > e.second) std::swap(e.first, e.second);
-    if (std::find(out.begin(), out.end(), e) == out.end()) out.push_back(e);
-  }
-  edges.insert(edges.end(), out.begin(), out.end());
 }
 
 /// Frame–door pairs within the neighbour radius. At least `min_pairs` (the
