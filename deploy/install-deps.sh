@@ -19,7 +19,7 @@ packages=(
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
-  gnuplot-nox jq
+  gnuplot-nox jq python3
   librsvg2-bin
   libssl-dev openssl
 )
