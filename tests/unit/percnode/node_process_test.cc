@@ -256,6 +256,13 @@ TEST_F(NodeProcessTest, MalformedFramesAreSkippedWithALogLine) {
   ASSERT_TRUE(node.Logs("node ready"));
   ASSERT_TRUE(Connected());
 
+  // Before any camera info: nothing to project with.
+  {
+    const dds::Header h{StampOf(0), "camera_optical"};
+    color_->Write(dds::ImageFromMat(frame.color, "bgr8", h));
+    depth_->Write(dds::ImageFromMat(frame.depth, "16UC1", h));
+  }
+  ASSERT_TRUE(node.Logs("frame 100.000000000 skipped: no camera_info yet"));
   // Depth of another size than colour.
   const cv::Mat small = frame.depth(cv::Rect(0, 0, 320, 240)).clone();
   Publish(frame, StampOf(1), false, "bgr8", &small);
