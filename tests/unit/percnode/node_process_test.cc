@@ -162,6 +162,20 @@ class NodeProcessTest : public DdsTest {
     }
     depth_->Write(dds::ImageFromMat(depth ? *depth : f.depth, "16UC1", h));
   }
+  /// Calls `publish` (again every half second: best-effort) until the node logs `text`.
+  template <class F>
+  ::testing::AssertionResult PublishUntilLogged(const NodeProcess& node, F&& publish, const std::string& text) {
+    const auto deadline = Clock::now() + kPatience;
+    while (Clock::now() < deadline) {
+      publish();
+      const auto resend = Clock::now() + std::chrono::milliseconds(500);
+      while (Clock::now() < resend) {
+        if (node.err().find(text) != std::string::npos) return ::testing::AssertionSuccess();
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+    return ::testing::AssertionFailure() << "no \"" << text << "\" in:\n" << node.err();
+  }
   /// Publishes frame `f` with `stamp` (again every second: best-effort) until
   /// the node's observation of it arrives.
   std::optional<dds::Observation> Feed(const simworld::RgbdFrame& f, const dds::Time& stamp, bool with_pose) {
@@ -257,22 +271,23 @@ TEST_F(NodeProcessTest, MalformedFramesAreSkippedWithALogLine) {
   ASSERT_TRUE(Connected());
 
   // Before any camera info: nothing to project with.
-  {
-    const dds::Header h{StampOf(0), "camera_optical"};
-    color_->Write(dds::ImageFromMat(frame.color, "bgr8", h));
-    depth_->Write(dds::ImageFromMat(frame.depth, "16UC1", h));
-  }
-  ASSERT_TRUE(node.Logs("frame 100.000000000 skipped: no camera_info yet"));
+  const dds::Header h0{StampOf(0), "camera_optical"};
+  ASSERT_TRUE(PublishUntilLogged(
+      node,
+      [&] {
+        color_->Write(dds::ImageFromMat(frame.color, "bgr8", h0));
+        depth_->Write(dds::ImageFromMat(frame.depth, "16UC1", h0));
+      },
+      "frame 100.000000000 skipped: no camera_info yet"));
   // Depth of another size than colour.
   const cv::Mat small = frame.depth(cv::Rect(0, 0, 320, 240)).clone();
-  Publish(frame, StampOf(1), false, "bgr8", &small);
-  ASSERT_TRUE(node.Logs("frame 101.000000000 skipped: depth"));
+  ASSERT_TRUE(PublishUntilLogged(node, [&] { Publish(frame, StampOf(1), false, "bgr8", &small); },
+                                 "frame 101.000000000 skipped: depth: size 320x240 differs from color 640x480"));
   // A colour topic sample in a depth encoding.
-  Publish(frame, StampOf(2), false, "16UC1");
-  ASSERT_TRUE(node.Logs("frame 102.000000000 skipped: color.encoding: \"16UC1\""));
+  ASSERT_TRUE(PublishUntilLogged(node, [&] { Publish(frame, StampOf(2), false, "16UC1"); },
+                                 "frame 102.000000000 skipped: color.encoding: \"16UC1\""));
   // An encoding nobody knows: the DDS reader drops it (gkplan-dds warning).
-  Publish(frame, StampOf(3), false, "yuv422");
-  ASSERT_TRUE(node.Logs("yuv422"));
+  ASSERT_TRUE(PublishUntilLogged(node, [&] { Publish(frame, StampOf(3), false, "yuv422"); }, "yuv422"));
   const auto obs = Feed(frame, StampOf(4), false);
   ASSERT_TRUE(obs.has_value());
   EXPECT_TRUE(ObservationMatches(*obs, world, world.vertices, frame));
