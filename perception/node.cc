@@ -183,6 +183,12 @@ void RunNode(const NodeRunOptions& options, const std::atomic<bool>& stop, std::
   auto skip = [&](const dds::Time& stamp, const std::string& why) {
     log << "gkplan-perception: frame " << Stamp(stamp) << " skipped: " << why << std::endl;
   };
+  // A missing camera_info or pose holds up every frame: say so once, not 30 times a second.
+  std::string waiting_for;
+  auto wait_for = [&](const dds::Time& stamp, const std::string& why) {
+    if (why != waiting_for) skip(stamp, why + " (logged once)");
+    waiting_for = why;
+  };
   while (!stop.load()) {
     // Wait for whichever half of the pair is missing, then take the newest of everything.
     if (!color) {
@@ -207,13 +213,14 @@ void RunNode(const NodeRunOptions& options, const std::atomic<bool>& stop, std::
     // A frame sent again (best-effort senders repeat) or out of order: seen already.
     if (tc <= last_processed) continue;
     if (!info) {
-      skip(c.header.stamp, "no camera_info yet (rt/gkplan/camera/color/camera_info)");
+      wait_for(c.header.stamp, "no camera_info yet (rt/gkplan/camera/color/camera_info)");
       continue;
     }
     if (!options.camera_pose && !pose) {
-      skip(c.header.stamp, "no camera pose yet (rt/gkplan/camera/pose)");
+      wait_for(c.header.stamp, "no camera pose yet (rt/gkplan/camera/pose)");
       continue;
     }
+    waiting_for.clear();
     const Eigen::Isometry3d X_WC = options.camera_pose ? *options.camera_pose : pose->pose.isometry();
     const std::string& frame_id = options.camera_pose ? options.frame_id : pose->header.frame_id;
     try {
