@@ -17,6 +17,14 @@ set_target_properties(gkplan_simcamera PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # (kdl_parser) and KDL's inverse kinematics. kdl_parser's own CMake config
 # pulls in ROS's urdf/pluginlib/ament packages, so it is found by its library
 # and header instead.
+# gkplan_reachability: the one Reachability interface (reach/reachability.h)
+# and the models without an arm (everything, a sphere, an offset): light, so
+# the executive links it without KDL.
+add_library(gkplan_reachability STATIC reach/reachability.cc)
+target_include_directories(gkplan_reachability PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(gkplan_reachability PUBLIC gkplan_core Eigen3::Eigen PRIVATE gkplan_warnings)
+set_target_properties(gkplan_reachability PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 find_package(urdfdom REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_library(GKPLAN_KDL_PARSER_LIBRARY kdl_parser REQUIRED)
@@ -25,7 +33,7 @@ add_library(gkplan_reach STATIC reach/arm_model.cc reach/arm_reachability.cc rea
 target_include_directories(gkplan_reach PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(gkplan_reach SYSTEM PRIVATE ${GKPLAN_KDL_PARSER_INCLUDE_DIR} ${orocos_kdl_INCLUDE_DIRS}
                            ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(gkplan_reach PUBLIC gkplan_core Eigen3::Eigen
+target_link_libraries(gkplan_reach PUBLIC gkplan_reachability gkplan_core Eigen3::Eigen
                       PRIVATE ${GKPLAN_KDL_PARSER_LIBRARY} ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES}
                       gkplan_warnings)
 set_target_properties(gkplan_reach PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -37,20 +45,31 @@ target_link_libraries(gkplan_simworld PUBLIC gkplan_simcamera gkplan_bullet PRIV
 set_target_properties(gkplan_simworld PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # gkplan_executive: Algorithm 3 (sense-plan-act) with the World, Planner and
-# Reachability interfaces, the in-process kinematic world and planner, and the
+# Reachability (reach/reachability.h) interfaces, the in-process kinematic world and planner, and the
 # episode record (episode.json, belief and path pictures). No transport.
 add_library(gkplan_executive STATIC
   executive/executive.cc
   executive/planner.cc
-  executive/reachability.cc
   executive/kinematic_world.cc
   executive/episode_json.cc
   executive/render.cc)
 target_include_directories(gkplan_executive PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(gkplan_executive PUBLIC gkplan_core gkplan_convert gkplan_proto PRIVATE gkplan_warnings)
+target_link_libraries(gkplan_executive PUBLIC gkplan_core gkplan_convert gkplan_proto gkplan_reachability
+                      PRIVATE gkplan_warnings)
 set_target_properties(gkplan_executive PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # gkplan_executive_remote: the planning service over gRPC (client/remote.h)
 # behind the executive's Planner interface, with retries.
 add_library(gkplan_executive_remote STATIC executive/remote_planner.cc)
 target_link_libraries(gkplan_executive_remote PUBLIC gkplan_executive gkplan_client PRIVATE gkplan_warnings)
+
+# gkplan_executive_sim: the executive's World over the simulated world
+# (Bullet truth + synthetic camera) observed through the real perception, and
+# the problem perceived from its first frame. Apart from gkplan_executive so
+# that the executive stays free of perception, PCL and Bullet.
+if(TARGET gkplan_perception)
+  add_library(gkplan_executive_sim STATIC executive/sim_world.cc)
+  target_link_libraries(gkplan_executive_sim PUBLIC gkplan_executive gkplan_simworld gkplan_perception gkplan_reach
+                        PRIVATE gkplan_warnings)
+  set_target_properties(gkplan_executive_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()

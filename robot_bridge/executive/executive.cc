@@ -510,8 +510,8 @@ void Episode::Loop() {
     record.force = VecOf(node->force());
     record.X_W_hand = X_WE_;
     record.X_W_hand.translation() = x_[action_].translation() + problem_.actions.step * record.force;
-    static const AlwaysReachable kEverywhere;
-    const Reachability& reach = options_.reachability != nullptr ? *options_.reachability : kEverywhere;
+    reach::AlwaysReachable everywhere;
+    reach::Reachability& reach = options_.reachability != nullptr ? *options_.reachability : everywhere;
     std::string why;
     if (!reach.Check(record.X_W_hand, &why)) {
       Stop(StopReason::kUnreachable,

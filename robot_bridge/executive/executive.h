@@ -13,8 +13,8 @@
 
 #include "core/problem.h"
 #include "robot_bridge/executive/planner.h"
-#include "robot_bridge/executive/reachability.h"
 #include "robot_bridge/executive/world.h"
+#include "robot_bridge/reach/reachability.h"
 
 namespace gkplan::executive {
 
@@ -36,9 +36,12 @@ struct ExecutiveOptions {
   double prune_below = 1e-4;
   /// Commands sent before the episode stops with kStepBudget.
   int max_actions = 60;
-  /// Checked before every command; nullptr = everything reachable. Must
-  /// outlive Run.
-  const Reachability* reachability = nullptr;
+  /// Asked about every commanded hand pose (the grasp vertex's frame in W,
+  /// see docs/executive.md) before it is sent; nullptr = everything
+  /// reachable. Not const: a model may keep state between calls (the arm's
+  /// IK seeds the next query with the last answer). Must outlive Run; one
+  /// episode at a time.
+  reach::Reachability* reachability = nullptr;
   /// Prefix of the plan requests' ids: "<prefix>-plan-<k>" for plan k.
   std::string request_id = "episode";
 };

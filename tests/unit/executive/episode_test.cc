@@ -184,7 +184,7 @@ TEST(EpisodeTest, AStepBeyondTheArmsReachStopsNamingThePose) {
   const Eigen::Vector3d handle = s.problem.vertices[6].pose.translation();  // v7
   // A shoulder 0.5 m to the side of the handle with 0.55 m of reach: the hand
   // runs out of arm once the drawer is 0.23 m out, before the 0.3 m goal.
-  const SphereReachability arm(handle + Eigen::Vector3d(0.0, 0.5, 0.0), 0.55);
+  reach::SphereReachability arm(handle + Eigen::Vector3d(0.0, 0.5, 0.0), 0.55);
   ExecutiveOptions options;
   options.reachability = &arm;
   const EpisodeResult r = RunScenario(s, 1, {}, options);

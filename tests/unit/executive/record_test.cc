@@ -304,7 +304,7 @@ TEST(ExecutiveOptionsTest, BadOptionsAreRejectedNamingTheField) {
 }
 
 TEST(SphereReachabilityTest, RefusesPosesBeyondTheRadiusSayingHowFar) {
-  const SphereReachability arm(Eigen::Vector3d::Zero(), 0.5);
+  reach::SphereReachability arm(Eigen::Vector3d::Zero(), 0.5);
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Eigen::Vector3d(0.3, 0.4, 0.0);
   std::string why;
@@ -312,7 +312,7 @@ TEST(SphereReachabilityTest, RefusesPosesBeyondTheRadiusSayingHowFar) {
   X.translation() = Eigen::Vector3d(0.3, 0.4, 0.1);
   EXPECT_FALSE(arm.Check(X, &why));
   EXPECT_THAT(why, HasSubstr("m from the shoulder, beyond the 0.5 m reach"));
-  EXPECT_EQ(Expect([] { SphereReachability(Eigen::Vector3d::Zero(), 0.0); }),
+  EXPECT_EQ(Expect([] { reach::SphereReachability(Eigen::Vector3d::Zero(), 0.0); }),
             "radius: 0 (expected a finite reach > 0 m)");
 }
 
