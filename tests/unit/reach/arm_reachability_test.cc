@@ -95,5 +95,36 @@ TEST(ArmReachabilityTest, AGraspingHandApproachesIntoTheSurface) {
   EXPECT_NEAR(X_WH.linear().determinant(), 1.0, 1e-12);
 }
 
+TEST(OffsetReachabilityTest, AsksTheArmAboutTheToolFrameHeldAtTheOffset) {
+  // The executive commands a grasp frame G; the arm's tool frame is G · X_GH.
+  // G 0.7 m ahead of the shoulder with the tool turned back 0.1 m behind it:
+  // the arm is asked about the tool frame, 0.6 m ahead, turned.
+  ArmReachability arm(LoadArm());
+  Eigen::Isometry3d X_GH = Eigen::Isometry3d::Identity();
+  X_GH.translation() = Eigen::Vector3d(-0.1, 0.0, 0.0);
+  X_GH.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  OffsetReachability offset(arm, X_GH);
+  std::string why;
+  EXPECT_TRUE(offset.Check(AheadOfTheShoulder(0.7), &why)) << why;
+  ASSERT_TRUE(arm.last().has_value());
+  const Eigen::Isometry3d asked = AheadOfTheShoulder(0.7) * X_GH;
+  EXPECT_TRUE(arm.model().CalcTipPose(arm.last()->q).isApprox(asked, 1e-3));
+  // G 1.2 m ahead puts the tool at 1.1 m, beyond the arm's 1.001 m; the message names the tool.
+  EXPECT_FALSE(offset.Check(AheadOfTheShoulder(1.2), &why));
+  EXPECT_NE(why.find("unreachable: hand at p_W = (1.1, -0.188, 0) m"), std::string::npos) << why;
+}
+
+TEST(OffsetReachabilityTest, ANonRigidOffsetIsRefused) {
+  AlwaysReachable everywhere;
+  Eigen::Isometry3d X_GH = Eigen::Isometry3d::Identity();
+  X_GH.linear() *= 2.0;
+  try {
+    OffsetReachability offset(everywhere, X_GH);
+    FAIL() << "no InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "X_GH: not a rigid pose (det R = 8, expected a rotation)");
+  }
+}
+
 }  // namespace
 }  // namespace gkplan::reach

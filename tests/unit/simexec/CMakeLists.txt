@@ -2,7 +2,7 @@
 # The executive on the simulated world (robot_bridge/executive/sim_world.h):
 # the Bullet truth, the synthetic camera, the real marker detector and
 # perception pipeline, the in-process planner and the PR2 arm's reachability.
-add_executable(simexec_test sim_episode_test.cc)
+add_executable(simexec_test sim_episode_test.cc sim_world_adapter_test.cc)
 target_link_libraries(simexec_test PRIVATE gkplan_executive_sim gkplan_reach GTest::gmock GTest::gtest
                       GTest::gtest_main gkplan_warnings)
 target_compile_definitions(simexec_test PRIVATE GKPLAN_PR2_ARM_URDF="${CMAKE_SOURCE_DIR}/deploy/robots/pr2_arm.urdf")

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <map>
 #include <set>
 #include <string>
 
@@ -73,6 +74,78 @@ SimEpisode RunScenario(const Scenario& s, std::uint64_t seed, const reach::Pr2St
   return e;
 }
 
+/// A joint of `m` in W: type, axis, a point on it (the first articulated
+/// mode of every edge that has one).
+struct WorldAxis {
+  JointType type = JointType::kRigid;
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+};
+
+std::vector<WorldAxis> AxesOf(const Mechanism& m, const std::vector<Vertex>& vertices) {
+  std::vector<WorldAxis> out;
+  for (const Edge& e : m.edges) {
+    for (const auto& mode : e.modes) {
+      if (mode.joint.type == JointType::kRigid) continue;
+      for (const Vertex& v : vertices) {
+        if (v.id == e.from) out.push_back({mode.joint.type, v.pose.linear() * mode.joint.axis, v.pose * mode.joint.point});
+      }
+    }
+  }
+  return out;
+}
+
+/// The perceived candidate whose every articulated joint is the truth's
+/// joint (the same type, axes within 5 degrees either way, hinge lines within
+/// 2 cm; the perceived vertices and edges are not the world's, so
+/// TrueCandidate's edge-by-edge test does not apply). Empty when none is.
+std::string PerceivedTrueCandidate(const WorldSpec& w, const Problem& perceived) {
+  const std::vector<WorldAxis> truth = AxesOf(w.truth, w.vertices);
+  if (truth.empty()) return "";
+  const WorldAxis& t = truth.front();
+  for (const Mechanism& c : perceived.candidates) {
+    const std::vector<WorldAxis> axes = AxesOf(c, perceived.vertices);
+    bool all = !axes.empty();
+    for (const WorldAxis& a : axes) {
+      const double cosine = std::abs(a.axis.normalized().dot(t.axis.normalized()));
+      all = all && a.type == t.type && cosine >= std::cos(5.0 * M_PI / 180.0) &&
+            (a.type != JointType::kRevolute || (a.point - t.point).cross(t.axis.normalized()).norm() <= 0.02);
+    }
+    if (all) return c.name;
+  }
+  return "";
+}
+
+/// One episode planned with the candidates perceived from the world's first
+/// frame (PerceiveProblem), observed through the detector.
+SimEpisode RunPerceived(const Scenario& s, std::uint64_t seed, PerceivedProblem* perceived_out = nullptr) {
+  const WorldSpec w = WorldOf(s, seed);
+  simworld::SimWorld world(w);
+  const PerceivedProblem perceived = PerceiveProblem(world);
+  if (perceived_out != nullptr) *perceived_out = perceived;
+  SimEpisode e;
+  e.result.true_candidate = PerceivedTrueCandidate(w, perceived.problem);
+  if (perceived.problem.candidates.empty()) {
+    e.result.reason = "no candidates perceived";
+    for (const std::string& why : perceived.warnings) e.result.reason += ": " + why;
+    e.result.stop = StopReason::kWorldError;
+    return e;
+  }
+  SimWorldAdapter adapter(world, perceived.observe);
+  reach::ArmReachability arm(ArmAt(reach::DefaultPr2Stance()), PointGrip());
+  reach::OffsetReachability hand(arm, HandInGraspFrame(adapter.options()));
+  InProcessPlannerOptions planner_options;
+  planner_options.max_expansions = kMaxExpansions;
+  InProcessPlanner planner(planner_options);
+  ExecutiveOptions options;
+  options.reachability = &hand;
+  const std::string truth = e.result.true_candidate;
+  e.result = RunEpisode(perceived.problem, adapter, planner, options);
+  e.result.true_candidate = truth;
+  e.frames = adapter.frames() + 1;
+  return e;
+}
+
 std::string Describe(const EpisodeResult& r) {
   std::string out = Format("{} ({}), {} actions, {} replans\n", r.reason, ToString(r.stop), r.actions, r.replans);
   for (const StepRecord& s : r.steps) {
@@ -84,52 +157,189 @@ std::string Describe(const EpisodeResult& r) {
   return out;
 }
 
-TEST(SimEpisodeTest, Probe) {
-  const char* name = std::getenv("GKPLAN_PROBE");
-  if (name == nullptr) GTEST_SKIP();
-  const int seeds = std::getenv("GKPLAN_PROBE_SEEDS") ? std::atoi(std::getenv("GKPLAN_PROBE_SEEDS")) : 3;
-  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(seeds); ++seed) {
-    const Scenario s = MakeScenario(name, seed);
-    reach::Pr2Stance stance = reach::DefaultPr2Stance();
-    if (const char* x = std::getenv("GKPLAN_PROBE_X")) stance.X_W_footprint.translation().x() = std::atof(x);
-    reach::IkOptions ik = PointGrip();
-    if (std::getenv("GKPLAN_PROBE_FULL")) ik.orientation = reach::OrientationMode::kFull;
-    const SimEpisode e = RunScenario(s, seed, stance, ik);
-    std::printf("%s seed %d truth %s: %s frames %d\n%s", name, (int)seed, s.problem.candidates[s.truth].name.c_str(),
-                e.result.true_candidate.c_str(), (int)e.frames, Describe(e.result).c_str());
+/// Per scenario: episodes, mean actions and replans, printed for
+/// docs/executive.md.
+struct Tally {
+  int episodes = 0, actions = 0, replans = 0, max_replans = 0;
+  std::uint64_t frames = 0;
+  void Add(const SimEpisode& e) {
+    ++episodes;
+    actions += e.result.actions;
+    replans += e.result.replans;
+    max_replans = std::max(max_replans, e.result.replans);
+    frames += e.frames;
   }
-}
+  void Print(const std::string& what) const {
+    std::printf("%s: %d episodes, %.1f actions, %.1f replans (max %d), %.1f frames per episode\n", what.c_str(), episodes,
+                static_cast<double>(actions) / episodes, static_cast<double>(replans) / episodes, max_replans,
+                static_cast<double>(frames) / episodes);
+  }
+};
 
-}  // namespace
-}  // namespace gkplan::executive
-
-namespace gkplan::executive {
-namespace {
-TEST(SimEpisodeTest, ProbeIk) {
-  if (std::getenv("GKPLAN_PROBE_IK") == nullptr) GTEST_SKIP();
-  // fridge seed 1's refused pose, rebuilt: rpy (pi/2, 0, 2.81016) at (0.294468, 0.183085, 1.0225)
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = (Eigen::AngleAxisd(2.81016, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.0, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(1.5708, Eigen::Vector3d::UnitX())).toRotationMatrix();
-  X.translation() = Eigen::Vector3d(0.294468, 0.183085, 1.0225);
-  for (int seeds : {64, 1000, 5000}) {
-    for (auto mode : {reach::OrientationMode::kFull, reach::OrientationMode::kPositionOnly}) {
-      reach::IkOptions o;
-      o.random_seeds = seeds;
-      o.orientation = mode;
-      reach::ArmReachability arm(ArmAt(reach::DefaultPr2Stance()), o);
-      std::string why;
-      const bool ok = arm.Check(X, &why);
-      std::printf("seeds %d mode %d: %d %s\n", seeds, (int)mode, ok, why.c_str());
+// The scenario's own candidate set (latches and locks included, which
+// perception cannot propose), the Bullet truth observed through the detector.
+TEST(SimEpisodeTest, EveryOpenableScenarioOpensForSeedsOneToTen) {
+  for (const std::string name : {"drawer", "cabinet", "latched-door", "fridge", "maybe-locked-cabinet"}) {
+    std::set<std::string> truths;
+    Tally tally;
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+      const Scenario s = MakeScenario(name, seed);
+      const std::string truth = s.problem.candidates[s.truth].name;
+      if (name == "maybe-locked-cabinet" && truth == "locked") continue;
+      truths.insert(truth);
+      const SimEpisode e = RunScenario(s, seed);
+      EXPECT_TRUE(e.result.success) << name << " seed " << seed << " truth " << truth << ": " << Describe(e.result);
+      EXPECT_EQ(e.result.true_candidate, truth) << name << " seed " << seed;
+      EXPECT_EQ(e.result.final_belief.at(s.truth).first, truth);
+      tally.Add(e);
     }
-  }
-  for (double x : {0.8, 0.85, 0.9, 0.95, 1.0}) {
-    reach::Pr2Stance st = reach::DefaultPr2Stance();
-    st.X_W_footprint.translation().x() = x;
-    reach::ArmReachability arm(ArmAt(st));
-    std::string why;
-    std::printf("stance x %.2f: %d %s\n", x, arm.Check(X, &why), why.c_str());
+    // Both hinge sides of the doors (several truths of the maybe-locked cabinet) were drawn.
+    if (name != "drawer") {
+      EXPECT_GE(truths.size(), 2u) << name;
+    }
+    tally.Print(name + " (scenario candidates)");
   }
 }
+
+// One look through the whole pipeline gives the candidates; the episode runs
+// on them. The single-joint objects only: perception proposes the five axes
+// of each rectangle, no latch and no lock.
+TEST(SimEpisodeTest, PerceivedCandidatesOpenTheDrawerCabinetAndFridgeForSeedsOneToTen) {
+  // Seeds whose first frame shows no marker that stays put: perception then
+  // proposes nothing ("no axis moves the grasp vertex"), rightly. The world's
+  // camera (1.3 m from the moving part, MakeWorld) frames the 1.7 m fridge
+  // door so tightly that for seed 7 all four frame markers fall outside the
+  // image; backing the camera off to show them makes the 5-8 cm tags too
+  // small to detect. Measured; docs/executive.md.
+  const std::map<std::string, std::set<std::uint64_t>> kBlind = {{"drawer", {}}, {"cabinet", {}}, {"fridge", {7}}};
+  for (const auto& [name, blind] : kBlind) {
+    Tally tally;
+    std::set<std::string> truths;
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+      const Scenario s = MakeScenario(name, seed);
+      PerceivedProblem p;
+      const SimEpisode e = RunPerceived(s, seed, &p);
+      if (blind.count(seed) != 0) {
+        EXPECT_TRUE(p.problem.candidates.empty()) << name << " seed " << seed << " now perceives candidates";
+        EXPECT_THAT(p.warnings, ::testing::Contains("no axis moves the grasp vertex: no candidates"));
+        continue;
+      }
+      truths.insert(s.problem.candidates[s.truth].name);
+      EXPECT_FALSE(e.result.true_candidate.empty())
+          << name << " seed " << seed << ": the true axis is not among " << p.problem.candidates.size()
+          << " perceived candidates";
+      EXPECT_TRUE(e.result.success) << name << " seed " << seed << ": " << Describe(e.result);
+      // The posterior ends on the candidate with the true axis.
+      double best = -1.0;
+      std::string believed;
+      for (const auto& [candidate, probability] : e.result.final_belief) {
+        if (probability > best) {
+          best = probability;
+          believed = candidate;
+        }
+      }
+      EXPECT_EQ(believed, e.result.true_candidate) << name << " seed " << seed;
+      tally.Add(e);
+    }
+    if (name != "drawer") {
+      EXPECT_GE(truths.size(), 2u) << name;
+    }
+    tally.Print(name + " (perceived candidates)");
+  }
+}
+
+TEST(SimEpisodeTest, LockedCabinetStopsWithCannotOpenBeforeAnyAction) {
+  const Scenario s = MakeScenario("locked-cabinet", 1);
+  const SimEpisode e = RunScenario(s, 1);
+  EXPECT_EQ(e.result.stop, StopReason::kCannotOpen) << Describe(e.result);
+  EXPECT_THAT(e.result.reason, HasSubstr("cannot open: no policy reaches the goal"));
+  EXPECT_THAT(e.result.reason, HasSubstr("(candidates left: locked, hinges-left-right, slide-and-hinge-top)"));
+  EXPECT_EQ(e.result.actions, 0);
+  EXPECT_EQ(e.result.true_candidate, "locked");
+}
+
+TEST(SimEpisodeTest, MaybeLockedCabinetThatIsLockedStopsWithCannotOpenAfterTrying) {
+  std::uint64_t seed = 1;
+  while (MakeScenario("maybe-locked-cabinet", seed).problem.candidates[MakeScenario("maybe-locked-cabinet", seed).truth].name !=
+         "locked") {
+    ++seed;
+  }
+  const Scenario s = MakeScenario("maybe-locked-cabinet", seed);
+  const SimEpisode e = RunScenario(s, seed);
+  EXPECT_EQ(e.result.stop, StopReason::kCannotOpen) << Describe(e.result);
+  EXPECT_THAT(e.result.reason, HasSubstr("does not move under any candidate"));
+  EXPECT_THAT(e.result.reason, HasSubstr("(candidates left: locked)"));
+  EXPECT_GT(e.result.actions, 0);
+  EXPECT_EQ(e.result.true_candidate, "locked");
+  ASSERT_FALSE(e.result.final_belief.empty());
+  EXPECT_EQ(e.result.final_belief.back().first, "locked");
+  EXPECT_DOUBLE_EQ(e.result.final_belief.back().second, 1.0);
+}
+
+TEST(SimEpisodeTest, AnObjectBeyondTheArmsReachStopsNamingThePose) {
+  // The robot 0.4 m farther back than the default stance: the cabinet's
+  // handle (about 1.06 m from the shoulder) is out of the arm's 1.001 m.
+  const Scenario s = MakeScenario("cabinet", 1);
+  reach::Pr2Stance back = reach::DefaultPr2Stance();
+  back.X_W_footprint.translation().x() += 0.4;
+  const SimEpisode e = RunScenario(s, 1, back);
+  EXPECT_EQ(e.result.stop, StopReason::kUnreachable) << Describe(e.result);
+  EXPECT_THAT(e.result.reason, ::testing::ContainsRegex(
+                                   R"(^unreachable: step 0 commands the hand to \([-0-9.]+, [-0-9.]+, [-0-9.]+\) in W)"));
+  EXPECT_THAT(e.result.reason, HasSubstr("from r_shoulder_pan_joint at p_W = (1.2, 0.188, 0.990675) m; the arm reaches "
+                                         "at most 1.001 m"));
+  EXPECT_EQ(e.result.actions, 0);
+}
+
+TEST(SimEpisodeTest, ARigidGripCannotFollowTheFridgeDoorFromTheDefaultStance) {
+  // With the hand's orientation held (IkOptions kFull: the fingers locked on
+  // the bar, turning with the door), the door swings the handle toward the
+  // robot and the elbow runs out of flex before the 0.4 m goal; the point
+  // grip of the simulated hand opens it (the test above).
+  const Scenario s = MakeScenario("fridge", 1);
+  reach::IkOptions rigid;
+  rigid.orientation = reach::OrientationMode::kFull;
+  const SimEpisode e = RunScenario(s, 1, reach::DefaultPr2Stance(), rigid);
+  EXPECT_EQ(e.result.stop, StopReason::kUnreachable) << Describe(e.result);
+  EXPECT_THAT(e.result.reason, HasSubstr("r_elbow_flex_joint"));
+  EXPECT_GE(e.result.actions, 3);  // it did open part of the way
+}
+
+TEST(SimEpisodeTest, TheSameSeedGivesTheSameEpisode) {
+  for (const std::string name : {"cabinet", "latched-door"}) {
+    const Scenario s = MakeScenario(name, 3);
+    const EpisodeResult a = RunScenario(s, 3).result;
+    const EpisodeResult b = RunScenario(s, 3).result;
+    EXPECT_EQ(a.reason, b.reason);
+    ASSERT_EQ(a.steps.size(), b.steps.size()) << name;
+    ASSERT_GT(a.steps.size(), 0u);
+    for (std::size_t k = 0; k < a.steps.size(); ++k) {
+      EXPECT_EQ(a.steps[k].action, b.steps[k].action) << name << " step " << k;
+      EXPECT_EQ(a.steps[k].match, b.steps[k].match) << name << " step " << k;
+      EXPECT_TRUE(a.steps[k].X_W_hand.isApprox(b.steps[k].X_W_hand, 0.0)) << name << " step " << k;
+      ASSERT_EQ(a.steps[k].observed.size(), b.steps[k].observed.size());
+      for (std::size_t v = 0; v < a.steps[k].observed.size(); ++v) {
+        EXPECT_EQ(a.steps[k].observed[v].id, b.steps[k].observed[v].id);
+        EXPECT_EQ(a.steps[k].observed[v].X_WV.matrix(), b.steps[k].observed[v].X_WV.matrix());
+      }
+      EXPECT_EQ(a.steps[k].belief, b.steps[k].belief);
+    }
+    ASSERT_EQ(a.plans.size(), b.plans.size());
+    for (std::size_t k = 0; k < a.plans.size(); ++k) EXPECT_EQ(a.plans[k].expansions, b.plans[k].expansions);
+  }
+  // Another camera noise seed gives other sightings.
+  const Scenario s = MakeScenario("cabinet", 3);
+  const WorldSpec w3 = WorldOf(s, 3), w4 = WorldOf(s, 4);
+  simworld::SimWorld world3(w3), world4(w4);
+  SimWorldAdapter a3(world3, WorldVertexNames(w3)), a4(world4, WorldVertexNames(w4));
+  const WorldObservation z3 = a3.Observe(), z4 = a4.Observe();
+  ASSERT_EQ(z3.vertices.size(), z4.vertices.size());
+  bool differ = false;
+  for (std::size_t v = 0; v < z3.vertices.size(); ++v) {
+    differ = differ || (z3.vertices[v].visible && !z3.vertices[v].X_WV.isApprox(z4.vertices[v].X_WV, 0.0));
+  }
+  EXPECT_TRUE(differ);
+}
+
 }  // namespace
 }  // namespace gkplan::executive
