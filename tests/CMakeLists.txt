@@ -10,7 +10,9 @@ if(GKPLAN_BUILD_SERVER)
   list(APPEND GKPLAN_TEST_SUBDIRS integration)
 endif()
 if(GKPLAN_BUILD_PERCEPTION)
-  list(APPEND GKPLAN_TEST_SUBDIRS unit/perception unit/percnode)
+  # unit/simexec: the executive on the simulated world, observed through perception.
+  # unit/percnode: `gkplan-perception node` on DDS.
+  list(APPEND GKPLAN_TEST_SUBDIRS unit/perception unit/simexec unit/percnode)
 endif()
 foreach(dir IN LISTS GKPLAN_TEST_SUBDIRS)
   add_subdirectory(${dir})
