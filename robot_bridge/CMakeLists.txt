@@ -54,3 +54,13 @@ set_target_properties(gkplan_executive PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # behind the executive's Planner interface, with retries.
 add_library(gkplan_executive_remote STATIC executive/remote_planner.cc)
 target_link_libraries(gkplan_executive_remote PUBLIC gkplan_executive gkplan_client PRIVATE gkplan_warnings)
+
+# gkplan_simnode + gkplan-simworld: SimWorld on DDS (docs/simworld.md).
+find_package(spdlog CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt CONFIG REQUIRED)
+add_library(gkplan_simnode STATIC simworld/node.cc)
+target_link_libraries(gkplan_simnode PUBLIC gkplan_simworld gkplan_dds gkplan_dds_image gkplan_convert
+                      PRIVATE spdlog::spdlog fmt::fmt gkplan_warnings)
+add_executable(gkplan-simworld simworld/main.cc)
+target_link_libraries(gkplan-simworld PRIVATE gkplan_simnode CLI11::CLI11 spdlog::spdlog fmt::fmt gkplan_warnings)

@@ -1,0 +1,215 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "robot_bridge/simworld/node.h"
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <iterator>
+#include <opencv2/core.hpp>
+#include <sstream>
+
+#include "core/util/format.h"
+#include "proto/convert/world.h"
+#include "robot_bridge/dds/image.h"
+
+namespace gkplan::simworld {
+namespace {
+
+spdlog::logger& Log() {
+  static const std::shared_ptr<spdlog::logger> logger = [] {
+    if (auto existing = spdlog::get("gkplan-simworld")) return existing;
+    return spdlog::stderr_logger_mt("gkplan-simworld");
+  }();
+  return *logger;
+}
+
+std::string KnownScenarios() {
+  std::string names;
+  for (const std::string& name : ScenarioNames()) names += (names.empty() ? "" : ", ") + name;
+  return names;
+}
+
+std::string ReadWorldFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument(Format("{}: cannot read ({})", path, std::strerror(errno)));
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// Depth as the topic carries it: 16UC1 millimetres when the camera counts in
+/// millimetres, else 32FC1 metres (0 stays "no reading").
+dds::Image DepthImage(const cv::Mat& depth, double depth_scale, const dds::Header& header) {
+  if (std::abs(depth_scale - 0.001) < 1e-12) return dds::ImageFromMat(depth, "16UC1", header);
+  cv::Mat metres;
+  depth.convertTo(metres, CV_32FC1, depth_scale);
+  return dds::ImageFromMat(metres, "32FC1", header);
+}
+
+}  // namespace
+
+WorldSpec LoadWorld(const NodeOptions& options) {
+  if (options.world_file.empty() == options.scenario.empty()) {
+    throw InvalidArgument("--world / --scenario: expected exactly one of them");
+  }
+  WorldSpec world;
+  if (!options.world_file.empty()) {
+    try {
+      world = convert::ParseWorldJson(ReadWorldFile(options.world_file), options.world_file);
+    } catch (const InvalidArgument& e) {
+      const std::string message = e.what();
+      // JSON syntax errors already start with the file name.
+      if (message.rfind(options.world_file + ":", 0) == 0) throw;
+      throw InvalidArgument(Format("{}: {}", options.world_file, message));
+    }
+  } else {
+    const std::vector<std::string> names = ScenarioNames();
+    if (std::find(names.begin(), names.end(), options.scenario) == names.end()) {
+      throw InvalidArgument(
+          Format("--scenario: unknown scenario '{}' (known: {})", options.scenario, KnownScenarios()));
+    }
+    world = MakeWorld(MakeScenario(options.scenario, options.seed));
+  }
+  if (options.no_noise) world.camera.noise.enabled = false;
+  return world;
+}
+
+double PublishRate(const NodeOptions& options, const WorldSpec& world) {
+  if (options.rate) {
+    if (!std::isfinite(*options.rate) || *options.rate <= 0.0) {
+      throw InvalidArgument(Format("--rate: {}: expected a finite rate > 0 Hz", FormatDouble(*options.rate)));
+    }
+    return *options.rate;
+  }
+  return std::min(world.camera.frame_rate, kDefaultMaxRate);
+}
+
+std::string TruthLogLine(double time, std::uint64_t seq, std::int64_t stamp_ns,
+                         const std::vector<std::string>& vertex_ids, const State& x) {
+  std::ostringstream out;
+  out << "{\"time\":" << FormatDouble(time) << ",\"seq\":" << seq << ",\"stamp_ns\":" << stamp_ns
+      << ",\"vertices\":[";
+  for (std::size_t v = 0; v < x.size() && v < vertex_ids.size(); ++v) {
+    const Eigen::Vector3d p = x[v].translation();
+    const Eigen::Quaterniond q(x[v].linear());
+    // Vertex ids are validated identifiers; escape the two JSON specials anyway.
+    std::string id;
+    for (char c : vertex_ids[v]) {
+      if (c == '"' || c == '\\') id += '\\';
+      id += c;
+    }
+    out << (v > 0 ? "," : "") << "{\"id\":\"" << id << "\",\"position\":[" << FormatDouble(p.x()) << ','
+        << FormatDouble(p.y()) << ',' << FormatDouble(p.z()) << "],\"orientation\":[" << FormatDouble(q.w())
+        << ',' << FormatDouble(q.x()) << ',' << FormatDouble(q.y()) << ',' << FormatDouble(q.z()) << "]}";
+  }
+  out << "]}";
+  return out.str();
+}
+
+SimNode::SimNode(const WorldSpec& world, const NodeOptions& options)
+    : world_(world),
+      vertex_ids_(world_.vertex_ids()),
+      rate_(PublishRate(options, world)),
+      participant_({options.domain_id, options.dds_config}),
+      color_(participant_),
+      depth_(participant_),
+      info_(participant_),
+      pose_(participant_),
+      state_(participant_),
+      commands_(participant_) {
+  if (!options.truth_log.empty()) {
+    truth_log_ = std::make_unique<std::ofstream>(options.truth_log, std::ios::trunc);
+    if (!*truth_log_) {
+      throw InvalidArgument(
+          Format("--truth-log: {}: cannot open for writing ({})", options.truth_log, std::strerror(errno)));
+    }
+  }
+}
+
+SimNode::~SimNode() = default;
+
+dds::Time SimNode::NextStamp() {
+  last_stamp_ns_ = std::max(dds::Time::Now().nanoseconds(), last_stamp_ns_ + 1);
+  return dds::Time::FromNanoseconds(last_stamp_ns_);
+}
+
+void SimNode::LogTruth() {
+  if (!truth_log_) return;
+  *truth_log_ << TruthLogLine(world_.ee_state().time, last_seq_, last_state_stamp_ns_, vertex_ids_,
+                              world_.true_state())
+              << '\n';
+  truth_log_->flush();
+}
+
+void SimNode::PublishState() {
+  const EeState& ee = world_.ee_state();
+  dds::EeState msg;
+  msg.header = {NextStamp(), kBaseFrame};
+  msg.command_seq = last_seq_;
+  msg.hand_pose = dds::Pose::FromIsometry(ee.X_WE);
+  msg.grasped = ee.grasped;
+  msg.settled = ee.settled;
+  last_state_stamp_ns_ = msg.header.stamp.nanoseconds();
+  LogTruth();
+  state_.Write(msg);
+}
+
+void SimNode::PublishFrame() {
+  const RgbdFrame frame = world_.Render(frames_);
+  const dds::Time stamp = NextStamp();
+  ++frames_;
+  const dds::Header camera{stamp, kCameraFrame};
+  pose_.Write({{stamp, kBaseFrame}, dds::Pose::FromIsometry(frame.X_WC)});
+  info_.Write(dds::CameraInfoFromIntrinsics(frame.K, camera));
+  depth_.Write(DepthImage(frame.depth, frame.K.depth_scale, camera));
+  color_.Write(dds::ImageFromMat(frame.color, "bgr8", camera));
+}
+
+bool SimNode::Handle(const dds::EeCommand& command) {
+  if (command.seq <= last_seq_) {
+    Log().debug("ee_command seq {}: ignored (seq {} already answered)", command.seq, last_seq_);
+    return false;
+  }
+  const Eigen::Vector3d travel = command.step * command.force;
+  if (!travel.allFinite()) {
+    Log().warn("ee_command seq {}: dropped: step × force is not finite", command.seq);
+    return false;
+  }
+  try {
+    world_.Execute({command.seq, command.force, command.step});
+  } catch (const InvalidArgument& e) {
+    Log().warn("ee_command seq {}: dropped: {}", command.seq, e.what());
+    return false;
+  }
+  last_seq_ = command.seq;
+  PublishState();
+  PublishFrame();
+  return true;
+}
+
+void SimNode::Run(const std::atomic<bool>& stop) {
+  using Clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_));
+  constexpr auto kPoll = std::chrono::milliseconds(100);
+  // The starting state, then the first frame at once.
+  PublishState();
+  auto next_frame = Clock::now();
+  while (!stop.load()) {
+    auto now = Clock::now();
+    if (now >= next_frame) {
+      PublishFrame();
+      next_frame += period;
+      now = Clock::now();
+      // Rendering slower than the rate: the next frame follows at once, no burst.
+      if (next_frame < now) next_frame = now;
+    }
+    const auto wait = std::clamp<Clock::duration>(next_frame - now, Clock::duration::zero(), kPoll);
+    if (auto command = commands_.Take(wait)) {
+      if (Handle(*command)) next_frame = Clock::now() + period;
+    }
+  }
+}
+
+}  // namespace gkplan::simworld
