@@ -143,7 +143,7 @@ void SimNode::LogTruth() {
   truth_log_->flush();
 }
 
-void SimNode::PublishState() {
+void SimNode::PublishState(bool log_truth) {
   const EeState& ee = world_.ee_state();
   dds::EeState msg;
   msg.header = {NextStamp(), kBaseFrame};
@@ -152,7 +152,7 @@ void SimNode::PublishState() {
   msg.grasped = ee.grasped;
   msg.settled = ee.settled;
   last_state_stamp_ns_ = msg.header.stamp.nanoseconds();
-  LogTruth();
+  if (log_truth) LogTruth();
   state_.Write(msg);
 }
 
@@ -184,7 +184,7 @@ bool SimNode::Handle(const dds::EeCommand& command) {
     return false;
   }
   last_seq_ = command.seq;
-  PublishState();
+  PublishState(true);
   PublishFrame();
   return true;
 }
@@ -194,9 +194,17 @@ void SimNode::Run(const std::atomic<bool>& stop) {
   const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_));
   constexpr auto kPoll = std::chrono::milliseconds(100);
   // The starting state, then the first frame at once.
-  PublishState();
+  PublishState(true);
+  int state_readers = state_.matched_readers();
   auto next_frame = Clock::now();
   while (!stop.load()) {
+    // Until the first answer, a reader that joins gets the start state
+    // (command_seq 0) too: the stream is volatile.
+    if (last_seq_ == 0) {
+      const int readers = state_.matched_readers();
+      if (readers > state_readers) PublishState(false);
+      state_readers = readers;
+    }
     auto now = Clock::now();
     if (now >= next_frame) {
       PublishFrame();

@@ -78,7 +78,10 @@ class SimNode {
   SimNode& operator=(const SimNode&) = delete;
 
   /// Serves until `stop` becomes true (checked at least every 100 ms):
-  /// frames every 1 / rate() s, each new command executed and answered.
+  /// the start state (command_seq 0) and a frame at once, then frames every
+  /// 1 / rate() s and each new command executed and answered. Until the first
+  /// command, every ee_state reader that joins brings another command_seq 0
+  /// state.
   void Run(const std::atomic<bool>& stop);
 
   /// Executes `command` if its seq is newer than the last one answered and it
@@ -96,7 +99,8 @@ class SimNode {
 
  private:
   dds::Time NextStamp();
-  void PublishState();
+  /// Publishes ee_state for last_seq_ (and, with `log_truth`, a truth log line).
+  void PublishState(bool log_truth);
   void LogTruth();
 
   SimWorld world_;

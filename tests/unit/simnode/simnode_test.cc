@@ -296,6 +296,15 @@ void PullAlongTheMechanism(dds::Participant& participant, const std::string& sce
   ASSERT_TRUE(commands.WaitForReaders(1, kPatience)) << node.err();
   ASSERT_TRUE(states.WaitForWriters(1, kPatience)) << node.err();
 
+  // The start state comes to a reader that joined before any command.
+  std::optional<dds::EeState> start_state;
+  for (auto until = Clock::now() + kPatience; !start_state && Clock::now() < until;) {
+    start_state = states.Take(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(start_state) << scenario << ": no start state\n" << node.err();
+  EXPECT_EQ(start_state->command_seq, 0u);
+  EXPECT_LT((start_state->hand_pose.position - table.start_state()[grasp].translation()).norm(), 1e-12);
+
   std::vector<TruthLine> lines = ReadTruthLog(log);
   ASSERT_GE(lines.size(), 1u);
   EXPECT_EQ(lines[0].seq, 0u);
