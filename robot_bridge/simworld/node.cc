@@ -195,18 +195,16 @@ void SimNode::Run(const std::atomic<bool>& stop) {
   constexpr auto kPoll = std::chrono::milliseconds(100);
   // The starting state, then the first frame at once.
   PublishState(true);
-  int state_readers = state_.matched_readers();
+  bool first = true;
   auto next_frame = Clock::now();
   while (!stop.load()) {
-    // Until the first answer, a reader that joins gets the start state
-    // (command_seq 0) too: the stream is volatile.
-    if (last_seq_ == 0) {
-      const int readers = state_.matched_readers();
-      if (readers > state_readers) PublishState(false);
-      state_readers = readers;
-    }
     auto now = Clock::now();
     if (now >= next_frame) {
+      // Until the first answer, the start state (command_seq 0) goes with
+      // every frame, so that a reader that joins late still gets it (the
+      // stream is volatile).
+      if (last_seq_ == 0 && !first) PublishState(false);
+      first = false;
       PublishFrame();
       next_frame += period;
       now = Clock::now();

@@ -80,8 +80,8 @@ class SimNode {
   /// Serves until `stop` becomes true (checked at least every 100 ms):
   /// the start state (command_seq 0) and a frame at once, then frames every
   /// 1 / rate() s and each new command executed and answered. Until the first
-  /// command, every ee_state reader that joins brings another command_seq 0
-  /// state.
+  /// command is answered, every periodic frame is preceded by the start state
+  /// again (command_seq 0), for readers that join late.
   void Run(const std::atomic<bool>& stop);
 
   /// Executes `command` if its seq is newer than the last one answered and it

@@ -258,6 +258,17 @@ TEST_F(SimNodeTest, PublishesTheCameraOfItsWorldAndStopsOnSigterm) {
   EXPECT_TRUE(X->pose.isometry().isApprox(world.camera.X_WC, 1e-9))
       << X->pose.isometry().matrix() << "\nexpected\n" << world.camera.X_WC.matrix();
 
+  // A state reader that joins late still gets the start state.
+  dds::Reader<dds::EeStateTopic> states(participant);
+  std::optional<dds::EeState> start;
+  for (auto until = Clock::now() + kPatience; !start && Clock::now() < until;) {
+    start = states.Take(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(start);
+  EXPECT_EQ(start->command_seq, 0u);
+  const auto grasp = static_cast<std::size_t>(VertexTable(world.vertices).Find(world.grasp_vertex));
+  EXPECT_LT((start->hand_pose.position - world.vertices[grasp].pose.translation()).norm(), 1e-12);
+
   double seconds = 0.0;
   const ProcessResult result = node.Terminate(&seconds);
   EXPECT_TRUE(result.exited) << "signal " << result.signal;
