@@ -4,8 +4,8 @@
 //
 //   gkplan-simworld --scenario drawer --seed 3 --domain 7 --dds-config deploy/cyclonedds/loopback.xml
 //
-// Exit codes: 0 after SIGTERM / SIGINT; 1 a DDS failure; 2 a bad flag, world
-// or scenario (one line naming the field).
+// Exit codes: 0 after SIGTERM / SIGINT; 1 a DDS failure (or an internal
+// error); 2 a bad flag, world or scenario (one line naming the field).
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -90,6 +90,9 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   } catch (const dds::DdsError& e) {
     std::cerr << "gkplan-simworld: " << e.what() << '\n';
+    return kExitDds;
+  } catch (const std::exception& e) {
+    std::cerr << "gkplan-simworld: internal error: " << e.what() << '\n';
     return kExitDds;
   }
   // The node (participant, writers, reader) is gone here.

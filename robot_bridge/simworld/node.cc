@@ -191,7 +191,9 @@ bool SimNode::Handle(const dds::EeCommand& command) {
 
 void SimNode::Run(const std::atomic<bool>& stop) {
   using Clock = std::chrono::steady_clock;
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_));
+  // At most a day between frames: a tiny rate must not overflow the clock.
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::min(1.0 / rate_, 86400.0)));
   constexpr auto kPoll = std::chrono::milliseconds(100);
   // The starting state, then the first frame at once.
   PublishState(true);
