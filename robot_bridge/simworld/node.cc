@@ -2,15 +2,18 @@
 #include "robot_bridge/simworld/node.h"
 
 #include <spdlog/sinks/stdout_sinks.h>
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <iterator>
 #include <opencv2/core.hpp>
-#include <sstream>
 
 #include "core/util/format.h"
 #include "proto/convert/world.h"
@@ -86,26 +89,43 @@ double PublishRate(const NodeOptions& options, const WorldSpec& world) {
   return std::min(world.camera.frame_rate, kDefaultMaxRate);
 }
 
-std::string TruthLogLine(double time, std::uint64_t seq, std::int64_t stamp_ns,
+std::string TruthLogLine(double time, std::uint64_t seq, const dds::Time& stamp,
                          const std::vector<std::string>& vertex_ids, const State& x) {
-  std::ostringstream out;
-  out << "{\"time\":" << FormatDouble(time) << ",\"seq\":" << seq << ",\"stamp_ns\":" << stamp_ns
-      << ",\"vertices\":[";
+  namespace pb = google::protobuf;
+  const auto number = [](double v) {
+    pb::Value value;
+    value.set_number_value(v);
+    return value;
+  };
+  const auto list = [&number](std::initializer_list<double> values) {
+    pb::Value value;
+    for (double v : values) *value.mutable_list_value()->add_values() = number(v);
+    return value;
+  };
+  pb::Struct line;
+  auto& fields = *line.mutable_fields();
+  fields["time"] = number(time);
+  fields["seq"] = number(static_cast<double>(seq));
+  pb::Value stamp_value;
+  (*stamp_value.mutable_struct_value()->mutable_fields())["sec"] = number(stamp.sec);
+  (*stamp_value.mutable_struct_value()->mutable_fields())["nanosec"] = number(stamp.nanosec);
+  fields["stamp"] = stamp_value;
+  pb::ListValue& vertices = *fields["vertices"].mutable_list_value();
   for (std::size_t v = 0; v < x.size() && v < vertex_ids.size(); ++v) {
     const Eigen::Vector3d p = x[v].translation();
     const Eigen::Quaterniond q(x[v].linear());
-    // Vertex ids are validated identifiers; escape the two JSON specials anyway.
-    std::string id;
-    for (char c : vertex_ids[v]) {
-      if (c == '"' || c == '\\') id += '\\';
-      id += c;
-    }
-    out << (v > 0 ? "," : "") << "{\"id\":\"" << id << "\",\"position\":[" << FormatDouble(p.x()) << ','
-        << FormatDouble(p.y()) << ',' << FormatDouble(p.z()) << "],\"orientation\":[" << FormatDouble(q.w())
-        << ',' << FormatDouble(q.x()) << ',' << FormatDouble(q.y()) << ',' << FormatDouble(q.z()) << "]}";
+    auto& vertex = *vertices.add_values()->mutable_struct_value()->mutable_fields();
+    vertex["id"].set_string_value(vertex_ids[v]);
+    vertex["position"] = list({p.x(), p.y(), p.z()});
+    vertex["orientation"] = list({q.w(), q.x(), q.y(), q.z()});
   }
-  out << "]}";
-  return out.str();
+  std::string json;
+  if (!pb::util::MessageToJsonString(line, &json).ok()) {
+    // Every value above is finite or a string: a failure is a broken invariant.
+    Log().critical("truth log: protobuf JSON printing failed");
+    std::abort();
+  }
+  return json;
 }
 
 SimNode::SimNode(const WorldSpec& world, const NodeOptions& options)
@@ -137,7 +157,7 @@ dds::Time SimNode::NextStamp() {
 
 void SimNode::LogTruth() {
   if (!truth_log_) return;
-  *truth_log_ << TruthLogLine(world_.ee_state().time, last_seq_, last_state_stamp_ns_, vertex_ids_,
+  *truth_log_ << TruthLogLine(world_.ee_state().time, last_seq_, last_state_stamp_, vertex_ids_,
                               world_.true_state())
               << '\n';
   truth_log_->flush();
@@ -151,7 +171,7 @@ void SimNode::PublishState(bool log_truth) {
   msg.hand_pose = dds::Pose::FromIsometry(ee.X_WE);
   msg.grasped = ee.grasped;
   msg.settled = ee.settled;
-  last_state_stamp_ns_ = msg.header.stamp.nanoseconds();
+  last_state_stamp_ = msg.header.stamp;
   if (log_truth) LogTruth();
   state_.Write(msg);
 }

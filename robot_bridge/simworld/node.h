@@ -56,10 +56,11 @@ WorldSpec LoadWorld(const NodeOptions& options);
 /// @throws InvalidArgument `--rate: <value>: expected a finite rate > 0 Hz`.
 double PublishRate(const NodeOptions& options, const WorldSpec& world);
 
-/// One line of the truth log (JSON, no newline): physics time [s], the
-/// sequence number answered, the ee_state stamp [ns since the epoch], and each
-/// vertex's true pose X_WV (position [m], orientation quaternion w, x, y, z).
-std::string TruthLogLine(double time, std::uint64_t seq, std::int64_t stamp_ns,
+/// One line of the truth log: protobuf JSON (no newline) of an object with
+/// `time` (physics time [s]), `seq` (the command answered), `stamp` (`sec`,
+/// `nanosec` of the ee_state answering it) and `vertices` (each vertex's `id`
+/// and true pose X_WV: `position` [m], `orientation` quaternion w, x, y, z).
+std::string TruthLogLine(double time, std::uint64_t seq, const dds::Time& stamp,
                          const std::vector<std::string>& vertex_ids, const State& x);
 
 /// The running node: a participant in the options' domain, the camera and
@@ -115,7 +116,7 @@ class SimNode {
   dds::Reader<dds::EeCommandTopic> commands_;
   std::unique_ptr<std::ofstream> truth_log_;
   std::int64_t last_stamp_ns_ = 0;
-  std::int64_t last_state_stamp_ns_ = 0;
+  dds::Time last_state_stamp_;
   std::uint64_t last_seq_ = 0;
   std::uint64_t frames_ = 0;
 };

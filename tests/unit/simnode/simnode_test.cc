@@ -15,7 +15,6 @@
 #include <thread>
 
 #include "core/gkgraph/gkgraph.h"
-#include "core/util/format.h"
 #include "core/scenarios/scenarios.h"
 #include "core/scenarios/world.h"
 #include "core/sim/simulator.h"
@@ -127,10 +126,10 @@ std::vector<TruthLine> ReadTruthLog(const std::string& path) {
     EXPECT_TRUE(pb::util::JsonStringToMessage(text, &s).ok()) << "not JSON: " << text;
     TruthLine line;
     line.seq = static_cast<std::uint64_t>(s.fields().at("seq").number_value());
-    // Beyond 2^53: read from the text, not through a double.
-    const auto at = text.find("\"stamp_ns\":");
-    EXPECT_NE(at, std::string::npos) << text;
-    if (at != std::string::npos) line.stamp_ns = std::stoll(text.substr(at + 11));
+    const auto& stamp = s.fields().at("stamp").struct_value().fields();
+    line.stamp_ns = dds::Time{static_cast<std::int32_t>(stamp.at("sec").number_value()),
+                              static_cast<std::uint32_t>(stamp.at("nanosec").number_value())}
+                        .nanoseconds();
     for (const pb::Value& v : s.fields().at("vertices").list_value().values()) {
       const auto& f = v.struct_value().fields();
       const auto& p = f.at("position").list_value().values();
@@ -569,14 +568,30 @@ TEST(TruthLog, ALineIsJsonWithEveryVertexPose) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Eigen::Vector3d(0.1, -2.5, 1e-17);
   X.linear() = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  const std::string line = TruthLogLine(1.25, 7, 42, {"a", "b\"q"}, {Eigen::Isometry3d::Identity(), X});
-  const Eigen::Quaterniond q(X.linear());
-  EXPECT_EQ(line, "{\"time\":1.25,\"seq\":7,\"stamp_ns\":42,\"vertices\":["
-                  "{\"id\":\"a\",\"position\":[0,0,0],\"orientation\":[1,0,0,0]},"
-                  "{\"id\":\"b\\\"q\",\"position\":[0.1,-2.5,1e-17],\"orientation\":[" +
-                      FormatDouble(q.w()) + ",0,0," + FormatDouble(q.z()) + "]}]}");
+  const std::string line =
+      TruthLogLine(1.25, 7, {1797368820, 181891906}, {"a", "b\"q"}, {Eigen::Isometry3d::Identity(), X});
+  EXPECT_EQ(line.find('\n'), std::string::npos);
   pb::Struct s;
-  EXPECT_TRUE(pb::util::JsonStringToMessage(line, &s).ok());
+  ASSERT_TRUE(pb::util::JsonStringToMessage(line, &s).ok()) << line;
+  const auto& f = s.fields();
+  EXPECT_EQ(f.at("time").number_value(), 1.25);
+  EXPECT_EQ(f.at("seq").number_value(), 7);
+  EXPECT_EQ(f.at("stamp").struct_value().fields().at("sec").number_value(), 1797368820);
+  EXPECT_EQ(f.at("stamp").struct_value().fields().at("nanosec").number_value(), 181891906);
+  const auto& vertices = f.at("vertices").list_value().values();
+  ASSERT_EQ(vertices.size(), 2);
+  EXPECT_EQ(vertices[1].struct_value().fields().at("id").string_value(), "b\"q");
+  const auto& p = vertices[1].struct_value().fields().at("position").list_value().values();
+  const auto& q = vertices[1].struct_value().fields().at("orientation").list_value().values();
+  // Numbers round-trip exactly.
+  EXPECT_EQ(p[0].number_value(), 0.1);
+  EXPECT_EQ(p[1].number_value(), -2.5);
+  EXPECT_EQ(p[2].number_value(), 1e-17);
+  const Eigen::Quaterniond expected(X.linear());
+  EXPECT_EQ(q[0].number_value(), expected.w());
+  EXPECT_EQ(q[1].number_value(), 0.0);
+  EXPECT_EQ(q[2].number_value(), 0.0);
+  EXPECT_EQ(q[3].number_value(), expected.z());
 }
 
 }  // namespace
