@@ -9,11 +9,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <csignal>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 extern char** environ;
@@ -90,5 +93,92 @@ inline ProcessResult RunProcess(const std::string& program, const std::vector<st
   run.err = ReadFile(err);
   return run;
 }
+
+/// `program args...` running in the background, its stdout and stderr in
+/// `scratch_dir`/stdout.txt and stderr.txt (as RunProcess). Killed (SIGKILL,
+/// this one process) and reaped if it is still running when destroyed.
+class BackgroundProcess {
+ public:
+  BackgroundProcess(const std::string& program, std::vector<std::string> args, const std::string& scratch_dir)
+      : dir_(scratch_dir) {
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, 1, (dir_ + "/stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, (dir_ + "/stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    args.insert(args.begin(), program);
+    std::vector<char*> argv;
+    for (std::string& arg : args) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    const int spawned = posix_spawn(&pid_, program.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    if (spawned != 0) {
+      ADD_FAILURE() << "posix_spawn " << program << ": " << std::strerror(spawned);
+      pid_ = 0;
+    }
+  }
+  BackgroundProcess(const BackgroundProcess&) = delete;
+  BackgroundProcess& operator=(const BackgroundProcess&) = delete;
+  ~BackgroundProcess() {
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+
+  /// Still running (not yet reaped)?
+  bool Running() {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) != pid_) return true;
+    Reap(status);
+    return false;
+  }
+  /// Whether it has exited (and been reaped into Wait()'s result).
+  bool Exited() { return !Running(); }
+  /// Waits for it to exit.
+  ProcessResult Wait() {
+    if (pid_ > 0) {
+      int status = 0;
+      if (waitpid(pid_, &status, 0) == pid_) Reap(status);
+    }
+    return result_;
+  }
+  /// Sends `signal` and waits up to `patience` for the exit, then SIGKILLs
+  /// it; `*seconds` [s] is how long the exit took.
+  ProcessResult Stop(int signal, std::chrono::nanoseconds patience, double* seconds = nullptr) {
+    const auto start = std::chrono::steady_clock::now();
+    if (pid_ > 0) {
+      kill(pid_, signal);
+      int status = 0;
+      while (waitpid(pid_, &status, WNOHANG) == 0) {
+        if (std::chrono::steady_clock::now() - start > patience) {
+          kill(pid_, SIGKILL);
+          waitpid(pid_, &status, 0);
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      Reap(status);
+    }
+    if (seconds) *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result_;
+  }
+  /// What it has written to stderr so far.
+  std::string err() const { return ReadFile(dir_ + "/stderr.txt"); }
+
+ private:
+  void Reap(int status) {
+    pid_ = 0;
+    result_.exited = WIFEXITED(status);
+    if (result_.exited) result_.code = WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) result_.signal = WTERMSIG(status);
+    result_.out = ReadFile(dir_ + "/stdout.txt");
+    result_.err = ReadFile(dir_ + "/stderr.txt");
+  }
+  std::string dir_;
+  pid_t pid_ = 0;
+  ProcessResult result_;
+};
 
 }  // namespace gkplan::testing

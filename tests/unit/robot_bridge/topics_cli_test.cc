@@ -32,64 +32,9 @@ namespace pb = google::protobuf;
 
 /// `gkplan args...` started in the background, its output in `dir`. Killed
 /// (SIGKILL, this one process) if the test ends before it does.
-class Child {
+class Child : public gkplan::testing::BackgroundProcess {
  public:
-  Child(const std::vector<std::string>& args, const std::string& dir) : dir_(dir) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, (dir + "/stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, (dir + "/stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<std::string> storage{GKPLAN_CLI_PATH};
-    storage.insert(storage.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& a : storage) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, GKPLAN_CLI_PATH, &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) {
-      ADD_FAILURE() << "posix_spawn: " << std::strerror(rc);
-      pid_ = 0;
-    }
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-
-  /// Whether it has exited (reaped into result()).
-  bool Exited() {
-    if (pid_ <= 0) return true;
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) != pid_) return false;
-    Reap(status);
-    return true;
-  }
-  /// Waits for it to exit.
-  ProcessResult Wait() {
-    if (pid_ > 0) {
-      int status = 0;
-      if (waitpid(pid_, &status, 0) == pid_) Reap(status);
-    }
-    return result_;
-  }
-
- private:
-  void Reap(int status) {
-    pid_ = 0;
-    result_.exited = WIFEXITED(status);
-    if (result_.exited) result_.code = WEXITSTATUS(status);
-    if (WIFSIGNALED(status)) result_.signal = WTERMSIG(status);
-    result_.out = ReadFile(dir_ + "/stdout.txt");
-    result_.err = ReadFile(dir_ + "/stderr.txt");
-  }
-  std::string dir_;
-  pid_t pid_ = 0;
-  ProcessResult result_;
+  Child(const std::vector<std::string>& args, const std::string& dir) : BackgroundProcess(GKPLAN_CLI_PATH, args, dir) {}
 };
 
 std::vector<pb::Struct> JsonLines(const std::string& text) {

@@ -44,70 +44,13 @@ constexpr double kPerStep = 0.005;   // [m] agreement with the kinematic SIM per
 /// A second domain for this process, never TestDomainId().
 std::uint32_t OtherDomainId() { return 10 + (static_cast<std::uint32_t>(getpid()) + 100) % 200; }
 
-/// gkplan-simworld started in the background, its output in `dir`; killed
-/// (SIGKILL, this one process) if the test ends before it exits.
-class Node {
+/// gkplan-simworld running in the background (killed if a test ends first).
+class Node : public gkplan::testing::BackgroundProcess {
  public:
-  Node(std::vector<std::string> args, const std::string& dir) : dir_(dir) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, (dir + "/stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, (dir + "/stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    args.insert(args.begin(), GKPLAN_SIMWORLD_PATH);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, GKPLAN_SIMWORLD_PATH, &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) {
-      ADD_FAILURE() << "posix_spawn: " << std::strerror(rc);
-      pid_ = 0;
-    }
-  }
-  Node(const Node&) = delete;
-  Node& operator=(const Node&) = delete;
-  ~Node() {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  bool Running() {
-    if (pid_ <= 0) return false;
-    int status = 0;
-    return waitpid(pid_, &status, WNOHANG) == 0;
-  }
-  /// Sends SIGTERM and waits (at most kPatience, then SIGKILL) for the exit;
-  /// `*seconds` is how long that took.
-  ProcessResult Terminate(double* seconds = nullptr) {
-    ProcessResult result;
-    if (pid_ <= 0) return result;
-    const auto start = Clock::now();
-    kill(pid_, SIGTERM);
-    int status = 0;
-    while (waitpid(pid_, &status, WNOHANG) == 0) {
-      if (Clock::now() - start > kPatience) {
-        kill(pid_, SIGKILL);
-        waitpid(pid_, &status, 0);
-        break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    if (seconds) *seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    pid_ = 0;
-    result.exited = WIFEXITED(status);
-    if (result.exited) result.code = WEXITSTATUS(status);
-    if (WIFSIGNALED(status)) result.signal = WTERMSIG(status);
-    result.out = ReadFile(dir_ + "/stdout.txt");
-    result.err = ReadFile(dir_ + "/stderr.txt");
-    return result;
-  }
-  std::string err() const { return ReadFile(dir_ + "/stderr.txt"); }
-
- private:
-  std::string dir_;
-  pid_t pid_ = 0;
+  Node(std::vector<std::string> args, const std::string& dir)
+      : BackgroundProcess(GKPLAN_SIMWORLD_PATH, std::move(args), dir) {}
+  /// SIGTERM, then the exit (SIGKILL after kPatience); `*seconds` it took.
+  ProcessResult Terminate(double* seconds = nullptr) { return Stop(SIGTERM, kPatience, seconds); }
 };
 
 /// One line of a truth log.
