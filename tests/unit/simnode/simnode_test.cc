@@ -361,7 +361,7 @@ TEST_F(SimNodeTest, BadDuplicateAndOldCommandsAreNotExecuted) {
   dds::Participant participant(Options());
   dds::Writer<dds::EeCommandTopic> commands(participant);
   dds::Reader<dds::EeStateTopic> states(participant);
-  Node node(Flags(TestDomainId(), {"--scenario", "drawer", "--seed", "0", "--rate", "1"}), Dir("node"));
+  Node node(Flags(TestDomainId(), {"--scenario", "drawer", "--seed", "0", "--rate", "1", "-v"}), Dir("node"));
   ASSERT_TRUE(commands.WaitForReaders(1, kPatience)) << node.err();
   ASSERT_TRUE(states.WaitForWriters(1, kPatience)) << node.err();
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -395,6 +395,8 @@ TEST_F(SimNodeTest, BadDuplicateAndOldCommandsAreNotExecuted) {
   EXPECT_EQ(result.code, 0) << result.err;
   EXPECT_THAT(result.err, HasSubstr("ee_command seq 4: dropped: step × force is not finite"));
   EXPECT_THAT(result.err, HasSubstr("rt/gkplan/ee_command: dropped a sample"));
+  EXPECT_THAT(result.err, HasSubstr("ee_command seq 5: ignored (seq 5 already answered)"));
+  EXPECT_THAT(result.err, HasSubstr("ee_command seq 2: ignored (seq 5 already answered)"));
 }
 
 TEST_F(SimNodeTest, NodesInTwoDomainsDoNotSeeEachOthersCommands) {
@@ -493,6 +495,16 @@ TEST_F(SimNodeTest, AnUnknownScenarioOrBadFlagExitsTwo) {
   const ProcessResult neither = RunProcess(GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {}), Dir("neither"));
   EXPECT_EQ(neither.code, 2);
   EXPECT_THAT(neither.err, HasSubstr("--world / --scenario"));
+
+  const ProcessResult both = RunProcess(
+      GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {"--scenario", "drawer", "--world", "w.json"}), Dir("both"));
+  EXPECT_EQ(both.code, 2);
+  EXPECT_THAT(both.err, HasSubstr("excludes"));
+
+  const ProcessResult seed = RunProcess(GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {"--world", "w.json", "--seed", "3"}),
+                                        Dir("seed"));
+  EXPECT_EQ(seed.code, 2);
+  EXPECT_THAT(seed.err, HasSubstr("--seed requires --scenario"));
 
   const ProcessResult domain =
       RunProcess(GKPLAN_SIMWORLD_PATH, {"--scenario", "drawer", "--domain", "300"}, Dir("domain"));
