@@ -18,6 +18,8 @@
 #include "core/scenarios/scenarios.h"
 #include "core/scenarios/world.h"
 #include "core/sim/simulator.h"
+#include "proto/convert/convert.h"
+#include "proto/convert/world.h"
 #include "robot_bridge/dds/image.h"
 #include "robot_bridge/dds/topics.h"
 #include "robot_bridge/simworld/node.h"
@@ -397,6 +399,38 @@ TEST_F(SimNodeTest, BadDuplicateAndOldCommandsAreNotExecuted) {
   EXPECT_THAT(result.err, HasSubstr("rt/gkplan/ee_command: dropped a sample"));
   EXPECT_THAT(result.err, HasSubstr("ee_command seq 5: ignored (seq 5 already answered)"));
   EXPECT_THAT(result.err, HasSubstr("ee_command seq 2: ignored (seq 5 already answered)"));
+}
+
+TEST_F(SimNodeTest, AHandThatLetsGoSaysSoAndMovesAlone) {
+  // A locked cabinet pulled 0.1 m: the hand's spring (1000 N/m) pulls 100 N,
+  // above a 20 N grasp break force.
+  WorldSpec world = MakeWorld(MakeScenario("locked-cabinet", 0));
+  world.physics.grasp_break_force = 20.0;
+  const std::string file = (dir_ / "weak-grip.json").string();
+  gkplan::testing::WriteFile(file, convert::ToJson(convert::WorldToProto(world)));
+  const VertexTable table(world.vertices);
+  const Eigen::Vector3d grasp0 = table.start_state()[table.Find(world.grasp_vertex)].translation();
+
+  dds::Participant participant(Options());
+  dds::Writer<dds::EeCommandTopic> commands(participant);
+  dds::Reader<dds::EeStateTopic> states(participant);
+  Node node(Flags(TestDomainId(), {"--world", file, "--rate", "1"}), Dir("node"));
+  ASSERT_TRUE(commands.WaitForReaders(1, kPatience)) << node.err();
+  const Eigen::Vector3d pull(1, 0, 0);
+  commands.Write({.header = {dds::Time::Now(), "base"}, .seq = 1, .force = pull, .step = 0.1});
+  auto state = NextAnswer(states);
+  ASSERT_TRUE(state) << node.err();
+  EXPECT_FALSE(state->grasped);
+  EXPECT_LT((state->hand_pose.position - (grasp0 + 0.1 * pull)).norm(), 1e-9);
+  // Let go, the hand moves by itself.
+  commands.Write({.header = {dds::Time::Now(), "base"}, .seq = 2, .force = Eigen::Vector3d(0, 0, 1), .step = 0.05});
+  state = NextAnswer(states);
+  ASSERT_TRUE(state) << node.err();
+  EXPECT_EQ(state->command_seq, 2u);
+  EXPECT_FALSE(state->grasped);
+  EXPECT_TRUE(state->settled);
+  EXPECT_LT((state->hand_pose.position - (grasp0 + 0.1 * pull + Eigen::Vector3d(0, 0, 0.05))).norm(), 1e-9);
+  EXPECT_EQ(node.Terminate().code, 0);
 }
 
 TEST_F(SimNodeTest, NodesInTwoDomainsDoNotSeeEachOthersCommands) {
