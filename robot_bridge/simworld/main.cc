@@ -51,7 +51,8 @@ int main(int argc, char** argv) {
   double rate = 0.0;
   bool verbose = false;
   CLI::App app{"gkplan-simworld: the simulated robot, camera and object on DDS (docs/simworld.md)"};
-  auto* world_opt = app.add_option("--world", options.world_file, "A world file (gkplan.v1.World JSON, docs/worlds.md)");
+  auto* world_opt =
+      app.add_option("--world", options.world_file, "A world file (gkplan.v1.World JSON, docs/worlds.md)");
   auto* scenario_opt =
       app.add_option("--scenario", options.scenario, "A bundled scenario's world instead (gkplan scenario --list)");
   world_opt->excludes(scenario_opt);
@@ -59,10 +60,10 @@ int main(int argc, char** argv) {
   app.add_option("--domain", options.domain_id, "DDS domain id, 0..232 (default: $ROS_DOMAIN_ID or 0)");
   app.add_option("--dds-config", options.dds_config, "Cyclone DDS XML configuration (default: $CYCLONEDDS_URI)");
   auto* rate_opt = app.add_option(
-      "--rate", rate, gkplan::Format("Frames per second (default: the world's camera.frameRate, at most {})",
-                                     sw::kDefaultMaxRate));
+      "--rate", rate,
+      gkplan::Format("Frames per second (default: the world's camera.frameRate, at most {})", sw::kDefaultMaxRate));
   app.add_option("--truth-log", options.truth_log,
-                 "Append the true vertex poses as JSON lines to this file (tests and logs only)");
+                 "Write the true vertex poses as JSON lines to this file, replacing it (tests and logs only)");
   app.add_flag("--no-noise", options.no_noise, "A perfect sensor: no depth or image noise");
   app.add_flag("-v,--verbose", verbose, "Log every ignored command");
   try {

@@ -1,15 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "robot_bridge/simworld/node.h"
 
-#include <spdlog/sinks/stdout_sinks.h>
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
+#include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <initializer_list>
 #include <iterator>
@@ -157,8 +157,7 @@ dds::Time SimNode::NextStamp() {
 
 void SimNode::LogTruth() {
   if (!truth_log_) return;
-  *truth_log_ << TruthLogLine(world_.ee_state().time, last_seq_, last_state_stamp_, vertex_ids_,
-                              world_.true_state())
+  *truth_log_ << TruthLogLine(world_.ee_state().time, last_seq_, last_state_stamp_, vertex_ids_, world_.true_state())
               << '\n';
   truth_log_->flush();
 }

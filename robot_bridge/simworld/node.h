@@ -37,10 +37,10 @@ struct NodeOptions {
   std::string scenario;    ///< a bundled scenario's world, drawn by `seed`
   std::uint64_t seed = 0;
   std::uint32_t domain_id = 0;
-  std::string dds_config;  ///< Cyclone XML; empty: CYCLONEDDS_URI
+  std::string dds_config;      ///< Cyclone XML; empty: CYCLONEDDS_URI
   std::optional<double> rate;  ///< [Hz] frames; unset: min(camera.frameRate, kDefaultMaxRate)
-  std::string truth_log;   ///< JSON lines of the true state; empty: none
-  bool no_noise = false;   ///< a perfect sensor (camera.noise disabled)
+  std::string truth_log;       ///< JSON lines of the true state; empty: none
+  bool no_noise = false;       ///< a perfect sensor (camera.noise disabled)
 };
 
 /// The world of `options`: the world file through proto/convert (JSON and

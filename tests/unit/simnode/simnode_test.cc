@@ -3,9 +3,9 @@
 // this test process's own): what it publishes, how commands move the object
 // against the kinematic model of the true mechanism, bad commands and input,
 // domains, and shutdown.
+#include <gmock/gmock.h>
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
-#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -81,10 +81,10 @@ std::vector<TruthLine> ReadTruthLog(const std::string& path) {
       const auto& q = f.at("orientation").list_value().values();
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
       X.translation() = Eigen::Vector3d(p[0].number_value(), p[1].number_value(), p[2].number_value());
-      X.linear() = Eigen::Quaterniond(q[0].number_value(), q[1].number_value(), q[2].number_value(),
-                                      q[3].number_value())
-                       .normalized()
-                       .toRotationMatrix();
+      X.linear() =
+          Eigen::Quaterniond(q[0].number_value(), q[1].number_value(), q[2].number_value(), q[3].number_value())
+              .normalized()
+              .toRotationMatrix();
       line.x.push_back(X);
       line.ids.push_back(f.at("id").string_value());
     }
@@ -113,8 +113,7 @@ class SimNodeTest : public DdsTest {
   void SetUp() override {
     DdsTest::SetUp();
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           ("gkplan_simnode_" + std::to_string(getpid()) + "_" + info->name());
+    dir_ = std::filesystem::temp_directory_path() / ("gkplan_simnode_" + std::to_string(getpid()) + "_" + info->name());
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
   }
@@ -183,7 +182,8 @@ TEST_F(SimNodeTest, PublishesTheCameraOfItsWorldAndStopsOnSigterm) {
 
   // Camera info: the world's intrinsics.
   std::optional<dds::CameraInfo> k;
-  for (auto until = Clock::now() + kPatience; !k && Clock::now() < until;) k = info.Take(std::chrono::milliseconds(100));
+  for (auto until = Clock::now() + kPatience; !k && Clock::now() < until;)
+    k = info.Take(std::chrono::milliseconds(100));
   ASSERT_TRUE(k);
   EXPECT_EQ(k->width, 640u);
   EXPECT_EQ(k->height, 480u);
@@ -196,11 +196,12 @@ TEST_F(SimNodeTest, PublishesTheCameraOfItsWorldAndStopsOnSigterm) {
 
   // Camera pose: X_BC of the world, in the base frame.
   std::optional<dds::PoseStamped> X;
-  for (auto until = Clock::now() + kPatience; !X && Clock::now() < until;) X = pose.Take(std::chrono::milliseconds(100));
+  for (auto until = Clock::now() + kPatience; !X && Clock::now() < until;)
+    X = pose.Take(std::chrono::milliseconds(100));
   ASSERT_TRUE(X);
   EXPECT_EQ(X->header.frame_id, kBaseFrame);
-  EXPECT_TRUE(X->pose.isometry().isApprox(world.camera.X_WC, 1e-9))
-      << X->pose.isometry().matrix() << "\nexpected\n" << world.camera.X_WC.matrix();
+  EXPECT_TRUE(X->pose.isometry().isApprox(world.camera.X_WC, 1e-9)) << X->pose.isometry().matrix() << "\nexpected\n"
+                                                                    << world.camera.X_WC.matrix();
 
   // A state reader that joins late still gets the start state.
   dds::Reader<dds::EeStateTopic> states(participant);
@@ -225,15 +226,16 @@ TEST_F(SimNodeTest, PublishesTheCameraOfItsWorldAndStopsOnSigterm) {
   // Its participant was deleted, not abandoned: the writer leaves at once
   // rather than when its lease (10 s) expires.
   const auto gone_by = Clock::now() + std::chrono::seconds(5);
-  while (color.matched_writers() > 0 && Clock::now() < gone_by) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  while (color.matched_writers() > 0 && Clock::now() < gone_by)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(color.matched_writers(), 0);
 }
 
 /// Pulls `scenario`'s object with the action that moves the grasp most under
 /// the true mechanism from the current true state, N small steps, and checks
 /// each step against the kinematic SIM of the truth.
-void PullAlongTheMechanism(dds::Participant& participant, const std::string& scenario,
-                           std::uint64_t seed, const std::string& dir, int steps, bool expect_motion) {
+void PullAlongTheMechanism(dds::Participant& participant, const std::string& scenario, std::uint64_t seed,
+                           const std::string& dir, int steps, bool expect_motion) {
   const Scenario s = MakeScenario(scenario, seed);
   const WorldSpec world = MakeWorld(s);
   const VertexTable table(world.vertices);
@@ -370,15 +372,15 @@ TEST_F(SimNodeTest, BadDuplicateAndOldCommandsAreNotExecuted) {
   const auto send = [&](std::uint64_t seq, Eigen::Vector3d force, double step) {
     commands.Write({.header = {dds::Time::Now(), "base"}, .seq = seq, .force = force, .step = step});
   };
-  send(1, Eigen::Vector3d(nan, 0, 0), 0.02);           // NaN force
-  send(2, Eigen::Vector3d::UnitX(), -0.02);            // negative step
-  send(3, Eigen::Vector3d::UnitX(), 0.0);              // zero step
-  send(4, Eigen::Vector3d(1e300, 0, 0), 1e300);        // travel overflows
-  send(5, Eigen::Vector3d::UnitX(), kSmallStep);       // good
-  send(5, Eigen::Vector3d::UnitX(), kSmallStep);       // duplicate
-  send(2, Eigen::Vector3d::UnitX(), kSmallStep);       // old (now a valid command)
-  send(0, Eigen::Vector3d::UnitX(), kSmallStep);       // never a command
-  send(6, Eigen::Vector3d::UnitX(), kSmallStep);       // good
+  send(1, Eigen::Vector3d(nan, 0, 0), 0.02);      // NaN force
+  send(2, Eigen::Vector3d::UnitX(), -0.02);       // negative step
+  send(3, Eigen::Vector3d::UnitX(), 0.0);         // zero step
+  send(4, Eigen::Vector3d(1e300, 0, 0), 1e300);   // travel overflows
+  send(5, Eigen::Vector3d::UnitX(), kSmallStep);  // good
+  send(5, Eigen::Vector3d::UnitX(), kSmallStep);  // duplicate
+  send(2, Eigen::Vector3d::UnitX(), kSmallStep);  // old (now a valid command)
+  send(0, Eigen::Vector3d::UnitX(), kSmallStep);  // never a command
+  send(6, Eigen::Vector3d::UnitX(), kSmallStep);  // good
   std::vector<std::uint64_t> answered;
   for (int k = 0; k < 2; ++k) {
     const auto state = NextAnswer(states);
@@ -467,8 +469,8 @@ TEST_F(SimNodeTest, NodesInTwoDomainsDoNotSeeEachOthersCommands) {
   const std::vector<TruthLine> truth_b = ReadTruthLog(log_b);
   ASSERT_EQ(truth_a.size(), 2u);
   ASSERT_EQ(truth_b.size(), 2u);
-  EXPECT_GT(MaxGap(truth_a[1].x, truth_a[0].x), 0.03);   // pulled
-  EXPECT_LT(MaxGap(truth_b[1].x, truth_b[0].x), 1e-3);   // only B's own sideways push
+  EXPECT_GT(MaxGap(truth_a[1].x, truth_a[0].x), 0.03);  // pulled
+  EXPECT_LT(MaxGap(truth_b[1].x, truth_b[0].x), 1e-3);  // only B's own sideways push
   const WorldSpec world = MakeWorld(MakeScenario("drawer", 0));
   const auto grasp = static_cast<std::size_t>(VertexTable(world.vertices).Find(world.grasp_vertex));
   EXPECT_GT((answer_a->hand_pose.position - truth_a[0].x[grasp].translation()).norm(), 0.03);
@@ -480,9 +482,10 @@ TEST_F(SimNodeTest, AMalformedWorldFileExitsTwoNamingTheField) {
   const std::string good_file = dir_ / "good.json";
   const std::string bad_file = dir_ / "bad.json";
   // A valid world file as gkplan writes it, then one field broken.
-  const ProcessResult write = RunProcess(GKPLAN_CLI_PATH, {"scenario", "drawer", "--seed", "0", "--out",
-                                                           (dir_ / "request.json").string(), "--world-out", good_file},
-                                         Dir("write"));
+  const ProcessResult write = RunProcess(
+      GKPLAN_CLI_PATH,
+      {"scenario", "drawer", "--seed", "0", "--out", (dir_ / "request.json").string(), "--world-out", good_file},
+      Dir("write"));
   ASSERT_EQ(write.code, 0) << write.err;
   std::string text = ReadFile(good_file);
   const auto at = text.find("\"graspVertex\"");
@@ -497,12 +500,13 @@ TEST_F(SimNodeTest, AMalformedWorldFileExitsTwoNamingTheField) {
   EXPECT_THAT(bad.err, HasSubstr(bad_file + ": world.grasp_vertex: \"no-such-vertex\" is not a vertex"));
 
   gkplan::testing::WriteFile(bad_file, "{\"name\": 3");
-  const ProcessResult syntax = RunProcess(GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {"--world", bad_file}), Dir("syntax"));
+  const ProcessResult syntax =
+      RunProcess(GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {"--world", bad_file}), Dir("syntax"));
   EXPECT_EQ(syntax.code, 2) << syntax.err;
   EXPECT_THAT(syntax.err, HasSubstr(bad_file + ": invalid"));
 
-  const ProcessResult missing =
-      RunProcess(GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {"--world", (dir_ / "none.json").string()}), Dir("missing"));
+  const ProcessResult missing = RunProcess(
+      GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {"--world", (dir_ / "none.json").string()}), Dir("missing"));
   EXPECT_EQ(missing.code, 2) << missing.err;
   EXPECT_THAT(missing.err, HasSubstr("none.json: cannot read"));
 
@@ -535,8 +539,8 @@ TEST_F(SimNodeTest, AnUnknownScenarioOrBadFlagExitsTwo) {
   EXPECT_EQ(both.code, 2);
   EXPECT_THAT(both.err, HasSubstr("excludes"));
 
-  const ProcessResult seed = RunProcess(GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {"--world", "w.json", "--seed", "3"}),
-                                        Dir("seed"));
+  const ProcessResult seed =
+      RunProcess(GKPLAN_SIMWORLD_PATH, Flags(TestDomainId(), {"--world", "w.json", "--seed", "3"}), Dir("seed"));
   EXPECT_EQ(seed.code, 2);
   EXPECT_THAT(seed.err, HasSubstr("--seed requires --scenario"));
 
