@@ -73,3 +73,13 @@ if(TARGET gkplan_perception)
                         PRIVATE gkplan_warnings)
   set_target_properties(gkplan_executive_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
+
+# gkplan_simnode + gkplan-simworld: SimWorld on DDS (docs/simworld.md).
+find_package(spdlog CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt CONFIG REQUIRED)
+add_library(gkplan_simnode STATIC simworld/node.cc)
+target_link_libraries(gkplan_simnode PUBLIC gkplan_simworld gkplan_dds gkplan_dds_image gkplan_convert
+                      PRIVATE spdlog::spdlog fmt::fmt gkplan_warnings)
+add_executable(gkplan-simworld simworld/main.cc)
+target_link_libraries(gkplan-simworld PRIVATE gkplan_simnode CLI11::CLI11 spdlog::spdlog fmt::fmt gkplan_warnings)
