@@ -35,22 +35,29 @@ using gkplan::testing::VerticesAt;
 using ::testing::HasSubstr;
 using Clock = std::chrono::steady_clock;
 
-/// The node started in the background, its output in `dir`. Killed (SIGKILL,
-/// this one process) if the test ends before it does.
+/// A program started in the background (by default `gkplan-perception node
+/// args...`), its output in `dir`. Killed (SIGKILL, this one process) if the
+/// test ends before it does.
 class NodeProcess {
  public:
-  NodeProcess(const std::vector<std::string>& args, const std::string& dir) : dir_(dir) {
+  NodeProcess(const std::vector<std::string>& args, const std::string& dir)
+      : NodeProcess(GKPLAN_PERCEPTION_BIN, [&] {
+          std::vector<std::string> a{"node"};
+          a.insert(a.end(), args.begin(), args.end());
+          return a;
+        }(), dir) {}
+  NodeProcess(const std::string& program, const std::vector<std::string>& args, const std::string& dir) : dir_(dir) {
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_addopen(&actions, 1, (dir + "/stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_addopen(&actions, 2, (dir + "/stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<std::string> storage{GKPLAN_PERCEPTION_BIN, "node"};
+    std::vector<std::string> storage{program};
     storage.insert(storage.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (std::string& a : storage) argv.push_back(a.data());
     argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, GKPLAN_PERCEPTION_BIN, &actions, nullptr, argv.data(), environ);
+    const int rc = posix_spawn(&pid_, program.c_str(), &actions, nullptr, argv.data(), environ);
     posix_spawn_file_actions_destroy(&actions);
     if (rc != 0) {
       ADD_FAILURE() << "posix_spawn: " << std::strerror(rc);
@@ -310,6 +317,41 @@ TEST_F(NodeProcessTest, SigtermStopsTheNodeWithExitZero) {
   EXPECT_EQ(run.code, 0) << run.err;
   EXPECT_LT(seconds, 2.0) << "the brief's bound on shutdown";
   EXPECT_THAT(run.err, HasSubstr("node stopped"));
+}
+
+// The real gkplan-simworld feeds the real node: frames, camera info and the
+// camera pose all from the simulated world's process.
+TEST_F(NodeProcessTest, TheSimworldNodeFeedsThePerceptionNode) {
+  const WorldSpec world = MakeWorld(MakeScenario("cabinet", 3));
+  std::filesystem::create_directories(dir_ + "/sim");
+  NodeProcess sim(GKPLAN_SIMWORLD_BIN,
+                  {"--scenario", "cabinet", "--seed", "3", "--rate", "5", "--domain", std::to_string(TestDomainId()),
+                   "--dds-config", GKPLAN_DDS_LOOPBACK_CONFIG},
+                  dir_ + "/sim");
+  NodeProcess node(Args(world, {"--dds-config", GKPLAN_DDS_LOOPBACK_CONFIG}), dir_);
+  ASSERT_TRUE(node.Logs("node ready"));
+  ASSERT_TRUE(observations_->WaitForWriters(1, kPatience));
+
+  const auto set = candidates_->Take(kPatience);
+  ASSERT_TRUE(set.has_value()) << node.err() << sim.err();
+  EXPECT_EQ(set->seq, 1u);
+  EXPECT_EQ(set->header.frame_id, "base");
+  const Problem problem = convert::FromProto(dds::UnpackProblem(*set));
+  EXPECT_EQ(ProposesTruth(world, problem), std::optional<bool>(true));
+
+  // Observations of the still cabinet match its truth (any frame of it tells what is in view).
+  const simworld::SimWorld local(world);
+  const auto deadline = Clock::now() + kPatience;
+  std::optional<dds::Observation> obs;
+  while (!obs && Clock::now() < deadline) obs = observations_->Take(std::chrono::milliseconds(100));
+  ASSERT_TRUE(obs.has_value());
+  EXPECT_EQ(obs->header.frame_id, "base");
+  EXPECT_TRUE(ObservationMatches(*obs, world, world.vertices, local.Render(0)));
+
+  node.Signal(SIGTERM);
+  sim.Signal(SIGTERM);
+  EXPECT_EQ(node.Wait().code, 0);
+  EXPECT_EQ(sim.Wait().code, 0);
 }
 
 TEST_F(NodeProcessTest, BadFlagsExitTwoNamingTheFlag) {
