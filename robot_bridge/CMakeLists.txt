@@ -54,3 +54,15 @@ set_target_properties(gkplan_executive PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # behind the executive's Planner interface, with retries.
 add_library(gkplan_executive_remote STATIC executive/remote_planner.cc)
 target_link_libraries(gkplan_executive_remote PUBLIC gkplan_executive gkplan_client PRIVATE gkplan_warnings)
+
+# gkplan-bridge: the executive over DDS (DdsWorld) with the remote planner and
+# the arm's reachability (docs/episode.md).
+find_package(fmt CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+if(TARGET gkplan_client)
+  add_library(gkplan_bridge STATIC bridge/dds_world.cc bridge/bridge.cc)
+  target_link_libraries(gkplan_bridge PUBLIC gkplan_executive_remote gkplan_dds gkplan_reach
+                        PRIVATE fmt::fmt gkplan_warnings)
+  add_executable(gkplan-bridge bridge/main.cc)
+  target_link_libraries(gkplan-bridge PRIVATE gkplan_bridge CLI11::CLI11 gkplan_warnings)
+endif()

@@ -1,0 +1,299 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "robot_bridge/bridge/bridge.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "core/gkgraph/types.h"
+#include "proto/convert/convert.h"
+#include "robot_bridge/bridge/dds_world.h"
+#include "robot_bridge/dds/candidates.h"
+#include "robot_bridge/dds/topics.h"
+#include "robot_bridge/executive/episode_json.h"
+#include "robot_bridge/executive/render.h"
+#include "robot_bridge/reach/arm_reachability.h"
+#include "robot_bridge/reach/pr2.h"
+
+namespace gkplan::bridge {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+bool Stopping(const std::atomic<bool>* stop) { return stop != nullptr && stop->load(); }
+
+/// The executive's reachability question answered by the arm's IK: the
+/// executive's hand pose is the grasp vertex's frame moved by the command, so
+/// the arm is asked for the tool frame that grasps it (reach::HandPoseAtGrasp).
+class ArmReach final : public executive::Reachability {
+ public:
+  explicit ArmReach(reach::ArmModel model) : arm_(std::move(model)) {}
+  bool Check(const Eigen::Isometry3d& X_W_hand, std::string* why) const override {
+    return arm_.Check(reach::HandPoseAtGrasp(X_W_hand), why);
+  }
+
+ private:
+  mutable reach::ArmReachability arm_;  ///< Check seeds the next query with its answer
+};
+
+/// rt/gkplan/episode/status and the matching stderr line.
+class StatusPublisher {
+ public:
+  StatusPublisher(const dds::Participant& participant, std::string robot)
+      : writer_(participant), robot_(std::move(robot)) {}
+
+  void set_candidates(std::vector<std::string> names) { names_ = std::move(names); }
+
+  /// Publishes the current state with `message`; the belief is the last one set.
+  void Publish(dds::EpisodeState state, const std::string& message, bool done = false) {
+    dds::EpisodeStatus status;
+    status.header = {dds::Time::Now(), "base"};
+    status.state = state;
+    status.step = step;
+    status.replans = replans;
+    status.candidate_names = names_;
+    status.belief = belief;
+    if (status.belief.size() != status.candidate_names.size()) {
+      status.belief.clear();
+      status.candidate_names.clear();
+    }
+    status.last_action = last_action;
+    status.last_force = last_force;
+    status.message = message;
+    status.done = done;
+    if (auto bad = dds::Validate(status)) {  // a belief off by rounding: drop it rather than the status
+      status.candidate_names.clear();
+      status.belief.clear();
+    }
+    try {
+      writer_.Write(status);
+    } catch (const dds::DdsError& e) {
+      std::fprintf(stderr, "gkplan-bridge[%s]: cannot publish the status: %s\n", robot_.c_str(), e.what());
+    }
+    std::fprintf(stderr, "gkplan-bridge[%s]: %s: %s\n", robot_.c_str(), dds::EpisodeStateName(state),
+                 message.c_str());
+    std::fflush(stderr);
+  }
+
+  /// Waits (at most `timeout`) for the status readers to match, so that the
+  /// last status is not lost when the process exits right after it.
+  void Flush(std::chrono::milliseconds timeout) { writer_.WaitForReaders(1, timeout); }
+
+  std::uint32_t step = 0;
+  std::uint32_t replans = 0;
+  std::vector<double> belief;
+  std::int32_t last_action = -1;
+  Eigen::Vector3d last_force = Eigen::Vector3d::Zero();
+
+ private:
+  dds::Writer<dds::EpisodeStatusTopic> writer_;
+  std::string robot_;
+  std::vector<std::string> names_;
+};
+
+std::string BeliefText(const std::vector<std::string>& names, const std::vector<double>& belief) {
+  std::string out;
+  for (std::size_t i = 0; i < names.size() && i < belief.size(); ++i) {
+    if (belief[i] < 0.005) continue;
+    out += fmt::format("{}{} {:.2f}", out.empty() ? "" : ", ", names[i], belief[i]);
+  }
+  return out.empty() ? "(empty)" : out;
+}
+
+/// The planner as the executive calls it, publishing a status around every
+/// plan and after every belief update (= after every executed step).
+class StatusPlanner final : public executive::Planner {
+ public:
+  StatusPlanner(std::unique_ptr<executive::Planner> inner, StatusPublisher& status, std::vector<std::string> names,
+                std::vector<Eigen::Vector3d> forces, const std::atomic<bool>* stop)
+      : inner_(std::move(inner)), status_(status), names_(std::move(names)), forces_(std::move(forces)),
+        stop_(stop) {}
+
+  grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
+    if (Stopping(stop_)) return {grpc::StatusCode::CANCELLED, "stopped (SIGTERM)"};
+    const bool first = plans_ == 0;
+    status_.replans = first ? 0 : static_cast<std::uint32_t>(plans_);
+    status_.Publish(first ? dds::EpisodeState::kPlanning : dds::EpisodeState::kReplanning,
+                    fmt::format("plan {}: planning from step {} with belief {}", plans_, status_.step,
+                                BeliefText(names_, {request.problem().belief().begin(),
+                                                    request.problem().belief().end()})));
+    const grpc::Status result = inner_->Plan(request, response);
+    if (result.ok()) {
+      status_.Publish(dds::EpisodeState::kExecuting,
+                      fmt::format("plan {}: {}, {} nodes, expected cost {:.3f}, {:.0f} ms", plans_,
+                                  v1::PlanStatus_Name(response->status()), response->stats().solution_size(),
+                                  response->expected_cost(), response->stats().planning_ms()));
+    } else {
+      status_.Publish(dds::EpisodeState::kPlanning,
+                      fmt::format("plan {}: the planning service failed: {}: {}", plans_,
+                                  convert::StatusCodeName(result.error_code()), result.error_message()));
+    }
+    ++plans_;
+    return result;
+  }
+
+  grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& request, v1::UpdateBeliefResponse* response) override {
+    if (Stopping(stop_)) return {grpc::StatusCode::CANCELLED, "stopped (SIGTERM)"};
+    const grpc::Status result = inner_->UpdateBelief(request, response);
+    ++status_.step;
+    if (request.has_force()) {
+      status_.last_force = convert::VecFromProto(request.force());
+      status_.last_action = -1;
+      for (std::size_t i = 0; i < forces_.size(); ++i) {
+        if ((forces_[i] - status_.last_force).norm() < 1e-9) status_.last_action = static_cast<std::int32_t>(i);
+      }
+    } else {
+      status_.last_action = static_cast<std::int32_t>(request.action());
+      if (request.action() < forces_.size()) status_.last_force = forces_[request.action()];
+    }
+    if (result.ok()) {
+      status_.belief.assign(response->belief().begin(), response->belief().end());
+      double sum = 0.0;
+      for (double p : status_.belief) sum += p;
+      if (sum > 0.0) {
+        for (double& p : status_.belief) p /= sum;
+      }
+    }
+    const Eigen::Vector3d& f = status_.last_force;
+    status_.Publish(dds::EpisodeState::kExecuting,
+                    fmt::format("step {}: action {} force ({:.2f}, {:.2f}, {:.2f}); belief {}", status_.step,
+                                status_.last_action, f.x(), f.y(), f.z(), BeliefText(names_, status_.belief)));
+    return result;
+  }
+
+ private:
+  std::unique_ptr<executive::Planner> inner_;
+  StatusPublisher& status_;
+  std::vector<std::string> names_;
+  std::vector<Eigen::Vector3d> forces_;
+  const std::atomic<bool>* stop_;
+  int plans_ = 0;
+};
+
+void WriteReport(const std::string& dir, const executive::EpisodeResult& result, const Problem& problem) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(fmt::format("--report {}: cannot create the directory: {}", dir, ec.message()));
+  const std::string json_path = dir + "/episode.json";
+  std::FILE* f = std::fopen(json_path.c_str(), "w");
+  if (f == nullptr) throw std::runtime_error(fmt::format("--report: {}: cannot write", json_path));
+  const std::string json = executive::EpisodeToJson(result);
+  std::fwrite(json.data(), 1, json.size(), f);
+  std::fclose(f);
+  executive::WriteSvgAndPng(executive::RenderBeliefSvg(result), dir + "/belief.svg", dir + "/belief.png");
+  executive::WriteSvgAndPng(
+      executive::RenderPathSvg(result, std::nullopt, executive::BelievedAxes(result, problem)),
+      dir + "/path.svg", dir + "/path.png");
+}
+
+}  // namespace
+
+int RunBridge(const BridgeOptions& options) {
+  if (options.max_actions <= 0) {
+    throw InvalidArgument(fmt::format("--max-actions: {}: expected > 0", options.max_actions));
+  }
+  if (!(options.step >= 0.0)) throw InvalidArgument(fmt::format("--step: {}: expected >= 0 [m]", options.step));
+  std::unique_ptr<ArmReach> arm;
+  if (!options.robot_urdf.empty()) {
+    reach::Pr2Stance stance;
+    stance.X_W_footprint = Eigen::Translation3d(options.stance_x, options.stance_y, 0.0) *
+                           Eigen::AngleAxisd(options.stance_yaw, Eigen::Vector3d::UnitZ());
+    stance.torso_lift = options.torso_lift;
+    Eigen::Isometry3d X_W_torso;
+    try {
+      X_W_torso = reach::CalcTorsoPose(stance);
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(fmt::format("--stance: {}", e.what()));
+    }
+    try {
+      arm = std::make_unique<ArmReach>(
+          reach::ArmModel::Load(options.robot_urdf, reach::kPr2ArmBaseLink, reach::kPr2ArmTipLink, X_W_torso));
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(fmt::format("--robot-urdf: {}", e.what()));
+    }
+  }
+  std::unique_ptr<executive::Planner> remote = executive::MakeRemotePlanner(options.planner);
+
+  dds::Participant participant({options.domain_id, options.dds_config});
+  StatusPublisher status(participant, options.robot);
+  auto stopped = [&](const std::string& reason) {
+    status.Publish(dds::EpisodeState::kStopped, reason, true);
+    status.Flush(std::chrono::milliseconds(2000));
+    return kExitStopped;
+  };
+
+  // The candidate set (transient-local: the last one published, whenever).
+  status.Publish(dds::EpisodeState::kPlanning,
+                 fmt::format("waiting for the candidate set on {}", dds::CandidatesTopic::kName));
+  dds::Reader<dds::CandidatesTopic> candidates(participant);
+  std::optional<dds::CandidateSet> set;
+  const Clock::time_point deadline = Clock::now() + options.candidates_timeout;
+  while (!set && Clock::now() < deadline) {
+    if (Stopping(options.stop)) return stopped("stopped (SIGTERM) while waiting for the candidate set");
+    set = candidates.Take(std::chrono::milliseconds(100));
+  }
+  if (!set) {
+    return stopped(fmt::format("no candidate set on {} within {:.0f} s (is gkplan-perception running in DDS "
+                               "domain {}?)",
+                               dds::CandidatesTopic::kName,
+                               std::chrono::duration<double>(options.candidates_timeout).count(), options.domain_id));
+  }
+  Problem problem = convert::FromProto(dds::UnpackProblem(*set), "candidates.problem");
+  if (options.step > 0.0) problem.actions.step = options.step;
+  std::vector<std::string> names;
+  for (const Mechanism& m : problem.candidates) names.push_back(m.name);
+  status.set_candidates(names);
+  status.belief = problem.belief.empty() ? std::vector<double>(names.size(), 1.0 / static_cast<double>(names.size()))
+                                         : problem.belief;
+  status.Publish(dds::EpisodeState::kPlanning,
+                 fmt::format("candidate set {}: {} candidates ({}), {} vertices, goal vertex {}", set->seq,
+                             names.size(), BeliefText(names, status.belief), problem.vertices.size(),
+                             problem.goal.vertex));
+
+  DdsWorldOptions world_options;
+  world_options.state_timeout = options.state_timeout;
+  world_options.hand_vertex = problem.actions.vertex.empty() ? problem.goal.vertex : problem.actions.vertex;
+  world_options.stop = options.stop;
+  DdsWorld world(participant, world_options);
+  StatusPlanner planner(std::move(remote), status, names, ResolveForces(problem.actions), options.stop);
+
+  executive::ExecutiveOptions exec;
+  exec.max_actions = options.max_actions;
+  exec.reachability = arm.get();
+  exec.request_id = options.robot;
+  executive::EpisodeResult result;
+  try {
+    result = executive::RunEpisode(problem, world, planner, exec);
+  } catch (const InvalidArgument& e) {
+    return stopped(fmt::format("the candidate set's problem is unusable: {}", e.what()));
+  }
+  status.step = static_cast<std::uint32_t>(result.actions);
+  status.replans = static_cast<std::uint32_t>(result.replans);
+  if (!result.final_belief.empty()) {
+    status.belief.clear();
+    for (const auto& [name, p] : result.final_belief) status.belief.push_back(p);
+  }
+  if (!options.report_dir.empty()) {
+    try {
+      WriteReport(options.report_dir, result, problem);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "gkplan-bridge[%s]: report: %s\n", options.robot.c_str(), e.what());
+    }
+  }
+  const std::string outcome = fmt::format("{}: {} ({} actions, {} replans)", executive::ToString(result.stop),
+                                          result.reason, result.actions, result.replans);
+  if (result.success) {
+    status.Publish(dds::EpisodeState::kSucceeded, outcome, true);
+    status.Flush(std::chrono::milliseconds(2000));
+    return kExitSuccess;
+  }
+  return stopped(outcome);
+}
+
+}  // namespace gkplan::bridge

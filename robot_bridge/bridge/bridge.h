@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: Apache-2.0
+// gkplan-bridge as a library: the executive (Algorithm 3, docs/design.md §6)
+// over DDS (DdsWorld) with the remote planner, the arm's reachability and the
+// episode status topic. docs/episode.md describes the node, its flags and
+// its exit codes.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "robot_bridge/executive/executive.h"
+#include "robot_bridge/executive/remote_planner.h"
+
+namespace gkplan::bridge {
+
+inline constexpr int kExitSuccess = 0;
+inline constexpr int kExitFailure = 1;   ///< an internal failure (a DDS error)
+inline constexpr int kExitBadInput = 2;  ///< a bad flag, an unreadable file
+inline constexpr int kExitStopped = 3;   ///< the episode stopped with a reason
+
+struct BridgeOptions {
+  std::uint32_t domain_id = 0;
+  std::string dds_config;  ///< Cyclone XML; empty = $CYCLONEDDS_URI
+  executive::RemotePlannerOptions planner;
+  /// How long to wait for rt/gkplan/candidates (transient-local).
+  std::chrono::milliseconds candidates_timeout{60000};
+  std::chrono::milliseconds state_timeout{20000};  ///< per command, for its ee_state
+  int max_actions = 60;
+  /// [m] per unit force of every command; 0 = the candidate set's own step.
+  double step = 0.0;
+  /// The arm: empty = every pose is reachable.
+  std::string robot_urdf;
+  /// PR2 stance (reach/pr2.h): base footprint x, y [m], yaw [rad], torso lift [m].
+  double stance_x = 0.75, stance_y = 0.0, stance_yaw = 3.14159265358979323846, torso_lift = 0.2;
+  /// Directory of the report (episode.json, belief.svg/png, path.svg/png); empty = none.
+  std::string report_dir;
+  /// Request ids are "<robot>-plan-<k>".
+  std::string robot = "bridge";
+  /// Set (e.g. by SIGTERM) to stop: the running command or plan is abandoned
+  /// and the episode stops with a world error "stopped: ...". Must outlive Run.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+/// Runs one episode and returns the exit code (kExit*). Progress and the
+/// outcome go to stderr as one line each and to rt/gkplan/episode/status.
+/// @throws InvalidArgument naming the flag for unusable options (an
+///   unreadable URDF, a bad stance, a bad DDS configuration).
+int RunBridge(const BridgeOptions& options);
+
+}  // namespace gkplan::bridge
