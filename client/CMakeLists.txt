@@ -31,3 +31,10 @@ target_link_libraries(gkplan PRIVATE gkplan_client gkplan_bullet gkplan_warnings
 add_library(gkplan_client_topics STATIC topics_commands.cc)
 target_link_libraries(gkplan_client_topics PUBLIC gkplan_client PRIVATE gkplan_dds gkplan_warnings)
 target_link_libraries(gkplan PRIVATE gkplan_client_topics)
+
+# `gkplan episode`: starts the whole system (server, simworld, perception,
+# bridge) and reads the DDS status; in a library of its own, as topics.
+add_library(gkplan_client_episode STATIC episode_commands.cc)
+target_link_libraries(gkplan_client_episode PUBLIC gkplan_client PRIVATE gkplan_dds gkplan_executive gkplan_warnings)
+target_compile_definitions(gkplan_client_episode PRIVATE GKPLAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(gkplan PRIVATE gkplan_client_episode)

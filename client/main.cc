@@ -3,6 +3,7 @@
 // gkplan-server, write bundled scenarios, render policies.
 #include "bullet/mechanism_world.h"
 #include "client/cli.h"
+#include "client/episode.h"
 #include "core/util/allocator.h"
 #include "client/remote.h"
 #include "client/render.h"
@@ -23,5 +24,6 @@ int main(int argc, char** argv) {
   gkplan::client::RegisterRecordReplayCommands(app, ctx);  // record, replay
   gkplan::client::RegisterBenchServerCommand(app, ctx);
   gkplan::client::RegisterTopicsCommands(app, ctx);  // topics list, topics echo (DDS)
+  gkplan::client::RegisterEpisodeCommand(app, ctx);  // episode: the whole system on this machine
   return gkplan::client::RunCli(app, ctx, argc, argv);
 }
