@@ -1,0 +1,18 @@
+# SPDX-License-Identifier: Apache-2.0
+# End-to-end tests (docs/episode.md): the real processes — gkplan-server,
+# gkplan-bridge, gkplan episode — over Cyclone DDS on loopback. Label e2e:
+# `ctest --test-dir build -L e2e`.
+add_library(gkplan_e2e_support STATIC process.cc standin.cc)
+target_include_directories(gkplan_e2e_support PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(gkplan_e2e_support PUBLIC gkplan_simworld gkplan_dds gkplan_convert PRIVATE gkplan_warnings)
+
+set(GKPLAN_E2E_DEFS GKPLAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}" GKPLAN_SERVER_BIN="$<TARGET_FILE:gkplan-server>"
+  GKPLAN_BRIDGE_BIN="$<TARGET_FILE:gkplan-bridge>" GKPLAN_CLI_BIN="$<TARGET_FILE:gkplan>"
+  GKPLAN_BIN_DIR="$<TARGET_FILE_DIR:gkplan>")
+
+add_executable(e2e_bridge_test bridge_test.cc)
+target_link_libraries(e2e_bridge_test PRIVATE gkplan_e2e_support GTest::gmock GTest::gtest GTest::gtest_main
+  gkplan_warnings)
+target_compile_definitions(e2e_bridge_test PRIVATE ${GKPLAN_E2E_DEFS})
+add_dependencies(e2e_bridge_test gkplan-server gkplan-bridge)
+gtest_discover_tests(e2e_bridge_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e TIMEOUT 400)

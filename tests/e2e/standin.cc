@@ -1,0 +1,70 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "tests/e2e/standin.h"
+
+#include <chrono>
+#include <cstdio>
+
+#include "proto/convert/convert.h"
+#include "robot_bridge/dds/candidates.h"
+#include "robot_bridge/dds/topics.h"
+#include "robot_bridge/simworld/world.h"
+
+namespace gkplan::e2e {
+
+StandInRobot::StandInRobot(std::uint32_t domain, const std::string& config, const WorldSpec& world,
+                           const Problem& candidates) {
+  thread_ = std::thread([this, domain, config, world, candidates] { Loop(domain, config, world, candidates); });
+  while (!ready_.load()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+}
+
+StandInRobot::~StandInRobot() {
+  stop_.store(true);
+  thread_.join();
+}
+
+void StandInRobot::Loop(std::uint32_t domain, std::string config, WorldSpec world, Problem candidates) {
+  dds::Participant participant({domain, config});
+  dds::Writer<dds::CandidatesTopic> sets(participant);
+  dds::Writer<dds::ObservationTopic> observations(participant);
+  dds::Writer<dds::EeStateTopic> states(participant);
+  dds::Reader<dds::EeCommandTopic> commands(participant);
+  simworld::SimWorld sim(world);
+  const std::vector<std::string> ids = sim.vertex_ids();
+  sets.Write(dds::PackCandidateSet(convert::ToProto(candidates), {dds::Time::Now(), "base"}, 1));
+  ready_.store(true);
+
+  auto observe = [&] {
+    dds::Observation obs;
+    obs.header = {dds::Time::Now(), "base"};
+    const State& x = sim.true_state();
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      dds::MarkerObservation m;
+      m.vertex_id = ids[i];
+      m.pose = dds::Pose::FromIsometry(x[i]);
+      for (int k = 0; k < 6; ++k) m.covariance(k, k) = k < 3 ? 1e-6 : 1e-4;
+      obs.markers.push_back(m);
+    }
+    observations.Write(obs);
+  };
+  auto state = [&](const simworld::EeState& ee) {
+    dds::EeState msg;
+    msg.header = {dds::Time::Now(), "base"};
+    msg.command_seq = ee.sequence;
+    msg.hand_pose = dds::Pose::FromIsometry(ee.X_WE);
+    msg.grasped = ee.grasped;
+    msg.settled = ee.settled;
+    states.Write(msg);
+  };
+  state(sim.ee_state());
+  while (!stop_.load()) {
+    if (auto cmd = commands.Take(std::chrono::milliseconds(30))) {
+      simworld::EeState ee = sim.Execute({cmd->seq, cmd->force, cmd->step});
+      ++commands_;
+      state(ee);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    observe();
+  }
+}
+
+}  // namespace gkplan::e2e
