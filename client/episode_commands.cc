@@ -248,7 +248,7 @@ void Say(const std::string& line) {
 }
 
 void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
-  if (!(args.timeout_s > 0.0)) throw CliError(kExitBadInput, Format("--timeout: {}: expected > 0 [s]", args.timeout_s));
+  if (!(args.timeout_s > 0.0)) throw CliError(kExitBadInput, Format("--time-limit: {}: expected > 0 [s]", args.timeout_s));
   if (args.max_actions <= 0) throw CliError(kExitBadInput, Format("--max-actions: {}: expected > 0", args.max_actions));
   if (args.domain > static_cast<int>(dds::kMaxDomainId)) {
     throw CliError(kExitBadInput, Format("--domain: {}: expected 0..{}", args.domain, dds::kMaxDomainId));
@@ -369,7 +369,7 @@ void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
       break;
     }
     if (Clock::now() > deadline) {
-      failure = Format("the episode did not end within --timeout {} s", args.timeout_s);
+      failure = Format("the episode did not end within --time-limit {} s", args.timeout_s);
       break;
     }
     for (auto& child : children) {
@@ -466,7 +466,7 @@ void RegisterEpisodeCommand(CLI::App& app, CliContext& ctx) {
   command->add_option("--dds-config", args->dds_config,
                       "Cyclone DDS XML for every process (default: deploy/cyclonedds/loopback.xml)");
   command->add_option("--domain", args->domain, "DDS domain id (default: from the process id, 1..231)");
-  command->add_option("--timeout", args->timeout_s, "stop everything after this long [s]")->capture_default_str();
+  command->add_option("--time-limit", args->timeout_s, "stop everything after this long [s]")->capture_default_str();
   command->add_option("--max-actions", args->max_actions, "the bridge's step budget")->capture_default_str();
   command->add_option("--robot-urdf", args->robot_urdf, "the arm (default: deploy/robots/pr2_arm.urdf)");
   command->add_flag("--no-arm", args->no_arm, "no reachability check (every pose reachable)");

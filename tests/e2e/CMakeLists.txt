@@ -16,3 +16,16 @@ target_link_libraries(e2e_bridge_test PRIVATE gkplan_e2e_support GTest::gmock GT
 target_compile_definitions(e2e_bridge_test PRIVATE ${GKPLAN_E2E_DEFS})
 add_dependencies(e2e_bridge_test gkplan-server gkplan-bridge)
 gtest_discover_tests(e2e_bridge_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e TIMEOUT 400)
+
+# `gkplan episode`: its bad-input tests always; the whole episodes once
+# gkplan-simworld and gkplan-perception exist.
+add_executable(e2e_episode_test episode_test.cc)
+target_link_libraries(e2e_episode_test PRIVATE gkplan_e2e_support GTest::gmock GTest::gtest GTest::gtest_main
+  gkplan_warnings)
+target_compile_definitions(e2e_episode_test PRIVATE ${GKPLAN_E2E_DEFS})
+add_dependencies(e2e_episode_test gkplan gkplan-server gkplan-bridge)
+if(TARGET gkplan-simworld AND TARGET gkplan-perception AND EXISTS ${CMAKE_SOURCE_DIR}/perception/node.cc)
+  target_compile_definitions(e2e_episode_test PRIVATE GKPLAN_E2E_HAVE_NODES)
+  add_dependencies(e2e_episode_test gkplan-simworld gkplan-perception)
+endif()
+gtest_discover_tests(e2e_episode_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e TIMEOUT 600)

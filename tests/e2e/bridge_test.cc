@@ -45,6 +45,7 @@ class Server {
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   int port() const { return port_; }
   void Kill() { process_->Kill(); }
+  std::string log() const { return process_->err(); }
 
  private:
   std::unique_ptr<Process> process_;
@@ -131,6 +132,8 @@ TEST_F(BridgeTest, StanceFarBackStopsAsUnreachableNamingThePose) {
                            dir_.path(), 120s);
   EXPECT_EQ(run.code, 3) << run.err;
   EXPECT_THAT(run.err, HasSubstr("UNREACHABLE"));
+  EXPECT_THAT(run.err, HasSubstr("commands the hand to ("));
+  EXPECT_THAT(run.err, HasSubstr("from r_shoulder_pan_joint"));
   EXPECT_EQ(robot.commands(), 0u) << "nothing is commanded before the reach check";
   EXPECT_EQ(ReadEpisode(dir_.path() + "/r").stop(), "UNREACHABLE");
 }
@@ -172,6 +175,7 @@ TEST_F(BridgeTest, ServerKilledAndRestartedMidEpisodeTheBridgeRetries) {
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0) << bridge.err();
   EXPECT_TRUE(ReadEpisode(dir_.path() + "/r").success());
+  EXPECT_THAT(server->log(), HasSubstr("rpc=UpdateBelief")) << "the restarted server answered the rest";
 }
 
 TEST_F(BridgeTest, NoPlannerAfterTheRetriesStopsWithTheReason) {

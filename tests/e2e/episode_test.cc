@@ -1,0 +1,246 @@
+// SPDX-License-Identifier: Apache-2.0
+// `gkplan episode` end to end: the real gkplan-server, gkplan-simworld,
+// gkplan-perception node and gkplan-bridge processes over Cyclone DDS on
+// loopback (docs/episode.md, "What the e2e tests check"). The bad-input tests
+// need only gkplan; the episodes need every node (GKPLAN_E2E_HAVE_NODES).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/scenarios/world.h"
+#include "gkplan/v1/episode.pb.h"
+#include "proto/convert/convert.h"
+#include "proto/convert/world.h"
+#include "tests/e2e/process.h"
+
+namespace gkplan::e2e {
+namespace {
+
+using ::testing::HasSubstr;
+using namespace std::chrono_literals;
+
+RunResult Episode(const std::vector<std::string>& args, const std::string& dir,
+                  std::chrono::milliseconds timeout = 300s) {
+  std::vector<std::string> argv = {GKPLAN_CLI_BIN, "episode"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return RunToEnd(argv, dir, timeout);
+}
+
+[[maybe_unused]] v1::Episode ReadEpisode(const std::string& dir) {
+  v1::Episode episode;
+  convert::ParseJson(ReadText(dir + "/episode.json"), &episode, dir + "/episode.json");
+  return episode;
+}
+
+std::string WriteWorld(const WorldSpec& world, const std::string& path) {
+  WriteText(path, convert::ToJson(convert::WorldToProto(world)));
+  return path;
+}
+
+// ------------------------------------------------------------- bad input
+
+TEST(EpisodeBadInputTest, NeitherScenarioNorWorld) {
+  ScratchDir dir;
+  const RunResult run = Episode({"--report", dir.path() + "/r"}, dir.path(), 60s);
+  EXPECT_EQ(run.code, 2);
+  EXPECT_THAT(run.err, HasSubstr("exactly one of --scenario NAME and --world FILE"));
+}
+
+TEST(EpisodeBadInputTest, UnknownScenarioListsTheKnownOnes) {
+  ScratchDir dir;
+  const RunResult run = Episode({"--scenario", "wardrobe"}, dir.path(), 60s);
+  EXPECT_EQ(run.code, 2);
+  EXPECT_THAT(run.err, HasSubstr("--scenario"));
+  EXPECT_THAT(run.err, HasSubstr("cabinet"));
+}
+
+TEST(EpisodeBadInputTest, MissingWorldFile) {
+  ScratchDir dir;
+  const RunResult run = Episode({"--world", dir.path() + "/none.json"}, dir.path(), 60s);
+  EXPECT_EQ(run.code, 2);
+  EXPECT_THAT(run.err, HasSubstr("--world"));
+  EXPECT_THAT(run.err, HasSubstr("none.json"));
+}
+
+TEST(EpisodeBadInputTest, InvalidWorldNamesTheField) {
+  ScratchDir dir;
+  WorldSpec world = MakeWorld(MakeScenario("drawer", 1));
+  world.grasp_vertex = "nowhere";
+  const RunResult run = Episode({"--world", WriteWorld(world, dir.path() + "/w.json")}, dir.path(), 60s);
+  EXPECT_EQ(run.code, 2);
+  EXPECT_THAT(run.err, HasSubstr("world.grasp_vertex"));
+  EXPECT_THAT(run.err, HasSubstr("nowhere"));
+}
+
+TEST(EpisodeBadInputTest, BadNumbersNameTheFlag) {
+  ScratchDir dir;
+  const RunResult timeout = Episode({"--scenario", "drawer", "--time-limit", "0"}, dir.path(), 60s);
+  EXPECT_EQ(timeout.code, 2);
+  EXPECT_THAT(timeout.err, HasSubstr("--time-limit: 0"));
+  const RunResult domain = Episode({"--scenario", "drawer", "--domain", "300"}, dir.path(), 60s);
+  EXPECT_EQ(domain.code, 2);
+  EXPECT_THAT(domain.err, HasSubstr("--domain: 300"));
+  const RunResult actions = Episode({"--scenario", "drawer", "--max-actions", "-1"}, dir.path(), 60s);
+  EXPECT_EQ(actions.code, 2);
+  EXPECT_THAT(actions.err, HasSubstr("--max-actions"));
+}
+
+#ifdef GKPLAN_E2E_HAVE_NODES
+
+// ------------------------------------------------------------- episodes
+
+struct Case {
+  std::string scenario;
+  int seed;
+};
+
+class OpensTest : public ::testing::TestWithParam<Case> {};
+
+TEST_P(OpensTest, OpensAndReportsTheTruth) {
+  ScratchDir dir;
+  const std::string report = dir.path() + "/r";
+  const RunResult run =
+      Episode({"--scenario", GetParam().scenario, "--seed", std::to_string(GetParam().seed), "--report", report},
+              dir.path());
+  ASSERT_EQ(run.code, 0) << run.out << run.err << ReadText(report + "/logs/bridge.log");
+  const v1::Episode episode = ReadEpisode(report);
+  EXPECT_TRUE(episode.success());
+  EXPECT_GE(episode.planning_ms_size(), 1);
+  EXPECT_THAT(run.out, HasSubstr("candidates: "));
+  EXPECT_THAT(run.out, HasSubstr("outcome: success"));
+  EXPECT_THAT(run.out, HasSubstr("report: " + report + "/episode.json"));
+  EXPECT_TRUE(std::filesystem::exists(report + "/belief.png"));
+  EXPECT_TRUE(std::filesystem::exists(report + "/path.png"));
+}
+
+std::vector<Case> OpenCases() {
+  std::vector<Case> cases;
+  for (int seed = 1; seed <= 10; ++seed) cases.push_back({"cabinet", seed});
+  for (const char* name : {"drawer", "latched-door", "fridge"}) {
+    for (int seed = 1; seed <= 3; ++seed) cases.push_back({name, seed});
+  }
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Bundled, OpensTest, ::testing::ValuesIn(OpenCases()),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                           std::string name = info.param.scenario + "_" + std::to_string(info.param.seed);
+                           for (char& c : name) c = c == '-' ? '_' : c;
+                           return name;
+                         });
+
+TEST(EpisodeTest, LockedCabinetCannotOpenWithinAMinute) {
+  ScratchDir dir;
+  const RunResult run =
+      Episode({"--scenario", "locked-cabinet", "--seed", "1", "--time-limit", "60", "--report", dir.path() + "/r"},
+              dir.path());
+  EXPECT_EQ(run.code, 3) << run.out << run.err;
+  EXPECT_THAT(run.err, HasSubstr("CANNOT_OPEN"));
+}
+
+TEST(EpisodeTest, MaybeLockedCabinetOpensUnlessLocked) {
+  int locked = -1, unlocked = -1;
+  for (int seed = 0; seed < 50 && (locked < 0 || unlocked < 0); ++seed) {
+    const Scenario s = MakeScenario("maybe-locked-cabinet", seed);
+    (s.problem.candidates[s.truth].name == "locked" ? locked : unlocked) = seed;
+  }
+  ASSERT_GE(locked, 0);
+  ASSERT_GE(unlocked, 0);
+  ScratchDir dir;
+  const RunResult open = Episode({"--scenario", "maybe-locked-cabinet", "--seed", std::to_string(unlocked)},
+                                 dir.path());
+  EXPECT_EQ(open.code, 0) << open.out << open.err;
+  const RunResult shut = Episode({"--scenario", "maybe-locked-cabinet", "--seed", std::to_string(locked)},
+                                 dir.path());
+  EXPECT_EQ(shut.code, 3) << shut.out << shut.err;
+  EXPECT_THAT(shut.err, HasSubstr("CANNOT_OPEN"));
+}
+
+TEST(EpisodeTest, WorldBeyondTheArmIsUnreachableWithThePose) {
+  ScratchDir dir;
+  WorldSpec world = MakeWorld(MakeScenario("cabinet", 1));
+  // The whole scene 2 m farther from the robot (along −x): object, camera, goal.
+  const Eigen::Isometry3d away(Eigen::Translation3d(-2.0, 0.0, 0.0));
+  for (Vertex& v : world.vertices) v.pose = away * v.pose;
+  for (SceneBox& b : world.boxes) b.X_WB = away * b.X_WB;
+  world.camera.X_WC = away * world.camera.X_WC;
+  world.goal.target = away * world.goal.target;
+  // The truth's joint frames are read from the vertices, so it moves with them.
+  const RunResult run = Episode({"--world", WriteWorld(world, dir.path() + "/far.json")}, dir.path());
+  EXPECT_EQ(run.code, 3) << run.out << run.err;
+  EXPECT_THAT(run.err, HasSubstr("UNREACHABLE"));
+  EXPECT_THAT(run.err, HasSubstr("commands the hand to ("));
+}
+
+/// gkplan-server on `port` (0 = a free one).
+std::unique_ptr<Process> StartServer(const std::string& dir, int* port) {
+  static int n = 0;
+  const std::string stem = dir + "/server" + std::to_string(n++);
+  auto p = std::make_unique<Process>(
+      std::vector<std::string>{GKPLAN_SERVER_BIN, "--listen", "127.0.0.1:" + std::to_string(*port)}, stem + ".out",
+      stem + ".err");
+  const auto line = p->StdoutLine("listening on 127.0.0.1:", 60s);
+  if (!line) throw std::runtime_error("gkplan-server did not start: " + p->err());
+  *port = std::stoi(*line);
+  return p;
+}
+
+TEST(EpisodeTest, FourStacksShareOneServer) {
+  ScratchDir dir;
+  int port = 0;
+  auto server = StartServer(dir.path(), &port);
+  std::vector<std::unique_ptr<Process>> episodes;
+  for (int k = 0; k < 4; ++k) {
+    const std::string stem = dir.path() + "/ep" + std::to_string(k);
+    episodes.push_back(std::make_unique<Process>(
+        std::vector<std::string>{GKPLAN_CLI_BIN, "episode", "--scenario", k % 2 ? "drawer" : "cabinet", "--seed",
+                                 std::to_string(20 + k), "--server", "127.0.0.1:" + std::to_string(port),
+                                 "--report", stem},
+        stem + ".out", stem + ".err"));
+  }
+  for (int k = 0; k < 4; ++k) {
+    const auto code = episodes[k]->Wait(400s);
+    ASSERT_TRUE(code.has_value()) << k;
+    EXPECT_EQ(*code, 0) << k << ": " << episodes[k]->out() << episodes[k]->err();
+  }
+}
+
+TEST(EpisodeTest, ServerRestartedMidEpisodeStillSucceeds) {
+  ScratchDir dir;
+  int port = 0;
+  auto server = StartServer(dir.path(), &port);
+  Process episode({GKPLAN_CLI_BIN, "episode", "--scenario", "cabinet", "--seed", "4", "--server",
+                   "127.0.0.1:" + std::to_string(port), "--report", dir.path() + "/r", "--retries", "10"},
+                  dir.path() + "/ep.out", dir.path() + "/ep.err");
+  ASSERT_TRUE(episode.StdoutLine("[executing step 1", 300s).has_value()) << episode.out() << episode.err();
+  server->Kill();
+  std::this_thread::sleep_for(1500ms);
+  server = StartServer(dir.path(), &port);
+  const auto code = episode.Wait(300s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 0) << episode.out() << episode.err();
+  EXPECT_THAT(server->err(), HasSubstr("rpc=UpdateBelief"));
+}
+
+TEST(EpisodeTest, TwoServersFailOverAtOnce) {
+  ScratchDir dir;
+  int dead = 0;
+  StartServer(dir.path(), &dead)->Kill();
+  int live = 0;
+  auto server = StartServer(dir.path(), &live);
+  const RunResult run = Episode({"--scenario", "drawer", "--seed", "5", "--retries", "0", "--server",
+                                 "127.0.0.1:" + std::to_string(dead) + ",127.0.0.1:" + std::to_string(live)},
+                                dir.path());
+  EXPECT_EQ(run.code, 0) << run.out << run.err;
+}
+
+#endif  // GKPLAN_E2E_HAVE_NODES
+
+}  // namespace
+}  // namespace gkplan::e2e
