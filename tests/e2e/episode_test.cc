@@ -6,7 +6,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -90,6 +93,76 @@ TEST(EpisodeBadInputTest, BadNumbersNameTheFlag) {
   EXPECT_EQ(actions.code, 2);
   EXPECT_THAT(actions.err, HasSubstr("--max-actions"));
 }
+
+// ------------------------------------------------------------- no orphans
+
+/// Pids of the processes whose parent is `parent` (from /proc).
+std::vector<pid_t> ChildrenOf(pid_t parent) {
+  std::vector<pid_t> out;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string stat = ReadText(entry.path().string() + "/stat");
+    const auto close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    char state = 0;
+    int ppid = 0;
+    if (std::sscanf(stat.c_str() + close + 1, " %c %d", &state, &ppid) == 2 && ppid == parent) {
+      out.push_back(std::stoi(name));
+    }
+  }
+  return out;
+}
+
+/// Gone, or a zombie waiting for its (new) parent.
+bool Gone(pid_t pid) {
+  const std::string stat = ReadText("/proc/" + std::to_string(pid) + "/stat");
+  if (stat.empty()) return true;
+  const auto close = stat.rfind(')');
+  return close != std::string::npos && stat.size() > close + 2 && stat[close + 2] == 'Z';
+}
+
+/// A --bin-dir with the real gkplan-server and gkplan-bridge and, as the
+/// world and perception nodes, a script that only sleeps (so the bridge waits
+/// for a candidate set that never comes).
+std::string SleepyBinDir(const std::string& dir) {
+  const std::string bin = dir + "/bin";
+  std::filesystem::create_directories(bin);
+  std::filesystem::create_symlink(GKPLAN_SERVER_BIN, bin + "/gkplan-server");
+  std::filesystem::create_symlink(GKPLAN_BRIDGE_BIN, bin + "/gkplan-bridge");
+  for (const char* name : {"gkplan-simworld", "gkplan-perception"}) {
+    const std::string script = bin + "/" + name;
+    WriteText(script, "#!/bin/sh\nexec sleep 600\n");
+    std::filesystem::permissions(script, std::filesystem::perms::owner_all);
+  }
+  return bin;
+}
+
+void ExpectStopsEveryProcess(int sig, int expected_code) {
+  ScratchDir dir;
+  Process episode({GKPLAN_CLI_BIN, "episode", "--scenario", "cabinet", "--bin-dir", SleepyBinDir(dir.path()),
+                   "--report", dir.path() + "/r", "--grace", "2"},
+                  dir.path() + "/ep.out", dir.path() + "/ep.err");
+  // server, simworld, perception, bridge
+  std::vector<pid_t> children;
+  for (int i = 0; i < 500 && children.size() < 4; ++i) {
+    std::this_thread::sleep_for(20ms);
+    children = ChildrenOf(episode.pid());
+  }
+  ASSERT_EQ(children.size(), 4u) << episode.out() << episode.err();
+  episode.Signal(sig);
+  const auto code = episode.Wait(30s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, expected_code) << episode.err();
+  for (pid_t pid : children) {
+    for (int i = 0; i < 250 && !Gone(pid); ++i) std::this_thread::sleep_for(20ms);
+    EXPECT_TRUE(Gone(pid)) << "pid " << pid << " outlived gkplan episode";
+  }
+}
+
+TEST(EpisodeProcessTest, SigintStopsEveryProcess) { ExpectStopsEveryProcess(SIGINT, 3); }
+TEST(EpisodeProcessTest, SigtermStopsEveryProcess) { ExpectStopsEveryProcess(SIGTERM, 3); }
+TEST(EpisodeProcessTest, SigkillLeavesNoOrphans) { ExpectStopsEveryProcess(SIGKILL, 128 + SIGKILL); }
 
 #ifdef GKPLAN_E2E_HAVE_NODES
 
