@@ -260,6 +260,9 @@ int RunBridge(const BridgeOptions& options) {
   world_options.state_timeout = options.state_timeout;
   world_options.hand_vertex = problem.actions.vertex.empty() ? problem.goal.vertex : problem.actions.vertex;
   world_options.stop = options.stop;
+  for (const Vertex& v : problem.vertices) {
+    if (v.id == world_options.hand_vertex) world_options.X_W_hand_start = v.pose;
+  }
   DdsWorld world(participant, world_options);
   StatusPlanner planner(std::move(remote), status, names, ResolveForces(problem.actions), options.stop);
 

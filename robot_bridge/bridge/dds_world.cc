@@ -58,7 +58,8 @@ executive::WorldObservation DdsWorld::Compose(std::uint64_t seq) const {
     out.X_WE = state_->hand_pose.isometry();
     out.grasped = state_->grasped;
   } else {
-    // No ee_state yet: the hand is where the grasp vertex is seen.
+    // No ee_state yet: the hand is where the grasp vertex is seen, or was.
+    out.X_WE = options_.X_W_hand_start;
     for (const executive::VertexObservation& v : out.vertices) {
       if (v.id == options_.hand_vertex && v.visible) out.X_WE = v.X_WV;
     }
@@ -78,6 +79,11 @@ executive::WorldObservation DdsWorld::Observe() {
     throw executive::WorldError(fmt::format("no observation on {} within {:.1f} s (is gkplan-perception running in this "
                                        "DDS domain?)",
                                        dds::ObservationTopic::kName, Seconds(options_.first_observation_timeout)));
+  }
+  DrainStates();
+  const Clock::time_point state_deadline = Clock::now() + options_.first_state_timeout;
+  while (!state_ && Left(state_deadline) > std::chrono::nanoseconds(0)) {
+    if (auto state = states_.Take(Slice(Left(state_deadline)))) state_ = std::move(*state);
   }
   DrainStates();
   return Compose(state_ ? state_->command_seq : 0);

@@ -28,9 +28,13 @@ struct DdsWorldOptions {
   std::chrono::milliseconds first_observation_timeout{30000};
   /// frame_id written on commands (the base frame).
   std::string frame_id = "base";
-  /// When no ee_state has arrived yet (a world publishes none before its
-  /// first command), Observe reports the hand at this vertex's observed pose.
+  /// How long Observe waits for a first ee_state before it does without.
+  std::chrono::milliseconds first_state_timeout{2000};
+  /// When no ee_state has arrived yet (a world that publishes none before its
+  /// first command), Observe reports the hand at this vertex's observed pose,
+  /// else at `X_W_hand_start` (the grasp vertex of the candidate set).
   std::string hand_vertex;
+  Eigen::Isometry3d X_W_hand_start = Eigen::Isometry3d::Identity();
   /// Set from any thread to abandon a wait: Execute and Observe then throw
   /// WorldError "stopped". nullptr = never. Must outlive the world.
   const std::atomic<bool>* stop = nullptr;

@@ -29,3 +29,10 @@ if(TARGET gkplan-simworld AND TARGET gkplan-perception AND EXISTS ${CMAKE_SOURCE
   add_dependencies(e2e_episode_test gkplan-simworld gkplan-perception)
 endif()
 gtest_discover_tests(e2e_episode_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e TIMEOUT 600)
+
+# DdsWorld over real DDS in one process.
+add_executable(e2e_dds_world_test dds_world_test.cc)
+target_link_libraries(e2e_dds_world_test PRIVATE gkplan_bridge gkplan_e2e_support GTest::gmock GTest::gtest
+  GTest::gtest_main gkplan_warnings)
+target_compile_definitions(e2e_dds_world_test PRIVATE ${GKPLAN_E2E_DEFS})
+gtest_discover_tests(e2e_dds_world_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e TIMEOUT 120)
