@@ -33,7 +33,7 @@ bool Stopping(const std::atomic<bool>* stop) { return stop != nullptr && stop->l
 /// the arm is asked for the tool frame that grasps it (reach::HandPoseAtGrasp).
 class ArmReach final : public executive::Reachability {
  public:
-  explicit ArmReach(reach::ArmModel model) : arm_(std::move(model)) {}
+  ArmReach(reach::ArmModel model, reach::IkOptions options) : arm_(std::move(model), options) {}
   bool Check(const Eigen::Isometry3d& X_W_hand, std::string* why) const override {
     return arm_.Check(reach::HandPoseAtGrasp(X_W_hand), why);
   }
@@ -201,6 +201,8 @@ int RunBridge(const BridgeOptions& options) {
   if (!(options.step >= 0.0)) throw InvalidArgument(fmt::format("--step: {}: expected >= 0 [m]", options.step));
   std::unique_ptr<ArmReach> arm;
   if (!options.robot_urdf.empty()) {
+    reach::IkOptions ik;
+    ik.orientation = reach::ParseOrientationMode(options.orientation, "--orientation");
     reach::Pr2Stance stance;
     stance.X_W_footprint = Eigen::Translation3d(options.stance_x, options.stance_y, 0.0) *
                            Eigen::AngleAxisd(options.stance_yaw, Eigen::Vector3d::UnitZ());
@@ -213,7 +215,7 @@ int RunBridge(const BridgeOptions& options) {
     }
     try {
       arm = std::make_unique<ArmReach>(
-          reach::ArmModel::Load(options.robot_urdf, reach::kPr2ArmBaseLink, reach::kPr2ArmTipLink, X_W_torso));
+          reach::ArmModel::Load(options.robot_urdf, reach::kPr2ArmBaseLink, reach::kPr2ArmTipLink, X_W_torso), ik);
     } catch (const InvalidArgument& e) {
       throw InvalidArgument(fmt::format("--robot-urdf: {}", e.what()));
     }

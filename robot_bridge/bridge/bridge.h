@@ -33,6 +33,9 @@ struct BridgeOptions {
   double step = 0.0;
   /// The arm: empty = every pose is reachable.
   std::string robot_urdf;
+  /// What the arm must match of each commanded hand pose: "full" or
+  /// "position-only" (reach/arm_model.h OrientationMode).
+  std::string orientation = "position-only";
   /// PR2 stance (reach/pr2.h): base footprint x, y [m], yaw [rad], torso lift [m].
   double stance_x = 0.75, stance_y = 0.0, stance_yaw = 3.14159265358979323846, torso_lift = 0.2;
   /// Directory of the report (episode.json, belief.svg/png, path.svg/png); empty = none.

@@ -63,6 +63,10 @@ int main(int argc, char** argv) {
   app.add_option("--robot-urdf", options.robot_urdf,
                  "the arm (deploy/robots/pr2_arm.urdf): check every commanded pose with its IK; "
                  "without it every pose counts as reachable");
+  app.add_option("--orientation", options.orientation,
+                 "what the arm must match of a commanded hand pose: full, or position-only (a grip that lets "
+                 "the hand turn about the handle)")
+      ->capture_default_str();
   app.add_option("--stance", stance, "PR2 stance X,Y,YAW,LIFT: base footprint [m, m, rad] and torso lift [m] "
                                      "(default 0.75,0,3.14159,0.2: facing the bundled objects)")
       ->delimiter(',')

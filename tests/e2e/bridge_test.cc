@@ -112,6 +112,63 @@ TEST_F(BridgeTest, CabinetOpensAndEveryStepIsPublished) {
   EXPECT_EQ(steps, static_cast<int>(episode.actions()));
 }
 
+struct Case {
+  std::string scenario;
+  int seed;
+};
+
+class BridgeOpensTest : public ::testing::TestWithParam<Case> {};
+
+TEST_P(BridgeOpensTest, Opens) {
+  ScratchDir dir;
+  Server server(dir.path());
+  const std::uint32_t domain = FreshDomain();
+  const Stack stack = ScenarioStack(GetParam().scenario, GetParam().seed);
+  StandInRobot robot(domain, kConfig, stack.world, stack.candidates);
+  const RunResult run = RunToEnd(BridgeArgv(domain, server.address(), dir.path() + "/r"), dir.path(), 240s);
+  EXPECT_EQ(run.code, 0) << run.err;
+  EXPECT_TRUE(ReadEpisode(dir.path() + "/r").success());
+}
+
+std::vector<Case> OpenCases() {
+  std::vector<Case> cases;
+  for (const char* name : {"drawer", "cabinet", "latched-door", "fridge"}) {
+    for (int seed : {5, 6}) cases.push_back({name, seed});
+  }
+  // The maybe-locked cabinet when it is not locked.
+  for (int seed = 0; seed < 50; ++seed) {
+    const Scenario s = MakeScenario("maybe-locked-cabinet", seed);
+    if (s.problem.candidates[s.truth].name != "locked") {
+      cases.push_back({"maybe-locked-cabinet", seed});
+      break;
+    }
+  }
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Bundled, BridgeOpensTest, ::testing::ValuesIn(OpenCases()),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                           std::string name = info.param.scenario + "_" + std::to_string(info.param.seed);
+                           for (char& c : name) c = c == '-' ? '_' : c;
+                           return name;
+                         });
+
+TEST_F(BridgeTest, MaybeLockedCabinetWhenLockedStopsWithCannotOpen) {
+  int seed = -1;
+  for (int s = 0; s < 50 && seed < 0; ++s) {
+    const Scenario scenario = MakeScenario("maybe-locked-cabinet", s);
+    if (scenario.problem.candidates[scenario.truth].name == "locked") seed = s;
+  }
+  ASSERT_GE(seed, 0);
+  Server server(dir_.path());
+  const std::uint32_t domain = FreshDomain();
+  const Stack stack = ScenarioStack("maybe-locked-cabinet", seed);
+  StandInRobot robot(domain, kConfig, stack.world, stack.candidates);
+  const RunResult run = RunToEnd(BridgeArgv(domain, server.address(), dir_.path() + "/r"), dir_.path(), 120s);
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_THAT(run.err, HasSubstr("CANNOT_OPEN"));
+}
+
 TEST_F(BridgeTest, LockedCabinetStopsWithCannotOpen) {
   Server server(dir_.path());
   const std::uint32_t domain = FreshDomain();

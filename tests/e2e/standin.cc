@@ -56,7 +56,13 @@ void StandInRobot::Loop(std::uint32_t domain, std::string config, WorldSpec worl
     states.Write(msg);
   };
   state(sim.ee_state());
+  auto last_start = std::chrono::steady_clock::now();
   while (!stop_.load()) {
+    // The start state again until the first command, for readers that join late.
+    if (commands_.load() == 0 && std::chrono::steady_clock::now() - last_start > std::chrono::milliseconds(200)) {
+      state(sim.ee_state());
+      last_start = std::chrono::steady_clock::now();
+    }
     if (auto cmd = commands.Take(std::chrono::milliseconds(30))) {
       simworld::EeState ee = sim.Execute({cmd->seq, cmd->force, cmd->step});
       ++commands_;
