@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <cerrno>
 #include <csignal>
@@ -36,6 +37,7 @@
 #include "robot_bridge/dds/candidates.h"
 #include "robot_bridge/dds/topics.h"
 #include "robot_bridge/executive/executive.h"
+#include "robot_bridge/executive/render.h"
 
 #ifndef GKPLAN_SOURCE_DIR
 #define GKPLAN_SOURCE_DIR ""
@@ -243,6 +245,30 @@ std::string Join(const std::vector<std::string>& parts, const std::string& sep) 
   return out;
 }
 
+/// The candidate whose first articulated joint (executive::FirstAxis) is the
+/// truth's: both none (locked), or the same kind, axes within
+/// `tolerance.axis_angle` (either sense) and, for revolute joints, the
+/// candidate's axis point within `tolerance.point_distance` of the true axis
+/// line. For candidate sets whose edges are not the truth's (perception's
+/// vertex graph), where executive::TrueCandidate needs the same edges.
+std::string TrueCandidateByAxis(const WorldSpec& world, const Problem& problem,
+                                const executive::TruthTolerance& tolerance = {}) {
+  const std::optional<executive::AxisLine> truth = executive::FirstAxis(world.truth, world.vertices);
+  for (const Mechanism& candidate : problem.candidates) {
+    const std::optional<executive::AxisLine> axis = executive::FirstAxis(candidate, problem.vertices);
+    if (!truth || !axis) {
+      if (!truth && !axis) return candidate.name;
+      continue;
+    }
+    if (truth->revolute != axis->revolute) continue;
+    const Eigen::Vector3d a = truth->axis_W.normalized();
+    if (std::abs(a.dot(axis->axis_W.normalized())) < std::cos(tolerance.axis_angle)) continue;
+    if (truth->revolute && (axis->point_W - truth->point_W).cross(a).norm() > tolerance.point_distance) continue;
+    return candidate.name;
+  }
+  return {};
+}
+
 void Say(const std::string& line) {
   std::cout << line << std::endl;
 }
@@ -381,7 +407,9 @@ void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
     if (!failure.empty()) break;
     if (auto set = candidates.Take()) {
       try {
-        problem = convert::FromProto(dds::UnpackProblem(*set), "candidates.problem");
+        const v1::PlanningProblem proto = dds::UnpackProblem(*set);
+        problem = convert::FromProto(proto, "candidates.problem");
+        WriteOutput(report + "/candidates.json", convert::ToJson(proto));
         std::vector<std::string> names;
         for (const Mechanism& m : problem->candidates) names.push_back(m.name);
         Say(Format("candidates: {} found by perception ({}), {} vertices", names.size(), Join(names, ", "),
@@ -421,6 +449,7 @@ void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
       std::string truth;
       try {
         truth = executive::TrueCandidate(world.truth, problem->vertices, problem->candidates);
+        if (truth.empty()) truth = TrueCandidateByAxis(world, *problem);
       } catch (const InvalidArgument& e) {
         Say(Format("true candidate: cannot compare the truth with the candidates: {}", e.what()));
       }
