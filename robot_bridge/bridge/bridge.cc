@@ -194,9 +194,44 @@ void WriteReport(const std::string& dir, const executive::EpisodeResult& result,
 
 }  // namespace
 
+bool AddLockedCandidate(Problem& problem, double prior) {
+  if (!(prior >= 0.0 && prior < 1.0)) {
+    throw InvalidArgument(fmt::format("--locked-prior: {}: expected 0 <= p < 1", prior));
+  }
+  if (prior == 0.0 || problem.candidates.empty()) return false;
+  for (const Mechanism& m : problem.candidates) {
+    bool rigid = true;
+    for (const Edge& e : m.edges) {
+      for (const EdgeMode& mode : e.modes) rigid = rigid && mode.joint.type == JointType::kRigid;
+    }
+    if (rigid) return false;
+  }
+  Mechanism locked = problem.candidates.front();
+  std::string name = "locked";
+  for (int k = 2;; ++k) {
+    bool taken = false;
+    for (const Mechanism& m : problem.candidates) taken = taken || m.name == name;
+    if (!taken) break;
+    name = fmt::format("locked-{}", k);
+  }
+  locked.name = name;
+  for (Edge& e : locked.edges) {
+    e.modes = {EdgeMode{{}, Joint{}}};
+  }
+  const std::size_t n = problem.candidates.size();
+  if (problem.belief.empty()) problem.belief.assign(n, 1.0 / static_cast<double>(n));
+  for (double& p : problem.belief) p *= 1.0 - prior;
+  problem.belief.push_back(prior);
+  problem.candidates.push_back(std::move(locked));
+  return true;
+}
+
 int RunBridge(const BridgeOptions& options) {
   if (options.max_actions <= 0) {
     throw InvalidArgument(fmt::format("--max-actions: {}: expected > 0", options.max_actions));
+  }
+  if (!(options.locked_prior >= 0.0 && options.locked_prior < 1.0)) {
+    throw InvalidArgument(fmt::format("--locked-prior: {}: expected 0 <= p < 1", options.locked_prior));
   }
   if (!(options.step >= 0.0)) throw InvalidArgument(fmt::format("--step: {}: expected >= 0 [m]", options.step));
   std::unique_ptr<ArmReach> arm;
@@ -248,15 +283,17 @@ int RunBridge(const BridgeOptions& options) {
   }
   Problem problem = convert::FromProto(dds::UnpackProblem(*set), "candidates.problem");
   if (options.step > 0.0) problem.actions.step = options.step;
+  const bool added_locked = AddLockedCandidate(problem, options.locked_prior);
   std::vector<std::string> names;
   for (const Mechanism& m : problem.candidates) names.push_back(m.name);
   status.set_candidates(names);
   status.belief = problem.belief.empty() ? std::vector<double>(names.size(), 1.0 / static_cast<double>(names.size()))
                                          : problem.belief;
   status.Publish(dds::EpisodeState::kPlanning,
-                 fmt::format("candidate set {}: {} candidates ({}), {} vertices, goal vertex {}", set->seq,
-                             names.size(), BeliefText(names, status.belief), problem.vertices.size(),
-                             problem.goal.vertex));
+                 fmt::format("candidate set {}: {} candidates ({}){}, {} vertices, goal vertex {}", set->seq,
+                             names.size(), BeliefText(names, status.belief),
+                             added_locked ? fmt::format(", '{}' added by the bridge", names.back()) : "",
+                             problem.vertices.size(), problem.goal.vertex));
 
   DdsWorldOptions world_options;
   world_options.state_timeout = options.state_timeout;

@@ -31,6 +31,11 @@ struct BridgeOptions {
   int max_actions = 60;
   /// [m] per unit force of every command; 0 = the candidate set's own step.
   double step = 0.0;
+  /// When the candidate set has no locked (all-rigid) candidate, one named
+  /// "locked" is added with this prior (the others scaled by 1 − p), so that
+  /// a door that does not move ends as "cannot open" rather than "no
+  /// candidate explains it" (perception proposes axes only). 0 = never; < 1.
+  double locked_prior = 0.1;
   /// The arm: empty = every pose is reachable.
   std::string robot_urdf;
   /// What the arm must match of each commanded hand pose: "full" or
@@ -46,6 +51,12 @@ struct BridgeOptions {
   /// and the episode stops with a world error "stopped: ...". Must outlive Run.
   const std::atomic<bool>* stop = nullptr;
 };
+
+/// Adds the all-rigid candidate "locked" (edges of the first candidate, every
+/// mode rigid) with prior `prior` when no candidate of `problem` is all rigid;
+/// returns whether it did. The belief (uniform when empty) is scaled by 1 − prior.
+/// @throws InvalidArgument (path `--locked-prior`) unless 0 <= prior < 1.
+bool AddLockedCandidate(Problem& problem, double prior);
 
 /// Runs one episode and returns the exit code (kExit*). Progress and the
 /// outcome go to stderr as one line each and to rt/gkplan/episode/status.

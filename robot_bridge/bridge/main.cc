@@ -60,6 +60,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-actions", options.max_actions, "stop after this many commands")->capture_default_str();
   app.add_option("--step", options.step, "[m] per unit force of every command; 0 = the candidate set's")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--locked-prior", options.locked_prior,
+                 "prior of the all-rigid 'locked' candidate added when the set has none; 0 = never")
+      ->capture_default_str();
   app.add_option("--robot-urdf", options.robot_urdf,
                  "the arm (deploy/robots/pr2_arm.urdf): check every commanded pose with its IK; "
                  "without it every pose counts as reachable");

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <ostream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -117,6 +118,8 @@ struct Case {
   int seed;
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.scenario << " seed " << c.seed; }
+
 class BridgeOpensTest : public ::testing::TestWithParam<Case> {};
 
 TEST_P(BridgeOpensTest, Opens) {
@@ -167,6 +170,39 @@ TEST_F(BridgeTest, MaybeLockedCabinetWhenLockedStopsWithCannotOpen) {
   const RunResult run = RunToEnd(BridgeArgv(domain, server.address(), dir_.path() + "/r"), dir_.path(), 120s);
   EXPECT_EQ(run.code, 3) << run.err;
   EXPECT_THAT(run.err, HasSubstr("CANNOT_OPEN"));
+}
+
+/// The cabinet's world with its door locked (every joint of the truth rigid)
+/// and the cabinet's five axes as candidates, none locked (as perception
+/// proposes them).
+Stack LockedWithoutLockedCandidate() {
+  Stack stack = ScenarioStack("cabinet", 1);
+  for (Edge& e : stack.world.truth.edges) e.modes = {EdgeMode{{}, Joint{}}};
+  stack.world.truth.name = "locked";
+  for (const Mechanism& m : stack.candidates.candidates) EXPECT_NE(m.name, "locked");
+  return stack;
+}
+
+TEST_F(BridgeTest, AxesOnlyOnALockedDoorTheAddedLockedCandidateEndsItAsCannotOpen) {
+  Server server(dir_.path());
+  const std::uint32_t domain = FreshDomain();
+  const Stack stack = LockedWithoutLockedCandidate();
+  StandInRobot robot(domain, kConfig, stack.world, stack.candidates);
+  const RunResult run = RunToEnd(BridgeArgv(domain, server.address(), dir_.path() + "/r"), dir_.path(), 120s);
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_THAT(run.err, HasSubstr("'locked' added by the bridge"));
+  EXPECT_THAT(run.err, HasSubstr("CANNOT_OPEN"));
+}
+
+TEST_F(BridgeTest, AxesOnlyOnALockedDoorWithoutTheLockedCandidateIsUnexplained) {
+  Server server(dir_.path());
+  const std::uint32_t domain = FreshDomain();
+  const Stack stack = LockedWithoutLockedCandidate();
+  StandInRobot robot(domain, kConfig, stack.world, stack.candidates);
+  const RunResult run = RunToEnd(BridgeArgv(domain, server.address(), dir_.path() + "/r", {"--locked-prior", "0"}),
+                                 dir_.path(), 120s);
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_THAT(run.err, HasSubstr("UNEXPLAINED"));
 }
 
 TEST_F(BridgeTest, LockedCabinetStopsWithCannotOpen) {
@@ -299,6 +335,9 @@ TEST_F(BridgeTest, BadFlagsExitTwoNamingTheFlag) {
                             dir_.path(), 30s);
   EXPECT_EQ(urdf.code, 2);
   EXPECT_THAT(urdf.err, HasSubstr("--robot-urdf"));
+  const RunResult prior = RunToEnd({GKPLAN_BRIDGE_BIN, "--server", "127.0.0.1:1", "--locked-prior", "1"}, dir_.path(), 30s);
+  EXPECT_EQ(prior.code, 2);
+  EXPECT_THAT(prior.err, HasSubstr("--locked-prior: 1: expected 0 <= p < 1"));
   const RunResult no_server = RunToEnd({GKPLAN_BRIDGE_BIN}, dir_.path(), 30s);
   EXPECT_EQ(no_server.code, 2);
   EXPECT_THAT(no_server.out + no_server.err, HasSubstr("--server"));
