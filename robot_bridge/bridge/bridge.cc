@@ -31,15 +31,15 @@ bool Stopping(const std::atomic<bool>* stop) { return stop != nullptr && stop->l
 /// The executive's reachability question answered by the arm's IK: the
 /// executive's hand pose is the grasp vertex's frame moved by the command, so
 /// the arm is asked for the tool frame that grasps it (reach::HandPoseAtGrasp).
-class ArmReach final : public executive::Reachability {
+class ArmReach final : public reach::Reachability {
  public:
   ArmReach(reach::ArmModel model, reach::IkOptions options) : arm_(std::move(model), options) {}
-  bool Check(const Eigen::Isometry3d& X_W_hand, std::string* why) const override {
+  bool Check(const Eigen::Isometry3d& X_W_hand, std::string* why) override {
     return arm_.Check(reach::HandPoseAtGrasp(X_W_hand), why);
   }
 
  private:
-  mutable reach::ArmReachability arm_;  ///< Check seeds the next query with its answer
+  reach::ArmReachability arm_;  ///< Check seeds the next query with its answer
 };
 
 /// rt/gkplan/episode/status and the matching stderr line.
