@@ -14,7 +14,8 @@ if(GKPLAN_BUILD_SERVER)
 endif()
 if(GKPLAN_BUILD_PERCEPTION)
   # unit/simexec: the executive on the simulated world, observed through perception.
-  list(APPEND GKPLAN_TEST_SUBDIRS unit/perception unit/simexec)
+  # unit/percnode: `gkplan-perception node` on DDS.
+  list(APPEND GKPLAN_TEST_SUBDIRS unit/perception unit/simexec unit/percnode)
 endif()
 foreach(dir IN LISTS GKPLAN_TEST_SUBDIRS)
   add_subdirectory(${dir})
