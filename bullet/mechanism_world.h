@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// A GK-Graph mechanism simulated in Bullet (DESIGN: "the bullet backend"),
+// A GK-Graph mechanism simulated in Bullet (docs/design.md §4, the bullet backend),
 // and the BULLET backend of SIM. Bullet stays inside bullet/*.cc: this header
 // speaks core types only.
 //

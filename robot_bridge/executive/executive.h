@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Algorithm 3 of the paper (sense-plan-act with belief update and replanning,
-// DESIGN.md §6 and §9) as a library with no transport: the bridge node,
+// docs/design.md §6 and §9) as a library with no transport: the bridge node,
 // `gkplan episode`, the tests and the studies all run this loop. See
 // docs/executive.md for the loop, the matching rule and the stop reasons.
 #pragma once

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The robot and its camera as the executive sees them (DESIGN.md §1): observe
+// The robot and its camera as the executive sees them (docs/design.md §1): observe
 // the markers and the hand, execute one end-effector command. Implemented by
 // the in-process kinematic world (kinematic_world.h), the Bullet simulated
 // world and the DDS bridge to a real robot.
