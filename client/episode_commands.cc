@@ -36,6 +36,7 @@
 #include "proto/convert/world.h"
 #include "robot_bridge/dds/candidates.h"
 #include "robot_bridge/dds/topics.h"
+#include "robot_bridge/executive/episode_json.h"
 #include "robot_bridge/executive/executive.h"
 #include "robot_bridge/executive/render.h"
 
@@ -457,6 +458,16 @@ void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
       WriteOutput(json_path, convert::ToJson(episode));
       Say(Format("true candidate: {} (the world's '{}')", truth.empty() ? "none of the candidates" : truth,
                  world.truth.name));
+      // path.svg again, now with the true axis the bridge could not know.
+      try {
+        const executive::EpisodeResult result = executive::EpisodeFromProto(episode, json_path);
+        executive::WriteSvgAndPng(
+            executive::RenderPathSvg(result, executive::FirstAxis(world.truth, world.vertices),
+                                     executive::BelievedAxes(result, *problem)),
+            report + "/path.svg", report + "/path.png");
+      } catch (const std::exception& e) {
+        Say(Format("path.png: not redrawn with the true axis: {}", e.what()));
+      }
     }
     for (int k = 0; k < episode.plans_size(); ++k) {
       const v1::EpisodePlan& p = episode.plans(k);

@@ -26,7 +26,85 @@ void AddBelief(const BeliefEntries& entries, google::protobuf::RepeatedPtrField<
   }
 }
 
+BeliefEntries Belief(const google::protobuf::RepeatedPtrField<v1::CandidateProbability>& in) {
+  BeliefEntries out;
+  for (const v1::CandidateProbability& c : in) out.emplace_back(c.candidate(), c.probability());
+  return out;
+}
+
+Eigen::Vector3d Point(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+std::vector<VertexObservation> Vertices(const google::protobuf::RepeatedPtrField<v1::ObservedVertex>& in,
+                                        bool visible, const std::string& path) {
+  std::vector<VertexObservation> out;
+  for (int k = 0; k < in.size(); ++k) {
+    VertexObservation v;
+    v.id = in[k].id();
+    v.X_WV = convert::PoseFromProto(in[k].pose(), path + "[" + std::to_string(k) + "].pose");
+    v.visible = visible;
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+StopReason StopFromName(const std::string& name, const std::string& path) {
+  std::string known;
+  for (int k = 0; k <= static_cast<int>(StopReason::kWorldError); ++k) {
+    const auto reason = static_cast<StopReason>(k);
+    if (name == ToString(reason)) return reason;
+    known += (k ? ", " : "") + std::string(ToString(reason));
+  }
+  throw InvalidArgument(path + ": \"" + name + "\": expected one of " + known);
+}
+
 }  // namespace
+
+EpisodeResult EpisodeFromProto(const v1::Episode& msg, const std::string& path) {
+  EpisodeResult r;
+  r.success = msg.success();
+  r.stop = StopFromName(msg.stop(), path + ".stop");
+  r.reason = msg.reason();
+  r.actions = static_cast<int>(msg.actions());
+  r.replans = static_cast<int>(msg.replans());
+  r.true_candidate = msg.true_candidate();
+  r.final_belief = Belief(msg.final_belief());
+  for (int k = 0; k < msg.steps_size(); ++k) {
+    const v1::EpisodeStep& step = msg.steps(k);
+    const std::string at = path + ".steps[" + std::to_string(k) + "]";
+    StepRecord s;
+    s.index = static_cast<int>(step.index());
+    s.plan = static_cast<int>(step.plan());
+    s.node = step.node();
+    s.action = step.action();
+    s.force = Point(step.force());
+    s.X_W_hand = convert::PoseFromProto(step.commanded_hand(), at + ".commandedHand");
+    s.observed = Vertices(step.observed(), true, at + ".observed");
+    s.estimated = Vertices(step.estimated(), false, at + ".estimated");
+    s.grasp_W = Point(step.grasp());
+    s.matched = step.matched();
+    s.replanned = step.replanned();
+    s.match = step.match();
+    s.update_vertices.assign(step.update_vertices().begin(), step.update_vertices().end());
+    s.belief = Belief(step.belief());
+    r.steps.push_back(std::move(s));
+  }
+  for (const v1::EpisodePlan& plan : msg.plans()) {
+    PlanRecord p;
+    p.step = static_cast<int>(plan.step());
+    p.why = plan.why();
+    p.status = plan.status();
+    p.planning_ms = plan.planning_ms();
+    p.expansions = plan.expansions();
+    p.sim_calls = plan.sim_calls();
+    p.solution_size = plan.solution_size();
+    p.expected_cost = plan.expected_cost();
+    p.believed = plan.believed();
+    p.belief = Belief(plan.belief());
+    r.plans.push_back(std::move(p));
+  }
+  r.grasp_start_W = Point(msg.grasp_start());
+  return r;
+}
 
 v1::Episode EpisodeToProto(const EpisodeResult& r) {
   v1::Episode msg;

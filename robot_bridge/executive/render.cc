@@ -75,6 +75,13 @@ std::string RenderBeliefSvg(const EpisodeResult& r) {
     out << "<text x=\"" << kMargin - 8 << "\" y=\"" << py(p) + 4 << "\" text-anchor=\"end\">" << p << "</text>\n";
   }
   out << "<text x=\"" << kMargin + plot_w / 2 << "\" y=\"" << kHeight - 12 << "\" text-anchor=\"middle\">step</text>\n";
+  // Step numbers under the axis: column k is after step k (0 = the prior),
+  // at most about ten of them.
+  const std::size_t stride = std::max<std::size_t>(1, (columns.size() + 9) / 10);
+  for (std::size_t k = 0; k < columns.size(); k += stride) {
+    out << "<text class=\"step-tick\" data-step=\"" << k << "\" x=\"" << px(k) << "\" y=\"" << py(0) + 16
+        << "\" text-anchor=\"middle\">" << k << "</text>\n";
+  }
   for (const StepRecord& s : r.steps) {
     if (!s.replanned) continue;
     out << "<line class=\"replan\" data-step=\"" << s.index << "\" x1=\"" << px(s.index + 1) << "\" y1=\"" << py(0)

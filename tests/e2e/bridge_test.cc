@@ -25,6 +25,7 @@ namespace gkplan::e2e {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using namespace std::chrono_literals;
 
 const std::string kConfig = std::string(GKPLAN_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
@@ -101,6 +102,10 @@ TEST_F(BridgeTest, CabinetOpensAndEveryStepIsPublished) {
   EXPECT_TRUE(episode.true_candidate().empty()) << "the bridge never knows the truth";
   EXPECT_TRUE(std::filesystem::exists(report + "/belief.png"));
   EXPECT_TRUE(std::filesystem::exists(report + "/path.png"));
+  // The bridge draws the believed axes only: it does not know the true one.
+  const std::string path_svg = ReadText(report + "/path.svg");
+  EXPECT_THAT(path_svg, HasSubstr("data-kind=\"believed\""));
+  EXPECT_THAT(path_svg, Not(HasSubstr("data-kind=\"true\"")));
   // One status per plan and per step, the last one done and succeeded.
   std::vector<dds::EpisodeStatus> seen;
   while (auto s = statuses.Take(500ms)) seen.push_back(*s);

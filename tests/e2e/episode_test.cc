@@ -8,6 +8,7 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -27,6 +28,7 @@ namespace gkplan::e2e {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using namespace std::chrono_literals;
 
 RunResult Episode(const std::vector<std::string>& args, const std::string& dir,
@@ -257,6 +259,103 @@ TEST(EpisodeTest, WorldBeyondTheArmIsUnreachableWithThePose) {
   EXPECT_EQ(run.code, 3) << run.out << run.err;
   EXPECT_THAT(run.err, HasSubstr("UNREACHABLE"));
   EXPECT_THAT(run.err, HasSubstr("commands the hand to ("));
+}
+
+/// The ids of `vertices`.
+std::vector<std::string> Ids(const google::protobuf::RepeatedPtrField<v1::ObservedVertex>& vertices) {
+  std::vector<std::string> ids;
+  for (const v1::ObservedVertex& v : vertices) ids.push_back(v.id());
+  return ids;
+}
+
+/// The steps (indices into episode.steps) after which `vertex` was not seen.
+std::vector<int> StepsHiding(const v1::Episode& episode, const std::string& vertex) {
+  std::vector<int> hidden;
+  for (int k = 0; k < episode.steps_size(); ++k) {
+    const std::vector<std::string> seen = Ids(episode.steps(k).observed());
+    if (std::find(seen.begin(), seen.end(), vertex) == seen.end()) hidden.push_back(k);
+  }
+  return hidden;
+}
+
+/// Every step's belief update used only vertices seen after it: never an
+/// estimated (hidden) one.
+void ExpectUpdatesUseOnlySeenVertices(const v1::Episode& episode) {
+  for (const v1::EpisodeStep& step : episode.steps()) {
+    const std::vector<std::string> seen = Ids(step.observed());
+    const std::vector<std::string> estimated = Ids(step.estimated());
+    EXPECT_FALSE(step.update_vertices().empty()) << "step " << step.index();
+    for (const std::string& id : step.update_vertices()) {
+      EXPECT_THAT(seen, ::testing::Contains(id)) << "step " << step.index() << " used " << id;
+      EXPECT_THAT(estimated, Not(::testing::Contains(id))) << "step " << step.index() << " used " << id;
+    }
+  }
+}
+
+// The plain cabinet: every door tag stays in view, and gkplan episode redraws
+// path.svg with the world's true axis (the bridge's own has none:
+// e2e_bridge_test).
+TEST(EpisodeTest, CabinetPathShowsTheTrueAxisAndEveryTagStaysInView) {
+  ScratchDir dir;
+  const std::string report = dir.path() + "/r";
+  const RunResult run = Episode({"--scenario", "cabinet", "--seed", "1", "--report", report}, dir.path());
+  ASSERT_EQ(run.code, 0) << run.out << run.err << ReadText(report + "/logs/bridge.log");
+  const v1::Episode episode = ReadEpisode(report);
+  ASSERT_GE(episode.steps_size(), 3);
+  EXPECT_THAT(StepsHiding(episode, "tag4"), ::testing::IsEmpty());
+  ExpectUpdatesUseOnlySeenVertices(episode);
+  const std::string path_svg = ReadText(report + "/path.svg");
+  EXPECT_THAT(path_svg, HasSubstr("data-kind=\"true\""));
+  EXPECT_THAT(path_svg, HasSubstr("data-kind=\"believed\""));
+  EXPECT_TRUE(std::filesystem::exists(report + "/path.png"));
+  EXPECT_THAT(run.out, Not(HasSubstr("not redrawn")));
+}
+
+// The same cabinet with a fin: a thin plate standing 15 cm out of the door
+// just beside tag4, on the handle's side. At the start the camera looks at the
+// door from the hinge's side and the fin hides nothing; as the door swings the
+// camera comes round to the handle's side and the fin's shadow covers tag4
+// (rendered, ray-cast: nothing is hidden by a flag). The door still opens, and
+// while tag4 is hidden the belief updates use only the tags seen.
+TEST(EpisodeTest, ATagOccludedForSeveralStepsTheDoorStillOpens) {
+  ScratchDir dir;
+  WorldSpec world = MakeWorld(MakeScenario("cabinet", 1));
+  const auto vertex = std::find_if(world.vertices.begin(), world.vertices.end(),
+                                   [](const Vertex& v) { return v.id == "tag4"; });
+  const auto marker = std::find_if(world.markers.begin(), world.markers.end(),
+                                   [](const SceneMarker& m) { return m.vertex == "tag4"; });
+  ASSERT_NE(vertex, world.vertices.end());
+  ASSERT_NE(marker, world.markers.end());
+  // In the tag's frame: x along the door towards the handle, z out of the door.
+  const double height = 0.15, thickness = 0.01, gap = 0.012;
+  SceneBox fin;
+  fin.name = "fin";
+  fin.attached_to = "tag4";
+  fin.X_WB = vertex->pose * Eigen::Translation3d(marker->size / 2 + gap + thickness / 2, 0.0, height / 2);
+  fin.size = Eigen::Vector3d(thickness, 0.10, height);
+  world.boxes.push_back(fin);
+  const std::string report = dir.path() + "/r";
+  const RunResult run =
+      Episode({"--world", WriteWorld(world, dir.path() + "/fin.json"), "--report", report}, dir.path());
+  ASSERT_EQ(run.code, 0) << run.out << run.err << ReadText(report + "/logs/bridge.log");
+  const v1::Episode episode = ReadEpisode(report);
+  EXPECT_TRUE(episode.success());
+  ASSERT_FALSE(episode.true_candidate().empty());
+  const auto believed = std::max_element(
+      episode.final_belief().begin(), episode.final_belief().end(),
+      [](const v1::CandidateProbability& a, const v1::CandidateProbability& b) { return a.probability() < b.probability(); });
+  ASSERT_NE(believed, episode.final_belief().end());
+  EXPECT_EQ(believed->candidate(), episode.true_candidate()) << "the belief ends on the truth";
+  const std::vector<int> hidden = StepsHiding(episode, "tag4");
+  ASSERT_GE(hidden.size(), 3u) << "tag4 hidden for several steps";
+  EXPECT_NE(hidden.front(), 0) << "tag4 is in view before the door swings";
+  for (int k : hidden) {
+    const v1::EpisodeStep& step = episode.steps(k);
+    EXPECT_THAT(Ids(step.estimated()), ::testing::Contains("tag4")) << "step " << k;
+    EXPECT_THAT(step.update_vertices(), Not(::testing::Contains("tag4"))) << "step " << k;
+    EXPECT_THAT(step.update_vertices(), ::testing::Contains("tag3")) << "step " << k;
+  }
+  ExpectUpdatesUseOnlySeenVertices(episode);
 }
 
 /// gkplan-server on `port` (0 = a free one).

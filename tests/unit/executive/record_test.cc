@@ -88,6 +88,66 @@ TEST(EpisodeJsonTest, ParsesBackIntoTheEpisodeMessageWithEveryField) {
   EXPECT_THAT(json, HasSubstr("\"replanned\": false"));
 }
 
+TEST(EpisodeJsonTest, EpisodeFromProtoGivesBackTheResultAndItsPictures) {
+  const EpisodeResult r = CabinetEpisode(2);
+  ASSERT_TRUE(r.success) << r.reason;
+  const EpisodeResult back = EpisodeFromProto(EpisodeToProto(r), "episode.json");
+  EXPECT_EQ(back.success, r.success);
+  EXPECT_EQ(back.stop, r.stop);
+  EXPECT_EQ(back.reason, r.reason);
+  EXPECT_EQ(back.actions, r.actions);
+  EXPECT_EQ(back.replans, r.replans);
+  EXPECT_EQ(back.true_candidate, r.true_candidate);
+  EXPECT_EQ(back.final_belief, r.final_belief);
+  ASSERT_EQ(back.steps.size(), r.steps.size());
+  for (std::size_t k = 0; k < r.steps.size(); ++k) {
+    const StepRecord& a = back.steps[k];
+    const StepRecord& b = r.steps[k];
+    EXPECT_EQ(a.index, b.index);
+    EXPECT_EQ(a.plan, b.plan);
+    EXPECT_EQ(a.node, b.node);
+    EXPECT_EQ(a.action, b.action);
+    EXPECT_TRUE(a.force.isApprox(b.force));
+    EXPECT_TRUE(a.X_W_hand.isApprox(b.X_W_hand, 1e-9));
+    ASSERT_EQ(a.observed.size(), b.observed.size());
+    for (std::size_t i = 0; i < a.observed.size(); ++i) EXPECT_EQ(a.observed[i].id, b.observed[i].id);
+    EXPECT_EQ(a.estimated.size(), b.estimated.size());
+    EXPECT_TRUE(a.grasp_W.isApprox(b.grasp_W));
+    EXPECT_EQ(a.matched, b.matched);
+    EXPECT_EQ(a.replanned, b.replanned);
+    EXPECT_EQ(a.match, b.match);
+    EXPECT_EQ(a.update_vertices, b.update_vertices);
+    EXPECT_EQ(a.belief, b.belief);
+  }
+  ASSERT_EQ(back.plans.size(), r.plans.size());
+  EXPECT_EQ(back.plans[0].believed, r.plans[0].believed);
+  EXPECT_EQ(back.plans[0].belief, r.plans[0].belief);
+  EXPECT_EQ(back.plans[0].status, r.plans[0].status);
+  EXPECT_TRUE(back.grasp_start_W.isApprox(r.grasp_start_W));
+  // The pictures drawn from the parsed record are the ones drawn from the run.
+  EXPECT_EQ(RenderBeliefSvg(back), RenderBeliefSvg(r));
+
+  v1::Episode bad = EpisodeToProto(r);
+  bad.set_stop("DONE");
+  EXPECT_THAT(Expect([&] { EpisodeFromProto(bad, "episode.json"); }),
+              HasSubstr("episode.json.stop: \"DONE\": expected one of GOAL_REACHED, CANNOT_OPEN"));
+}
+
+TEST(RenderTest, BeliefPictureNumbersTheSteps) {
+  const EpisodeResult r = CabinetEpisode(1);
+  ASSERT_TRUE(r.success) << r.reason;
+  const std::string belief = RenderBeliefSvg(r);
+  // Step 0 (the prior) to the last step, every one while there are at most ten.
+  ASSERT_LE(r.steps.size(), 9u);
+  EXPECT_EQ(Count(belief, "<text class=\"step-tick\""), static_cast<int>(r.steps.size()) + 1);
+  EXPECT_THAT(belief, HasSubstr("data-step=\"0\""));
+  EXPECT_THAT(belief, HasSubstr(">" + std::to_string(r.steps.size()) + "</text>"));
+  // A long episode: about ten labels, not one per step.
+  EpisodeResult longer = r;
+  while (longer.steps.size() < 40) longer.steps.push_back(r.steps.back());
+  EXPECT_LE(Count(RenderBeliefSvg(longer), "<text class=\"step-tick\""), 11);
+}
+
 TEST(RenderTest, BeliefAndPathPicturesAreWellFormedAndConvertToPng) {
   const Scenario s = MakeScenario("drawer", 1);
   KinematicWorld world = MakeScenarioWorld(s);
