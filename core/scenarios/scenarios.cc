@@ -211,14 +211,28 @@ Mechanism MakeMechanism(std::string name, const std::vector<Vertex>& v, const To
   return m;
 }
 
-/// A tag on a front face: centre (y, z) [m] and edge length [m].
+/// The white border the camera draws around a tag36h11's black square: one
+/// cell, and the black square is 8 cells (robot_bridge/simworld/camera.cc
+/// draws the family's total_width = 10 cells, width_at_border = 8).
+constexpr double kTagBlackCells = 8.0;
+constexpr double kTagBorderCells = 1.0;
+
+/// A tag on a front face: centre (y, z) [m] and edge length of the black square [m].
 struct PlacedTag {
   double y = 0.0, z = 0.0, size = 0.0;
+  /// [m] the white border outside the black square.
+  double border() const { return size * kTagBorderCells / kTagBlackCells; }
+  /// The black square with its white border: what the tag covers of the face.
+  Rect Footprint() const { return SquareAt(y, z, size + 2 * border()); }
 };
 
-/// Places `count` tags inside `region` (a face rectangle), clear of `keep_out`
-/// and of each other, by rejection sampling.
-std::vector<PlacedTag> PlaceTags(std::mt19937_64& rng, int count, const Rect& region, const std::vector<Rect>& keep_out) {
+/// Places `count` tags inside `region` (a face rectangle) by rejection
+/// sampling: each tag's footprint (black square and white border) inside the
+/// region, kTagGap clear of `keep_out`, and kTagGap clear of the footprints
+/// of `same_face` (tags already on the face) and of each other, so that
+/// every tag keeps its quiet zone for the detector.
+std::vector<PlacedTag> PlaceTags(std::mt19937_64& rng, int count, const Rect& region, const std::vector<Rect>& keep_out,
+                                 const std::vector<PlacedTag>& same_face = {}) {
   std::vector<PlacedTag> tags;
   for (int tries = 0; static_cast<int>(tags.size()) < count; ++tries) {
     if (tries >= kMaxPlacementTries) {
@@ -228,13 +242,15 @@ std::vector<PlacedTag> PlaceTags(std::mt19937_64& rng, int count, const Rect& re
     }
     PlacedTag t;
     t.size = Uniform(rng, kMinTag, kMaxTag);
-    t.y = Uniform(rng, region.y0 + t.size / 2, region.y1 - t.size / 2);
-    t.z = Uniform(rng, region.z0 + t.size / 2, region.z1 - t.size / 2);
-    const Rect square = SquareAt(t.y, t.z, t.size);
-    const Rect padded = square.Grown(kTagGap);
-    bool ok = region.Contains(square);
+    const double half = t.size / 2 + t.border();
+    t.y = Uniform(rng, region.y0 + half, region.y1 - half);
+    t.z = Uniform(rng, region.z0 + half, region.z1 - half);
+    const Rect footprint = t.Footprint();
+    const Rect padded = footprint.Grown(kTagGap);
+    bool ok = region.Contains(footprint);
     for (const Rect& k : keep_out) ok = ok && !padded.Overlaps(k);
-    for (const PlacedTag& o : tags) ok = ok && !padded.Overlaps(SquareAt(o.y, o.z, o.size));
+    for (const PlacedTag& o : same_face) ok = ok && !padded.Overlaps(o.Footprint());
+    for (const PlacedTag& o : tags) ok = ok && !padded.Overlaps(o.Footprint());
     if (ok) tags.push_back(t);
   }
   return tags;
@@ -297,9 +313,7 @@ Scenario MakeDrawer(std::uint64_t seed) {
   const std::array<Rect, 6> regions{third(0), third(1), third(2), left_stile, right_stile, bottom_rail};
   std::vector<PlacedTag> tags;
   for (const Rect& region : regions) {
-    std::vector<Rect> keep_out{drawer_gap};
-    for (const PlacedTag& t : tags) keep_out.push_back(SquareAt(t.y, t.z, t.size));
-    tags.push_back(PlaceTags(rng, 1, region.Grown(-kTagGap), keep_out).front());
+    tags.push_back(PlaceTags(rng, 1, region.Grown(-kTagGap), {drawer_gap}, tags).front());
   }
   // v7 in the middle of the front above the handle bar, which runs along the
   // front's bottom border; v8 on the front's right part, inside its border.
@@ -307,7 +321,7 @@ Scenario MakeDrawer(std::uint64_t seed) {
   const Rect bar{-0.08, 0.08, front.z0 + 0.01, front.z0 + 0.03};
   const Rect inner = front.Grown(-kDoorEdgeStrip);
   const Rect v8_region{0.06, inner.y1, inner.z0, inner.z1};
-  const PlacedTag v8 = PlaceTags(rng, 1, v8_region, {SquareAt(0.0, 0.75, v7_size), bar}).front();
+  const PlacedTag v8 = PlaceTags(rng, 1, v8_region, {bar}, {PlacedTag{0.0, 0.75, v7_size}}).front();
 
   std::vector<Vertex> v;
   for (int k = 0; k < 6; ++k) {

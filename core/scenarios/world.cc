@@ -1,7 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "core/scenarios/world.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
 
 #include "core/gkgraph/gkgraph.h"
 #include "core/util/format.h"
@@ -13,7 +18,10 @@ constexpr const char* kTagFamily = "tag36h11";
 constexpr int kTag36h11Codes = 587;
 constexpr int kMaxImageSide = 8192;           // [px]
 constexpr double kMaxStepsPerCommand = 1e5;   // max_settle_time / time_step
-constexpr double kMaxHandStepRatio = 0.5;     // time_step × sqrt(stiffness / mass): explicit spring stays stable
+constexpr double kMaxHandStepRatio = 0.5;
+constexpr double kCameraDistance = 1.367;  // [m] MakeWorld: nearest camera, |(1.3, -0.3, 0.3)| from its aim
+constexpr double kCameraStep = 0.1;  // [m] MakeWorld: how far each further camera candidate backs off
+constexpr int kCameraSteps = 15;     // MakeWorld: distances tried     // time_step × sqrt(stiffness / mass): explicit spring stays stable
 
 void CheckPositive(double value, const std::string& path) {
   if (!std::isfinite(value) || value <= 0.0) {
@@ -161,6 +169,115 @@ void ValidateWorld(const WorldSpec& world) {
   ValidatePhysics(world.physics);
 }
 
+CameraView ViewOf(const WorldSpec& world, const Eigen::Isometry3d& X_WC) {
+  const CameraSpec& c = world.camera;
+  const Eigen::Isometry3d X_CW = X_WC.inverse();
+  auto project = [&](const Eigen::Vector3d& p_W, Eigen::Vector2d& uv) {
+    const Eigen::Vector3d p_C = X_CW * p_W;
+    if (p_C.z() <= 0.1) return false;
+    uv = {c.fx * p_C.x() / p_C.z() + c.cx, c.fy * p_C.y() / p_C.z() + c.cy};
+    return true;
+  };
+  auto inside = [&](const Eigen::Vector2d& uv) {
+    return uv.x() >= kViewMargin && uv.y() >= kViewMargin && uv.x() <= c.width - 1 - kViewMargin &&
+           uv.y() <= c.height - 1 - kViewMargin;
+  };
+  const VertexTable table(world.vertices);
+  const int g = table.Find(world.grasp_vertex);
+  CameraView view;
+  Eigen::Vector2d uv;
+  view.grasp_in_view =
+      g >= 0 && project(world.vertices[static_cast<std::size_t>(g)].pose.translation(), uv) && inside(uv);
+  view.min_tag_pixels = std::numeric_limits<double>::infinity();
+  for (const SceneMarker& m : world.markers) {
+    const int k = table.Find(m.vertex);
+    if (k < 0) continue;
+    const Vertex& v = world.vertices[static_cast<std::size_t>(k)];
+    // Facing the camera, and the white-bordered square (10/8 of the black one) inside the image.
+    const Eigen::Vector3d n_C = X_CW.linear() * v.pose.linear().col(2);
+    const Eigen::Vector3d p_C = X_CW * v.pose.translation();
+    if (p_C.z() <= 0.1 || n_C.dot(-p_C.normalized()) < 0.3) continue;
+    const double h = 0.5 * m.size * 10.0 / 8.0;
+    const double b = 0.5 * m.size;
+    bool in = true;
+    for (double sx : {-h, h}) {
+      for (double sy : {-h, h}) in = in && project(v.pose * Eigen::Vector3d(sx, sy, 0.0), uv) && inside(uv);
+    }
+    if (!in) continue;
+    // The black square's shortest projected side [px].
+    const std::array<Eigen::Vector3d, 4> corners{Eigen::Vector3d(-b, -b, 0), Eigen::Vector3d(b, -b, 0),
+                                                 Eigen::Vector3d(b, b, 0), Eigen::Vector3d(-b, b, 0)};
+    std::array<Eigen::Vector2d, 4> q;
+    for (int i = 0; i < 4; ++i) project(v.pose * corners[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i)]);
+    double side = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < 4; ++i) side = std::min(side, (q[(i + 1) % 4] - q[i]).norm());
+    view.min_tag_pixels = std::min(view.min_tag_pixels, side);
+    (v.fixed ? view.fixed_in_view : view.moving_in_view) += 1;
+  }
+  return view;
+}
+
+namespace {
+
+/// Whether `view` satisfies MakeWorld's constraints.
+bool Acceptable(const CameraView& view) {
+  return view.grasp_in_view && view.fixed_in_view >= 1 && view.min_tag_pixels >= kMinTagPixels;
+}
+
+/// The camera of MakeWorld: from in front (+x), a little to the robot's left
+/// and above, as the perception tests look at a panel. The aims: the middle
+/// of the moving vertices first, then the midpoint of the grasp and each
+/// fixed marker, nearest first; the distance: kCameraDistance, then farther
+/// in kCameraStep steps. The first distance at which some aim is Acceptable
+/// wins, with the aim whose view holds most tags (the first on a tie). No
+/// acceptable pose at all (a world without fixed markers, say): the first
+/// aim at kCameraDistance.
+Eigen::Isometry3d PlaceCamera(const WorldSpec& world) {
+  const Eigen::Vector3d offset = Eigen::Vector3d(1.3, -0.3, 0.3).normalized();
+  std::vector<Eigen::Vector3d> targets;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  int moving = 0;
+  for (const Vertex& v : world.vertices) {
+    if (v.fixed) continue;
+    centroid += v.pose.translation();
+    ++moving;
+  }
+  if (moving > 0) centroid /= moving;
+  targets.push_back(centroid);
+  const VertexTable table(world.vertices);
+  const int g = table.Find(world.grasp_vertex);
+  if (g >= 0) {
+    const Eigen::Vector3d grasp = world.vertices[static_cast<std::size_t>(g)].pose.translation();
+    std::vector<std::pair<double, Eigen::Vector3d>> fixed;
+    for (const SceneMarker& m : world.markers) {
+      const int k = table.Find(m.vertex);
+      if (k < 0 || !world.vertices[static_cast<std::size_t>(k)].fixed) continue;
+      const Eigen::Vector3d p = world.vertices[static_cast<std::size_t>(k)].pose.translation();
+      fixed.push_back({(p - grasp).norm(), p});
+    }
+    std::stable_sort(fixed.begin(), fixed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& f : fixed) targets.push_back(0.5 * (grasp + f.second));
+  }
+  for (int step = 0; step < kCameraSteps; ++step) {
+    const double distance = kCameraDistance + step * kCameraStep;
+    int best_count = -1;
+    Eigen::Isometry3d best = Eigen::Isometry3d::Identity();
+    for (const Eigen::Vector3d& target : targets) {
+      const Eigen::Isometry3d X = LookAtTarget(target + distance * offset, target);
+      const CameraView view = ViewOf(world, X);
+      if (!Acceptable(view)) continue;
+      if (view.fixed_in_view + view.moving_in_view > best_count) {
+        best_count = view.fixed_in_view + view.moving_in_view;
+        best = X;
+      }
+    }
+    if (best_count >= 0) return best;
+  }
+  return LookAtTarget(targets.front() + kCameraDistance * offset, targets.front());
+}
+
+}  // namespace
+
 WorldSpec MakeWorld(const Scenario& scenario) {
   WorldSpec world;
   world.name = scenario.name;
@@ -172,17 +289,7 @@ WorldSpec MakeWorld(const Scenario& scenario) {
   world.grasp_vertex =
       scenario.problem.actions.vertex.empty() ? scenario.problem.goal.vertex : scenario.problem.actions.vertex;
   world.goal = scenario.problem.goal;
-  // Aim at the middle of the moving vertices, from in front (+x), a little to
-  // the robot's left and above, as the perception tests look at a panel.
-  Eigen::Vector3d target = Eigen::Vector3d::Zero();
-  int moving = 0;
-  for (const Vertex& v : world.vertices) {
-    if (v.fixed) continue;
-    target += v.pose.translation();
-    ++moving;
-  }
-  if (moving > 0) target /= moving;
-  world.camera.X_WC = LookAtTarget(target + Eigen::Vector3d(1.3, -0.3, 0.3), target);
+  world.camera.X_WC = PlaceCamera(world);
   world.camera.noise_seed = 1;
   return world;
 }

@@ -91,9 +91,35 @@ struct WorldSpec {
 ///   outside [0, 1], non-positive physics settings, or an invalid goal.
 void ValidateWorld(const WorldSpec& world);
 
+/// [px] The margin MakeWorld keeps between the image border and what it
+/// must show (the grasp, the corners of a tag's white border).
+inline constexpr double kViewMargin = 20.0;
+/// [px] The shortest projected side of a tag's black square MakeWorld
+/// accepts for a tag in view: 2 px per cell of tag36h11's 8-cell square.
+inline constexpr double kMinTagPixels = 16.0;
+
+/// What a camera at X_WC sees of `world` (at its start state, with
+/// world.camera's intrinsics, occlusion ignored): a tag counts as in view
+/// when its face turns toward the camera (cos > 0.3) and the four corners of
+/// its white border (10/8 of the black square) project inside the image
+/// with kViewMargin.
+struct CameraView {
+  bool grasp_in_view = false;  ///< the grasp vertex inside the image with kViewMargin
+  int fixed_in_view = 0;       ///< tags on fixed vertices in view
+  int moving_in_view = 0;      ///< tags on moving vertices in view
+  double min_tag_pixels = 0.0;  ///< [px] shortest black-square side of the tags in view (inf: none)
+};
+CameraView ViewOf(const WorldSpec& world, const Eigen::Isometry3d& X_WC);
+
 /// The world of a bundled scenario: its vertices, its true candidate as the
-/// truth, its boxes and markers, a camera 1.3 m in front of the moving part
-/// looking at it, the goal vertex as the grasp, default physics.
+/// truth, its boxes and markers, the goal vertex as the grasp, default
+/// physics, and a camera in front of the object (+x), a little to the
+/// robot's left and above, placed so that the grasp and at least one fixed
+/// marker are in view and every tag in view spans at least kMinTagPixels
+/// (ViewOf): it aims at the middle of the moving vertices or at the midpoint
+/// of the grasp and a fixed marker, from 1.37 m or, where that shows no
+/// fixed marker, from the nearest distance (0.1 m steps) that does, with
+/// the aim that shows most tags.
 WorldSpec MakeWorld(const Scenario& scenario);
 
 /// A planning problem over the world's vertices whose only candidate is the

@@ -22,7 +22,7 @@ constexpr double kAgreement = 0.005;   // [m] per step, docs/benchmarks.md
 // runs a few cm from the handle, a 0.02 m step turns the door by 0.3 rad and
 // the two models' different paths (nearest point to the hand's set point
 // against the integrated projection of the force) part by up to 2 cm at
-// markers 0.45 m out: docs/benchmarks.md lists those figures.
+// markers 0.45 m out (more farther out): docs/benchmarks.md lists those figures.
 TEST(BulletBackend, AgreesWithTheKinematicBackendOnEveryScenarioForSmallSteps) {
   const auto kinematic = MakeKinematicSimulator(kSmallStep);
   const auto bullet = MakeBulletSimulator(kSmallStep);
@@ -37,8 +37,12 @@ TEST(BulletBackend, AgreesWithTheKinematicBackendOnEveryScenarioForSmallSteps) {
           const State a = kinematic->Step(graph, table.start_state(), vertex, f);
           const State b = bullet->Step(graph, table.start_state(), vertex, f);
           double worst = 0.0;
+          bool apart = false;  // some vertex's gap beyond 4 kAgreement and a quarter of its motion
           for (std::size_t v = 0; v < a.size(); ++v) {
-            worst = std::max(worst, (a[v].translation() - b[v].translation()).norm());
+            const double gap = (a[v].translation() - b[v].translation()).norm();
+            const double moved = (a[v].translation() - table.start_state()[v].translation()).norm();
+            worst = std::max(worst, gap);
+            apart = apart || gap >= std::max(4 * kAgreement, 0.25 * moved);
           }
           const std::string what = name + " seed " + std::to_string(seed) + " " + s.problem.candidates[c].name;
           EXPECT_LT((a[vertex].translation() - b[vertex].translation()).norm(), kAgreement) << what;
@@ -47,7 +51,11 @@ TEST(BulletBackend, AgreesWithTheKinematicBackendOnEveryScenarioForSmallSteps) {
           }
           // A joint coordinate apart, in either direction, would show as a
           // large gap: the models agree on the motion, not just its size.
-          EXPECT_LT(worst, 4 * kAgreement) << what;
+          // The paths part in proportion to how far a vertex swings (2 cm at
+          // 0.45 m, 2.1 cm for fridge seed 1's door tag farther out), so the
+          // bound is 4 kAgreement or a quarter of the vertex's motion;
+          // turning the other way would part them by twice the motion.
+          EXPECT_FALSE(apart) << what << " (worst gap " << worst << " m)";
         }
       }
     }

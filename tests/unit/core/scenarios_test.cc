@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <string>
@@ -183,6 +184,31 @@ TEST(ScenariosTest, MarkersOnTheSameFaceDoNotOverlap) {
           const double half = (s.markers[a].size + s.markers[b].size) / 2;
           EXPECT_TRUE(std::abs(pa.y() - pb.y()) >= half || std::abs(pa.z() - pb.z()) >= half)
               << name << " seed " << seed << ": " << s.markers[a].vertex << " overlaps " << s.markers[b].vertex;
+        }
+      }
+    }
+  }
+}
+
+// Every tag keeps its quiet zone: the camera draws a white border of one cell
+// (size / 8, the black square being 8 cells of tag36h11) around each black
+// square, and two tags on the same face lie at least their two borders apart
+// (square to square, along y or z), so no two white borders touch or overlap
+// and the detector can find both (cabinet seed 5 had two whose borders did).
+TEST(ScenariosTest, TagsOnTheSameFaceKeepTheirWhiteBordersApart) {
+  for (const std::string& name : ScenarioNames()) {
+    for (std::uint64_t seed = 0; seed < 100; ++seed) {
+      const Scenario s = MakeScenario(name, seed);
+      const VertexTable table(s.problem.vertices);
+      for (std::size_t a = 0; a < s.markers.size(); ++a) {
+        for (std::size_t b = a + 1; b < s.markers.size(); ++b) {
+          const Eigen::Vector3d pa = s.problem.vertices[table.Find(s.markers[a].vertex)].pose.translation();
+          const Eigen::Vector3d pb = s.problem.vertices[table.Find(s.markers[b].vertex)].pose.translation();
+          if (std::abs(pa.x() - pb.x()) > kTol) continue;  // different faces
+          const double sa = s.markers[a].size, sb = s.markers[b].size;
+          const double gap = std::max(std::abs(pa.y() - pb.y()), std::abs(pa.z() - pb.z())) - (sa + sb) / 2;
+          EXPECT_GT(gap, (sa + sb) / 8) << name << " seed " << seed << ": " << s.markers[a].vertex << " and "
+                                        << s.markers[b].vertex << " are " << gap << " m apart";
         }
       }
     }

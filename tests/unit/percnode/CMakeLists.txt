@@ -19,3 +19,9 @@ target_compile_definitions(percnode_process_test PRIVATE
   GKPLAN_SIMWORLD_BIN="$<TARGET_FILE:gkplan-simworld>")
 add_dependencies(percnode_process_test gkplan-perception gkplan-simworld)
 gtest_discover_tests(percnode_process_test DISCOVERY_TIMEOUT 60)
+
+add_executable(percnode_min_tag_pixels_test min_tag_pixels_test.cc)
+target_link_libraries(percnode_min_tag_pixels_test
+  PRIVATE gkplan_perception_node gkplan_simworld GTest::gtest GTest::gtest_main gkplan_warnings)
+target_include_directories(percnode_min_tag_pixels_test PRIVATE ${CMAKE_SOURCE_DIR})
+gtest_discover_tests(percnode_min_tag_pixels_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

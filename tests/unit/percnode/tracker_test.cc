@@ -50,19 +50,11 @@ struct Finding {
   const char* what;
 };
 constexpr Finding kFindings[] = {
-    // Two door tags placed with touching white borders (no quiet zone
-    // between them): libapriltag finds one of the pair.
-    {"cabinet", 5, "tag 5 is in view but was not observed"},
-    {"locked-cabinet", 2, "tag 5 is in view but was not observed"},
-    // A small tag on the latched door 1.3 m away: orientation off by 3.1–3.6°
-    // (position within 2 mm).
-    {"latched-door", 3, "tag 5: "},
-    {"maybe-locked-cabinet", 5, "tag 2: "},
-    // The fridge (1.7 m) and room door (2 m) overfill the view from 1.3 m:
-    // no frame tag is in view, so no marker stays fixed and no axis can move
-    // the grasp (perception's warning: "no axis moves the grasp vertex").
-    {"latched-door", 7, "no candidate set"},
-    {"fridge", 7, "no candidate set"},
+    // A small tag on the drawer's bottom rail: orientation off by 5.2°
+    // (position within 5 mm). The earlier findings are gone: tags keep their
+    // white borders apart (core/scenarios/scenarios.cc), and MakeWorld's
+    // camera shows a frame tag on the tall doors (core/scenarios/world.h).
+    {"drawer", 3, "tag 6: "},
 };
 
 const Finding* KnownFinding(const std::string& name, int seed) {

@@ -206,12 +206,12 @@ TEST(SimEpisodeTest, EveryOpenableScenarioOpensForSeedsOneToTen) {
 // of each rectangle, no latch and no lock.
 TEST(SimEpisodeTest, PerceivedCandidatesOpenTheDrawerCabinetAndFridgeForSeedsOneToTen) {
   // Seeds whose first frame shows no marker that stays put: perception then
-  // proposes nothing ("no axis moves the grasp vertex"), rightly. The world's
-  // camera (1.3 m from the moving part, MakeWorld) frames the 1.7 m fridge
-  // door so tightly that for seed 7 all four frame markers fall outside the
-  // image; backing the camera off to show them makes the 5-8 cm tags too
-  // small to detect. Measured; docs/executive.md.
-  const std::map<std::string, std::set<std::uint64_t>> kBlind = {{"drawer", {}}, {"cabinet", {}}, {"fridge", {7}}};
+  // proposes nothing ("no axis moves the grasp vertex"), rightly. None now:
+  // MakeWorld places the camera so that the grasp and a frame marker are in
+  // view with every tag large enough to detect (fridge seed 7 used to be
+  // blind, its frame markers all outside the image). The list stays so that a
+  // blind seed is named, not just failed.
+  const std::map<std::string, std::set<std::uint64_t>> kBlind = {{"drawer", {}}, {"cabinet", {}}, {"fridge", {}}};
   for (const auto& [name, blind] : kBlind) {
     Tally tally;
     std::set<std::string> truths;
