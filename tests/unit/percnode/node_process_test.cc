@@ -36,9 +36,8 @@ using ::testing::HasSubstr;
 using Clock = std::chrono::steady_clock;
 
 /// A program started in the background (by default `gkplan-perception node
-/// args...`), its output in `dir`. Killed (SIGKILL, this one process) if the
-/// test ends before it does.
-class NodeProcess {
+/// args...`), its output in `dir`, killed if the test ends before it does.
+class NodeProcess : public gkplan::testing::BackgroundProcess {
  public:
   NodeProcess(const std::vector<std::string>& args, const std::string& dir)
       : NodeProcess(GKPLAN_PERCEPTION_BIN, [&] {
@@ -46,33 +45,8 @@ class NodeProcess {
           a.insert(a.end(), args.begin(), args.end());
           return a;
         }(), dir) {}
-  NodeProcess(const std::string& program, const std::vector<std::string>& args, const std::string& dir) : dir_(dir) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, (dir + "/stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, (dir + "/stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<std::string> storage{program};
-    storage.insert(storage.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& a : storage) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, program.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) {
-      ADD_FAILURE() << "posix_spawn: " << std::strerror(rc);
-      pid_ = 0;
-    }
-  }
-  NodeProcess(const NodeProcess&) = delete;
-  NodeProcess& operator=(const NodeProcess&) = delete;
-  ~NodeProcess() {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  std::string err() const { return ReadFile(dir_ + "/stderr.txt"); }
+  NodeProcess(const std::string& program, const std::vector<std::string>& args, const std::string& dir)
+      : BackgroundProcess(program, args, dir) {}
   /// Waits (at most kPatience) until stderr contains `text`.
   ::testing::AssertionResult Logs(const std::string& text) const {
     const auto deadline = Clock::now() + kPatience;
@@ -82,28 +56,6 @@ class NodeProcess {
     }
     return ::testing::AssertionSuccess();
   }
-  void Signal(int sig) const {
-    if (pid_ > 0) kill(pid_, sig);
-  }
-  /// Waits for it to exit.
-  ProcessResult Wait() {
-    ProcessResult result;
-    if (pid_ > 0) {
-      int status = 0;
-      if (waitpid(pid_, &status, 0) == pid_) {
-        result.exited = WIFEXITED(status);
-        if (result.exited) result.code = WEXITSTATUS(status);
-        if (WIFSIGNALED(status)) result.signal = WTERMSIG(status);
-      }
-      pid_ = 0;
-    }
-    result.err = err();
-    return result;
-  }
-
- private:
-  std::string dir_;
-  pid_t pid_ = 0;
 };
 
 std::string List(const Eigen::Vector3d& v) {
@@ -309,10 +261,8 @@ TEST_F(NodeProcessTest, SigtermStopsTheNodeWithExitZero) {
   NodeProcess node(Args(world, {}), dir_);
   ASSERT_TRUE(node.Logs("node ready"));
   ASSERT_TRUE(Connected());
-  const auto start = Clock::now();
-  node.Signal(SIGTERM);
-  const ProcessResult run = node.Wait();
-  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  double seconds = 0.0;
+  const ProcessResult run = node.Stop(SIGTERM, kPatience, &seconds);
   EXPECT_TRUE(run.exited);
   EXPECT_EQ(run.code, 0) << run.err;
   EXPECT_LT(seconds, 2.0) << "the brief's bound on shutdown";
@@ -348,10 +298,8 @@ TEST_F(NodeProcessTest, TheSimworldNodeFeedsThePerceptionNode) {
   EXPECT_EQ(obs->header.frame_id, "base");
   EXPECT_TRUE(ObservationMatches(*obs, world, world.vertices, local.Render(0)));
 
-  node.Signal(SIGTERM);
-  sim.Signal(SIGTERM);
-  EXPECT_EQ(node.Wait().code, 0);
-  EXPECT_EQ(sim.Wait().code, 0);
+  EXPECT_EQ(node.Stop(SIGTERM, kPatience).code, 0);
+  EXPECT_EQ(sim.Stop(SIGTERM, kPatience).code, 0);
 }
 
 TEST_F(NodeProcessTest, BadFlagsExitTwoNamingTheFlag) {
