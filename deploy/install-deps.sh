@@ -22,6 +22,8 @@ packages=(
   gnuplot-nox jq python3
   librsvg2-bin
   libssl-dev openssl
+  nginx-light
+  clang-14 libclang-rt-14-dev llvm-14
 )
 
 missing=()
