@@ -17,6 +17,8 @@ namespace gkplan::client {
 struct BackendOptions {
   /// gkplan-server addresses (`host:port`); empty = plan in-process.
   std::vector<std::string> servers;
+  /// Take the servers in turn (ClientOptions::round_robin) instead of failing over.
+  bool round_robin = false;
   std::string tls_ca;      ///< PEM file of the CA that signed the server; empty = insecure
   std::string tls_cert;    ///< PEM client certificate (mutual TLS)
   std::string tls_key;     ///< PEM client key (mutual TLS)

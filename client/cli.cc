@@ -39,6 +39,9 @@ std::string DisplayName(const std::string& file) { return file == "-" ? "<stdin>
 void AddBackendOptions(CLI::App* command, CliContext& ctx) {
   command->add_option("--server", ctx.backend.servers,
                       "gkplan-server address host:port (repeatable); none = plan in-process");
+  command->add_flag("--round-robin", ctx.backend.round_robin,
+                    "send requests to the --server addresses in turn (replicas), not to the first "
+                    "that answers");
   command->add_option("--timeout", ctx.backend.timeout_s, "Per-request deadline [s]; 0 = none")
       ->check(CLI::NonNegativeNumber);
   command->add_option("--tls-ca", ctx.backend.tls_ca, "PEM file of the server's CA (enables TLS)");

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <condition_variable>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -121,6 +122,11 @@ PlannerClient::PlannerClient(ClientOptions options) : options_(std::move(options
   args.SetMaxReceiveMessageSize(options_.max_response_bytes);
   // Retries are ours (with failover between servers), not the channel's.
   args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);
+  // A server that was killed and restarted is used again within max_backoff.
+  const int reconnect_ms = static_cast<int>(std::min<long long>(options_.max_backoff.count(), std::numeric_limits<int>::max()));
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, std::max(reconnect_ms, 100));
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, std::min(std::max(reconnect_ms, 100), 1000));
+  if (options_.round_robin) args.SetLoadBalancingPolicyName("round_robin");
   if (!options_.tls_server_name.empty()) {
     args.SetSslTargetNameOverride(options_.tls_server_name);
   }
@@ -134,7 +140,8 @@ grpc::Status PlannerClient::Invoke(const Request& request, Response* response, S
   const bool has_deadline = options_.timeout.count() > 0;
   const Clock::time_point deadline = Clock::now() + options_.timeout;
   const std::size_t n = stubs_.size();
-  const std::size_t first = preferred_.load(std::memory_order_relaxed);
+  const std::size_t first = options_.round_robin ? next_.fetch_add(1, std::memory_order_relaxed) % n
+                                                 : preferred_.load(std::memory_order_relaxed);
   grpc::Status status;
   std::chrono::milliseconds backoff = options_.initial_backoff;
   for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
@@ -215,6 +222,7 @@ std::string ReadTokenFile(const std::string& path) {
 ClientOptions ClientOptionsFrom(const BackendOptions& options) {
   ClientOptions client;
   client.servers = options.servers;
+  client.round_robin = options.round_robin;
   client.tls_ca = options.tls_ca;
   client.tls_cert = options.tls_cert;
   client.tls_key = options.tls_key;

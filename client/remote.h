@@ -21,8 +21,14 @@
 namespace gkplan::client {
 
 struct ClientOptions {
-  /// gkplan-server addresses (`host:port`), tried in order; at least one.
+  /// gkplan-server addresses (`host:port`, or any gRPC target such as
+  /// `dns:///name:port`); at least one. See `round_robin` for the order.
   std::vector<std::string> servers;
+  /// false: every request starts at the server that answered last, the others
+  /// are for failover. true: requests take the servers in turn (client-side
+  /// load balancing over replicas), and a name resolving to several
+  /// addresses (a Kubernetes headless Service) is balanced over all of them.
+  bool round_robin = false;
   /// TLS: PEM file of the CA that signed the servers' certificates. TLS is on
   /// when this or `tls_cert` is set (no CA = the system's roots).
   std::string tls_ca;
@@ -36,7 +42,9 @@ struct ClientOptions {
   std::chrono::milliseconds timeout{0};
   /// Calls made for one request before an UNAVAILABLE is returned (≥ 1).
   int max_attempts = 5;
-  /// Wait after every server failed once [ms]; doubles per round up to `max_backoff`.
+  /// Wait after every server failed once [ms]; doubles per round up to
+  /// `max_backoff`, which also caps how long a channel waits before it
+  /// reconnects to a server that went away (gRPC's own default is 120 s).
   std::chrono::milliseconds initial_backoff{50};
   std::chrono::milliseconds max_backoff{2000};
   /// Largest response accepted [bytes].
@@ -47,8 +55,9 @@ struct ClientOptions {
 };
 
 /// Thread-safe: one client may serve many threads at once. Failed calls are
-/// retried only on UNAVAILABLE (the request never reached a planner; planning
-/// is stateless, so a retry is always safe), each retry on the next server.
+/// retried only on UNAVAILABLE (the server is unreachable, draining or died
+/// with the call; planning is stateless, so a retry is always safe), each
+/// retry on the next server.
 class PlannerClient {
  public:
   /// @throws InvalidArgument when `servers` is empty, `max_attempts` < 1, a PEM
@@ -69,6 +78,7 @@ class PlannerClient {
   ClientOptions options_;
   std::vector<std::unique_ptr<v1::Planner::Stub>> stubs_;  ///< one per server
   std::atomic<std::size_t> preferred_{0};  ///< the server that answered last
+  std::atomic<std::size_t> next_{0};       ///< round robin: the next request's first server
 };
 
 /// The bearer token held in `path`: the last field of its first non-blank,

@@ -24,6 +24,7 @@ packages=(
   libssl-dev openssl
   nginx-light
   clang-14 libclang-rt-14-dev llvm-14
+  python3-yaml
 )
 
 missing=()

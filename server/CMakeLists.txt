@@ -8,7 +8,7 @@ find_package(gRPC CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 
-add_library(gkplan_server STATIC server.cc executor.cc limits.cc auth.cc)
+add_library(gkplan_server STATIC server.cc executor.cc limits.cc auth.cc health_port.cc)
 target_include_directories(gkplan_server PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(gkplan_server
   PUBLIC gkplan_convert gRPC::grpc++

@@ -17,10 +17,14 @@ int main(int argc, char** argv) {
   long long default_budget_ms = config.default_budget.count();
   long long drain_ms = config.drain_timeout.count();
   long long cancel_poll_ms = config.cancel_poll.count();
+  long long shutdown_delay_ms = config.shutdown_delay.count();
 
   CLI::App app{"gkplan-server: the stateless gkplan.v1.Planner gRPC service"};
   app.add_option("--listen", config.listen, "ADDR:PORT to listen on; port 0 picks a free one")
       ->capture_default_str();
+  app.add_option("--health-listen", config.health_listen,
+                 "ADDR:PORT of a plaintext port serving grpc.health.v1.Health only (for probes and "
+                 "load balancers; no TLS, no tokens); port 0 picks a free one");
   app.add_option("--workers", config.workers, "planning threads; 0 = one per core")
       ->capture_default_str();
   app.add_option("--max-queue", config.max_queue,
@@ -30,6 +34,10 @@ int main(int argc, char** argv) {
                  "planning budget of a request without a deadline [ms]")
       ->capture_default_str();
   app.add_option("--drain-ms", drain_ms, "on SIGTERM, wait this long for in-flight requests [ms]")
+      ->capture_default_str();
+  app.add_option("--shutdown-delay-ms", shutdown_delay_ms,
+                 "on SIGTERM, keep accepting calls this long with health NOT_SERVING, so load "
+                 "balancers move traffic away first [ms]")
       ->capture_default_str();
   app.add_option("--cancel-poll-ms", cancel_poll_ms, "how often cancellation is checked [ms]")
       ->capture_default_str();
@@ -61,6 +69,7 @@ int main(int argc, char** argv) {
   config.default_budget = std::chrono::milliseconds(default_budget_ms);
   config.drain_timeout = std::chrono::milliseconds(drain_ms);
   config.cancel_poll = std::chrono::milliseconds(cancel_poll_ms);
+  config.shutdown_delay = std::chrono::milliseconds(shutdown_delay_ms);
   try {
     return gkplan::server::RunServer(config);
   } catch (const std::exception& e) {

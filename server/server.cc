@@ -27,10 +27,12 @@
 #include <fstream>
 #include <functional>
 #include <sstream>
+#include <thread>
 
 #include "proto/convert/convert.h"
 #include "server/auth.h"
 #include "server/executor.h"
+#include "server/health_port.h"
 #include "server/limits.h"
 
 namespace gkplan::server {
@@ -268,6 +270,10 @@ void ValidateConfig(const ServerConfig& config) {
     throw InvalidArgument(
         fmt::format("--default-budget-ms = {}: expected > 0", config.default_budget.count()));
   }
+  if (config.shutdown_delay.count() < 0) {
+    throw InvalidArgument(
+        fmt::format("--shutdown-delay-ms = {}: expected >= 0", config.shutdown_delay.count()));
+  }
   if (config.cancel_poll.count() <= 0) {
     throw InvalidArgument(
         fmt::format("--cancel-poll-ms = {}: expected > 0", config.cancel_poll.count()));
@@ -304,19 +310,37 @@ int RunServer(const ServerConfig& config) {
     return 1;
   }
   server->GetHealthCheckService()->SetServingStatus(v1::Planner::service_full_name(), true);
+  std::unique_ptr<HealthPort> health;
+  if (!config.health_listen.empty()) {
+    health = HealthPort::Start(config.health_listen);
+    if (!health) {
+      log->error("cannot listen on --health-listen {}", config.health_listen);
+      return 1;
+    }
+  }
   std::printf("listening on %s:%d\n", HostOf(config.listen).c_str(), port);
+  if (health) std::printf("health on %s:%d\n", HostOf(config.health_listen).c_str(), health->port());
   std::fflush(stdout);
-  log->info("listening on {}:{} workers={} max_queue={} tls={} mtls={} tokens={}",
+  log->info("listening on {}:{} workers={} max_queue={} tls={} mtls={} tokens={} health={}",
             HostOf(config.listen), port, service.workers(), config.max_queue,
-            !config.tls_cert.empty(), !config.client_ca.empty(), !config.tokens_file.empty());
+            !config.tls_cert.empty(), !config.client_ca.empty(), !config.tokens_file.empty(),
+            health ? fmt::format("{}:{}", HostOf(config.health_listen), health->port()) : "-");
 
   int signal = 0;
   sigwait(&stop_signals, &signal);
-  log->info("signal {}: draining in-flight requests (up to {} ms)", signal,
-            config.drain_timeout.count());
   server->GetHealthCheckService()->Shutdown();
+  if (health) health->SetNotServing();
+  if (config.shutdown_delay.count() > 0) {
+    log->info("signal {}: health NOT_SERVING; still accepting calls for {} ms", signal,
+              config.shutdown_delay.count());
+    std::this_thread::sleep_for(config.shutdown_delay);
+  }
+  log->info("signal {}: refusing new calls, draining in-flight requests (up to {} ms)", signal,
+            config.drain_timeout.count());
   server->Shutdown(std::chrono::system_clock::now() + config.drain_timeout);
   server->Wait();
+  // The health port goes last: until the process exits, probes see NOT_SERVING.
+  if (health) health->Shutdown();
   log->info("stopped");
   return 0;
 }

@@ -32,6 +32,12 @@ struct ServerConfig {
   std::size_t max_queue = 128;
   /// Planning budget of a request that carries no deadline [ms].
   std::chrono::milliseconds default_budget{10000};
+  /// Plaintext `HOST:PORT` serving grpc.health.v1.Health only (no tokens, no
+  /// TLS) for probes and load balancers; empty = none; port 0 picks a free one.
+  std::string health_listen;
+  /// On SIGTERM, how long health reports NOT_SERVING while calls are still
+  /// accepted, so that load balancers move traffic away first [ms].
+  std::chrono::milliseconds shutdown_delay{0};
   /// How long SIGTERM waits for in-flight requests before cancelling them [ms].
   std::chrono::milliseconds drain_timeout{30000};
   /// How often in-flight calls are checked for client cancellation [ms].
@@ -50,13 +56,15 @@ struct ServerConfig {
 ///   above kMaxCandidates, a key without a certificate, tokens without TLS).
 void ValidateConfig(const ServerConfig& config);
 
-/// Serves until SIGTERM or SIGINT, then stops accepting calls, lets in-flight
-/// ones finish (up to `drain_timeout`) and returns 0. Prints
-/// `listening on HOST:PORT` as the first line of stdout once it accepts calls.
+/// Serves until SIGTERM or SIGINT; then health turns NOT_SERVING (on both
+/// ports), calls are still accepted for `shutdown_delay`, then refused, and
+/// in-flight ones finish (up to `drain_timeout`); returns 0. Prints
+/// `listening on HOST:PORT` as the first line of stdout once it accepts calls,
+/// and `health on HOST:PORT` as the second when `health_listen` is set.
 /// Must be called before any other thread of the process is started: it
 /// blocks SIGTERM and SIGINT so that only it receives them.
 /// @throws InvalidArgument for a bad configuration or unreadable files.
-/// @returns the process exit code (1 when the address cannot be bound).
+/// @returns the process exit code (1 when an address cannot be bound).
 int RunServer(const ServerConfig& config);
 
 }  // namespace gkplan::server

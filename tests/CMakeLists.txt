@@ -12,6 +12,10 @@ endif()
 if(GKPLAN_BUILD_SERVER)
   list(APPEND GKPLAN_TEST_SUBDIRS integration)
 endif()
+if(GKPLAN_BUILD_SERVER)
+  # deploy: nginx and replicas on loopback, manifests parsed (ctest -L deploy).
+  list(APPEND GKPLAN_TEST_SUBDIRS deploy)
+endif()
 if(GKPLAN_BUILD_PERCEPTION)
   # unit/simexec: the executive on the simulated world, observed through perception.
   # unit/percnode: `gkplan-perception node` on DDS.
