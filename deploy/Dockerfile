@@ -29,13 +29,15 @@ RUN set -eu; \
     cp -r deploy/cyclonedds deploy/robots /out/opt/gkplan/deploy/
 
 # ---- runtime: binaries, their libraries, the DDS configurations, the arm ----
+# /var/lib/gkplan: where the bridge writes episode reports (compose.yaml).
 FROM debian:12-slim AS runtime
 LABEL org.opencontainers.image.title="gkplan" \
       org.opencontainers.image.description="gkplan: planning to open articulated objects under model uncertainty" \
       org.opencontainers.image.licenses="Apache-2.0"
 COPY --from=build /out/ /
 RUN echo /opt/gkplan/lib > /etc/ld.so.conf.d/gkplan.conf && ldconfig \
- && useradd --system --uid 10001 --user-group --no-create-home --shell /usr/sbin/nologin gkplan
+ && useradd --system --uid 10001 --user-group --no-create-home --shell /usr/sbin/nologin gkplan \
+ && mkdir -p /var/lib/gkplan && chown 10001:10001 /var/lib/gkplan
 ENV PATH=/opt/gkplan/bin:$PATH
 USER 10001:10001
 WORKDIR /opt/gkplan

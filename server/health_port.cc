@@ -4,9 +4,13 @@
 // server reflection (a plugin that registers itself when grpc++_reflection is
 // linked, which we do not want on an unauthenticated port). A
 // ServerBuilderOption is gRPC's public hook to edit a builder's plugins, so the
-// health port drops reflection there.
+// health port drops reflection there. The health service itself is only added
+// when the server starts, and a builder without any service refuses to build,
+// so a generic service that answers every other method UNIMPLEMENTED (gRPC's
+// CallbackGenericService as it is) is registered.
 #include "server/health_port.h"
 
+#include <grpcpp/generic/async_generic_service.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/impl/server_builder_option.h>
@@ -33,8 +37,13 @@ class NoPlugins final : public grpc::ServerBuilderOption {
 
 std::unique_ptr<HealthPort> HealthPort::Start(const std::string& address) {
   grpc::EnableDefaultHealthCheckService(true);
+  auto others = std::make_unique<grpc::CallbackGenericService>();
   grpc::ServerBuilder builder;
   builder.SetOption(std::make_unique<NoPlugins>());
+  builder.RegisterCallbackGenericService(others.get());
+  // gRPC sets SO_REUSEPORT by default, so a second server on a taken port
+  // would share it silently and answer for the other; here that is an error.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   int port = 0;
   builder.AddListeningPort(address, grpc::InsecureServerCredentials(), &port);
   // Health answers are tiny: refuse anything larger than a health request.
@@ -42,11 +51,12 @@ std::unique_ptr<HealthPort> HealthPort::Start(const std::string& address) {
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) return nullptr;
   server->GetHealthCheckService()->SetServingStatus(v1::Planner::service_full_name(), true);
-  return std::make_unique<HealthPort>(std::move(server), port);
+  return std::make_unique<HealthPort>(std::move(others), std::move(server), port);
 }
 
-HealthPort::HealthPort(std::unique_ptr<grpc::Server> server, int port)
-    : server_(std::move(server)), port_(port) {}
+HealthPort::HealthPort(std::unique_ptr<grpc::CallbackGenericService> others,
+                       std::unique_ptr<grpc::Server> server, int port)
+    : others_(std::move(others)), server_(std::move(server)), port_(port) {}
 
 HealthPort::~HealthPort() { Shutdown(); }
 

@@ -8,6 +8,7 @@
 #include <string>
 
 namespace grpc {
+class CallbackGenericService;
 class Server;
 }
 
@@ -21,8 +22,10 @@ class HealthPort {
   /// Starts listening on `address` (`HOST:PORT`; port 0 picks a free one).
   /// @returns nullptr when the address cannot be bound.
   static std::unique_ptr<HealthPort> Start(const std::string& address);
-  /// Use Start; takes a started server that serves health only.
-  HealthPort(std::unique_ptr<grpc::Server> server, int port);
+  /// Use Start; takes a started server that serves health only, and the
+  /// service that answers every other method UNIMPLEMENTED.
+  HealthPort(std::unique_ptr<grpc::CallbackGenericService> others,
+             std::unique_ptr<grpc::Server> server, int port);
   ~HealthPort();
   HealthPort(const HealthPort&) = delete;
   HealthPort& operator=(const HealthPort&) = delete;
@@ -35,6 +38,7 @@ class HealthPort {
   void Shutdown();
 
  private:
+  std::unique_ptr<grpc::CallbackGenericService> others_;  ///< outlives server_
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
 };
