@@ -57,16 +57,17 @@ class Completion {
     cv_.notify_all();
   }
 
-  grpc::Status Wait(grpc::ClientContext& context, const std::atomic<bool>* cancel) {
+  /// `*cancelled`: whether this call was cancelled here, on the user's flag.
+  grpc::Status Wait(grpc::ClientContext& context, const std::atomic<bool>* cancel, bool* cancelled) {
     std::unique_lock lock(mu_);
+    *cancelled = false;
     if (cancel == nullptr) {
       cv_.wait(lock, [this] { return done_; });
     } else {
-      bool cancelled = false;
       while (!cv_.wait_for(lock, kCancelPoll, [this] { return done_; })) {
-        if (!cancelled && cancel->load()) {
+        if (!*cancelled && cancel->load()) {
           context.TryCancel();
-          cancelled = true;
+          *cancelled = true;
         }
       }
     }
@@ -166,8 +167,15 @@ grpc::Status PlannerClient::Invoke(const Request& request, Response* response, S
     Completion completion;
     start(*stubs_[index], &context, &request, response,
           [&completion](grpc::Status s) { completion.Done(std::move(s)); });
-    status = completion.Wait(context, options_.cancel);
-    if (status.error_code() != grpc::StatusCode::UNAVAILABLE) {
+    bool cancelled_here = false;
+    status = completion.Wait(context, options_.cancel, &cancelled_here);
+    // CANCELLED that this client did not ask for: the server dropped the call
+    // unanswered (a call it had not yet started when it shut down), or a
+    // proxy did; gkplan-server itself answers CANCELLED only to a client that
+    // cancelled. Like UNAVAILABLE, safe to send again elsewhere.
+    const bool dropped = status.error_code() == grpc::StatusCode::CANCELLED && !cancelled_here &&
+                         !(options_.cancel != nullptr && options_.cancel->load());
+    if (status.error_code() != grpc::StatusCode::UNAVAILABLE && !dropped) {
       preferred_.store(index, std::memory_order_relaxed);
       return status;
     }

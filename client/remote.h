@@ -56,8 +56,10 @@ struct ClientOptions {
 
 /// Thread-safe: one client may serve many threads at once. Failed calls are
 /// retried only on UNAVAILABLE (the server is unreachable, draining or died
-/// with the call; planning is stateless, so a retry is always safe), each
-/// retry on the next server.
+/// with the call) and on a CANCELLED this client did not cause (a server
+/// shutting down drops calls it had received but not started that way);
+/// planning is stateless, so a retry is always safe. Each retry goes to the
+/// next server.
 class PlannerClient {
  public:
   /// @throws InvalidArgument when `servers` is empty, `max_attempts` < 1, a PEM

@@ -7,11 +7,13 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <future>
 #include <memory>
 
 #include "client/remote.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
+#include "proto/convert/policy_check.h"
 #include "tests/deploy/cluster.h"
 #include "tests/integration/server_process.h"
 #include "tests/integration/test_requests.h"
@@ -247,11 +249,25 @@ TEST_P(ScaleOut, AReplicaKilledMidRunCostsNoRequestAndServesAgainOnceRestarted) 
 }
 
 TEST_P(ScaleOut, SigtermUnderLoadTurnsHealthNotServingFirstThenDrainsWithoutAFailedRequest) {
-  Start({"--shutdown-delay-ms", "1000"});
+  Start({"--shutdown-delay-ms", "500"});
   PlanLoad load(Client(), request_, kRequests, kClients);
   Replica& victim = *replicas_[1];
-  ASSERT_TRUE(load.WaitFinished(kRequests / 4));
+  ASSERT_TRUE(load.WaitFinished(kRequests / 10));
   ASSERT_EQ(HealthOf(victim.health_address()), "SERVING");
+  // One long call straight to the victim, surely in flight when it stops
+  // accepting: 1000 latched-door expansions take seconds, the delay 0.5 s.
+  client::ClientOptions direct;
+  direct.servers = {victim.address()};
+  direct.max_attempts = 1;
+  direct.timeout = std::chrono::seconds(60);
+  const v1::PlanRequest capped = CappedPlan(1000);
+  auto in_flight = std::async(std::launch::async, [&] {
+    client::PlannerClient client(direct);
+    v1::PlanResponse response;
+    const grpc::Status status = client.Plan(capped, &response);
+    return std::make_pair(status, response);
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
   victim.SendSigterm();
   const auto start = Clock::now();
   std::string health;
@@ -260,9 +276,19 @@ TEST_P(ScaleOut, SigtermUnderLoadTurnsHealthNotServingFirstThenDrainsWithoutAFai
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   EXPECT_EQ(health, "NOT_SERVING");
+  while (victim.log().find("refusing new calls") == std::string::npos &&
+         Clock::now() - start < std::chrono::seconds(10)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  // The premise: the replica stopped accepting under load, not after it.
+  EXPECT_LT(load.finished(), kRequests);
   EXPECT_EQ(victim.Wait(), 0) << victim.log();
   load.Join();
   ExpectEveryRequestServed(load);
+  const auto [status, response] = in_flight.get();
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(response.status(), v1::BUDGET_EXHAUSTED);
+  EXPECT_EQ(convert::CheckPolicy(capped.problem(), response), "");
 
   // The log tells the order: health first, then no new calls, then the calls
   // already accepted finish (answered OK after "refusing new calls").
@@ -273,8 +299,8 @@ TEST_P(ScaleOut, SigtermUnderLoadTurnsHealthNotServingFirstThenDrainsWithoutAFai
   ASSERT_NE(refusing, std::string::npos) << log;
   EXPECT_LT(not_serving, refusing);
   const std::string after = log.substr(refusing);
-  EXPECT_NE(after.find(" rpc=Plan "), std::string::npos)
-      << "no call was in flight when the replica stopped accepting: " << after;
+  EXPECT_NE(after.find(" rpc=Plan id=capped "), std::string::npos)
+      << "the long call did not finish after the replica stopped accepting: " << after;
   EXPECT_EQ(after.find(" status=CANCELLED "), std::string::npos) << after;
   EXPECT_NE(after.find("stopped"), std::string::npos) << after;
 }
