@@ -36,8 +36,8 @@ services:
     entrypoint: ["/opt/gkplan/bin/gkplan-perception"]
     # The cabinet's grasp point [m] and goal [m], and its tags [m], as
     # `gkplan episode --scenario cabinet` passes them (world.json).
-    command: ["node", "--grasp", "@GRASP@", "--displacement", "@DISPLACEMENT@",
-              "--tag-size", "@TAG_SIZE@", "--domain", "7",
+    command: ["node", "--grasp", "0.06,-0.175,0.65", "--displacement", "0.3",
+              "--tag-size", "0.05129663675981808", "--domain", "7",
               "--dds-config", "/opt/gkplan/deploy/cyclonedds/loopback.xml"]
 
   bridge:

@@ -418,9 +418,12 @@ class NginxTest(unittest.TestCase):
         for name in ("gkplan.conf", "gkplan-tls.conf", "local.conf.in"):
             text = self.read(name)
             self.assertRegex(text, r"grpcs?://gkplan_servers;", name)
-            self.assertRegex(text, r"include [^;]*grpc-proxy\.conf;", name)
+            self.assertRegex(text, r"include ([^;]*grpc-proxy\.conf|@PROXY_CONF@);", name)
             self.assertRegex(text, r"keepalive \d+;", name)
             self.assertRegex(text, r"listen [^;]*http2;", name)
+
+    def test_the_local_config_includes_the_shared_proxy_settings(self):
+        self.assertIn('proxy="$here/grpc-proxy.conf"', self.read("render-local.sh"))
 
     def test_proxy_retries_on_the_next_upstream_and_accepts_the_servers_largest_request(self):
         text = self.read("grpc-proxy.conf")
