@@ -12,6 +12,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <functional>
 #include <map>
@@ -170,8 +171,10 @@ std::vector<std::string> MarkerFamilies() {
   return names;
 }
 
-std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOptions& options,
-                                           const Intrinsics* K, const cv::Mat* depth) {
+namespace {
+
+/// The checks every search makes; the 8-bit grey image to search.
+cv::Mat CheckedGray(const cv::Mat& image, const MarkerOptions& options, const cv::Mat* depth) {
   if (image.empty()) throw InvalidArgument("image: empty, expected an 8-bit grey or colour image");
   if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
     throw InvalidArgument("image: expected 8-bit with 1, 3 or 4 channels");
@@ -184,15 +187,19 @@ std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOpt
   if (depth && !depth->empty() && (depth->size() != image.size() || depth->type() != CV_16UC1)) {
     throw InvalidArgument("depth: expected 16UC1 of the colour image's size");
   }
-  const FamilyEntry& entry = FindFamily(options.family);
-
+  FindFamily(options.family);
   cv::Mat gray;
   if (image.channels() == 1) {
     gray = image.isContinuous() ? image : image.clone();
   } else {
     cv::cvtColor(image, gray, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
   }
+  return gray;
+}
 
+/// libapriltag's detector for `options`, with its decode table built once
+/// per thread and family.
+apriltag_detector_t* CachedDetector(const MarkerOptions& options) {
   // Adding a family with 2 correctable bits builds libapriltag's decode
   // table, which costs far more than detecting in a 640×480 frame: keep one
   // detector per thread and family (a detector is not safe to share).
@@ -201,6 +208,7 @@ std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOpt
     std::unique_ptr<apriltag_detector_t, void (*)(apriltag_detector_t*)> detector;
     int bits = 0;
   };
+  const FamilyEntry& entry = FindFamily(options.family);
   thread_local std::map<std::string, Detector> cache;
   auto it = cache.find(entry.name);
   const int bits = std::clamp(options.max_hamming, 0, 2);
@@ -214,12 +222,22 @@ std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOpt
   detector->quad_decimate = static_cast<float>(options.quad_decimate);
   detector->refine_edges = options.refine_edges;
   detector->nthreads = 1;
+  return detector;
+}
 
-  image_u8_t im{gray.cols, gray.rows, static_cast<int32_t>(gray.step[0]), gray.data};
+/// Detects in `region` of `gray` (the whole image when empty) and appends to
+/// `out` in full-image pixels. libapriltag searches the region in place (its
+/// image is a view with the full image's stride); the pose uses the camera's
+/// principal point shifted into the region, so it equals a whole-image search.
+void DetectIn(const cv::Mat& gray, const cv::Rect& region, apriltag_detector_t* detector,
+              const MarkerOptions& options, const Intrinsics* K, const cv::Mat* depth,
+              std::vector<MarkerDetection>* out) {
+  const cv::Rect r = region.empty() ? cv::Rect(0, 0, gray.cols, gray.rows) : region;
+  image_u8_t im{r.width, r.height, static_cast<int32_t>(gray.step[0]),
+                const_cast<uint8_t*>(gray.ptr<uint8_t>(r.y)) + r.x};
   std::unique_ptr<zarray_t, void (*)(zarray_t*)> found(apriltag_detector_detect(detector, &im),
                                                        apriltag_detections_destroy);
-
-  std::vector<MarkerDetection> out;
+  const Eigen::Vector2d offset(r.x, r.y);
   for (int i = 0; i < zarray_size(found.get()); ++i) {
     apriltag_detection_t* det = nullptr;
     zarray_get(found.get(), i, &det);
@@ -228,15 +246,15 @@ std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOpt
     m.id = det->id;
     m.hamming = det->hamming;
     m.decision_margin = det->decision_margin;
-    m.center = {det->c[0], det->c[1]};
-    for (int k = 0; k < 4; ++k) m.corners[k] = {det->p[k][0], det->p[k][1]};
+    m.center = Eigen::Vector2d(det->c[0], det->c[1]) + offset;
+    for (int k = 0; k < 4; ++k) m.corners[k] = Eigen::Vector2d(det->p[k][0], det->p[k][1]) + offset;
     if (K) {
-      apriltag_detection_info_t info{det, options.tag_size, K->fx, K->fy, K->cx, K->cy};
+      apriltag_detection_info_t info{det, options.tag_size, K->fx, K->fy, K->cx - r.x, K->cy - r.y};
       apriltag_pose_t pose{nullptr, nullptr};
       estimate_tag_pose(&info, &pose);
       Eigen::Matrix3d R;
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) R(r, c) = MATD_EL(pose.R, r, c);
+      for (int row = 0; row < 3; ++row) {
+        for (int c = 0; c < 3; ++c) R(row, c) = MATD_EL(pose.R, row, c);
       }
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
       X.linear() = R * kFlip;
@@ -247,11 +265,117 @@ std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOpt
       if (depth && !depth->empty()) m.depth_refined = RefineWithDepth(m, *depth, *K, options, &X);
       m.X_CM = X;
     }
-    out.push_back(std::move(m));
+    out->push_back(std::move(m));
   }
-  std::sort(out.begin(), out.end(), [](const MarkerDetection& a, const MarkerDetection& b) {
+}
+
+void SortDetections(std::vector<MarkerDetection>* detections) {
+  std::sort(detections->begin(), detections->end(), [](const MarkerDetection& a, const MarkerDetection& b) {
     return a.id != b.id ? a.id < b.id : a.center.x() < b.center.x();
   });
+}
+
+/// Grows `box` by `margin` [px] on every side, snaps its origin down to a
+/// multiple of `align` (libapriltag's threshold tiles then fall where they
+/// fall in the whole image) and clips it to `size`.
+cv::Rect GrowAligned(const cv::Rect2d& box, double margin, int align, const cv::Size& size) {
+  const int x0 = static_cast<int>(std::floor((box.x - margin) / align)) * align;
+  const int y0 = static_cast<int>(std::floor((box.y - margin) / align)) * align;
+  const int x1 = static_cast<int>(std::ceil(box.x + box.width + margin));
+  const int y1 = static_cast<int>(std::ceil(box.y + box.height + margin));
+  return cv::Rect(cv::Point(x0, y0), cv::Point(x1, y1)) & cv::Rect(0, 0, size.width, size.height);
+}
+
+}  // namespace
+
+std::vector<MarkerDetection> DetectMarkers(const cv::Mat& image, const MarkerOptions& options,
+                                           const Intrinsics* K, const cv::Mat* depth) {
+  const cv::Mat gray = CheckedGray(image, options, depth);
+  std::vector<MarkerDetection> out;
+  DetectIn(gray, {}, CachedDetector(options), options, K, depth, &out);
+  SortDetections(&out);
+  return out;
+}
+
+MarkerTracker::MarkerTracker(TrackingOptions options) : options_(options) {
+  if (options_.full_search_every < 1) {
+    throw InvalidArgument("tracking.full_search_every: " + std::to_string(options_.full_search_every) +
+                          ": expected at least 1 [frames]");
+  }
+  if (!(std::isfinite(options_.roi_margin) && options_.roi_margin >= 0.0)) {
+    std::ostringstream os;
+    os << "tracking.roi_margin: " << options_.roi_margin << ": expected a finite number >= 0";
+    throw InvalidArgument(os.str());
+  }
+  if (options_.min_roi_margin < 0) {
+    throw InvalidArgument("tracking.min_roi_margin: " + std::to_string(options_.min_roi_margin) +
+                          ": expected >= 0 [px]");
+  }
+}
+
+void MarkerTracker::Reset() {
+  regions_.clear();
+  full_next_ = true;
+}
+
+std::vector<cv::Rect> MarkerTracker::NextRegions() const {
+  if (full_next_ || options_.full_search_every <= 1 || since_full_ + 1 >= options_.full_search_every) return {};
+  return regions_;
+}
+
+std::vector<MarkerDetection> MarkerTracker::Detect(const cv::Mat& image, const MarkerOptions& options,
+                                                   const Intrinsics* K, const cv::Mat* depth) {
+  const cv::Mat gray = CheckedGray(image, options, depth);
+  apriltag_detector_t* detector = CachedDetector(options);
+  if (gray.size() != size_) Reset();
+  size_ = gray.size();
+  const std::vector<cv::Rect> regions = NextRegions();
+  std::vector<MarkerDetection> out;
+  last_full_ = regions.empty();
+  if (last_full_) {
+    DetectIn(gray, {}, detector, options, K, depth, &out);
+    since_full_ = 0;
+  } else {
+    for (const cv::Rect& r : regions) DetectIn(gray, r, detector, options, K, depth, &out);
+    ++since_full_;
+  }
+  SortDetections(&out);
+
+  // The regions for the next frame, around this frame's tags.
+  // libapriltag thresholds in 4×4 tiles of the decimated image.
+  const int align = 4 * std::max(1, static_cast<int>(std::ceil(options.quad_decimate)));
+  std::vector<cv::Rect> next;
+  for (const MarkerDetection& m : out) {
+    double x0 = m.corners[0].x(), x1 = x0, y0 = m.corners[0].y(), y1 = y0;
+    for (const auto& c : m.corners) {
+      x0 = std::min(x0, c.x());
+      x1 = std::max(x1, c.x());
+      y0 = std::min(y0, c.y());
+      y1 = std::max(y1, c.y());
+    }
+    const double margin = std::max(options_.roi_margin * std::max(x1 - x0, y1 - y0),
+                                   static_cast<double>(options_.min_roi_margin));
+    next.push_back(GrowAligned(cv::Rect2d(x0, y0, x1 - x0, y1 - y0), margin, align, size_));
+  }
+  // Overlapping regions merge (to their aligned bounding box), so that no tag
+  // is searched, or found, twice.
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (std::size_t i = 0; i < next.size() && !merged; ++i) {
+      for (std::size_t j = i + 1; j < next.size(); ++j) {
+        if ((next[i] & next[j]).empty()) continue;
+        next[i] |= next[j];
+        next.erase(next.begin() + static_cast<std::ptrdiff_t>(j));
+        merged = true;
+        break;
+      }
+    }
+  }
+  // A tracked tag not found again (occluded, or gone out of its region):
+  // search the whole frame next time rather than lose it for N frames.
+  full_next_ = out.empty() || (!last_full_ && out.size() < tracked_);
+  tracked_ = out.size();
+  regions_ = std::move(next);
   return out;
 }
 

@@ -68,4 +68,54 @@ bool SnapToPlane(MarkerDetection& marker, const Eigen::Vector4d& plane, const In
 /// The tag families DetectMarkers accepts.
 std::vector<std::string> MarkerFamilies();
 
+/// How MarkerTracker searches a stream of frames.
+struct TrackingOptions {
+  /// [frames] search the whole frame every N-th frame; between those, only
+  /// the regions around the previous frame's tags. 1 = every frame is a
+  /// whole-frame search (DetectMarkers exactly). A tag that comes into view
+  /// away from the tracked ones is found at the next whole-frame search, at
+  /// most N − 1 frames late.
+  int full_search_every = 1;
+  /// Each tracked tag's region: its bounding box grown on every side by this
+  /// times the box's larger side (1 = three times the tag's size across)...
+  double roi_margin = 1.0;
+  int min_roi_margin = 24;  ///< [px] ...and by at least this much.
+};
+
+/// DetectMarkers over a stream of frames of one camera: a whole-frame search
+/// every `full_search_every` frames and, in between, a search of the regions
+/// around the tags of the previous frame only (merged where they overlap,
+/// aligned to libapriltag's 4-pixel threshold tiles so that a tag found in a
+/// region gets the corners and pose of a whole-frame search). The next frame
+/// searches the whole frame again when this one found no tag, lost a tracked
+/// tag, or changed size. Not thread-safe: one tracker per stream.
+class MarkerTracker {
+ public:
+  /// @throws InvalidArgument for full_search_every < 1, a negative or
+  ///   non-finite roi_margin or a negative min_roi_margin.
+  explicit MarkerTracker(TrackingOptions options = {});
+
+  /// DetectMarkers of `image`, searched as described above; the arguments and
+  /// errors are DetectMarkers'.
+  std::vector<MarkerDetection> Detect(const cv::Mat& image, const MarkerOptions& options,
+                                      const Intrinsics* K = nullptr, const cv::Mat* depth = nullptr);
+
+  /// Forgets the tracked tags: the next frame is a whole-frame search.
+  void Reset();
+  /// The regions [px] the next frame will search; empty = the whole frame.
+  std::vector<cv::Rect> NextRegions() const;
+  /// Whether the last Detect searched the whole frame.
+  bool last_search_was_full() const { return last_full_; }
+  const TrackingOptions& options() const { return options_; }
+
+ private:
+  TrackingOptions options_;
+  std::vector<cv::Rect> regions_;  ///< [px] around the previous frame's tags
+  cv::Size size_;                  ///< of the previous frame
+  int since_full_ = 0;             ///< frames since the last whole-frame search
+  std::size_t tracked_ = 0;        ///< tags the previous frame found
+  bool full_next_ = true;
+  bool last_full_ = false;
+};
+
 }  // namespace gkplan::perception

@@ -126,12 +126,32 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
   auto remaining = std::make_shared<pcl::Indices>(cloud->size());
   for (std::size_t i = 0; i < cloud->size(); ++i) (*remaining)[i] = static_cast<pcl::index_t>(i);
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+  // Per-column and per-row ray terms: pixel (u, v) at depth z is
+  // z · (ray_u[u], ray_v[v], 1), so a plane's distance is one multiply-add.
+  std::vector<double> ray_u(static_cast<std::size_t>(depth.cols)), ray_v(static_cast<std::size_t>(depth.rows));
+  for (int u = 0; u < depth.cols; ++u) ray_u[static_cast<std::size_t>(u)] = (u - K.cx) / K.fx;
+  for (int v = 0; v < depth.rows; ++v) ray_v[static_cast<std::size_t>(v)] = (v - K.cy) / K.fy;
+  const int ransac_points = std::max(options.ransac_points, 3);
   for (int round = 0; round < options.max_planes; ++round) {
     if (static_cast<int>(remaining->size()) < options.min_inliers) break;
+    // RANSAC scores its hypotheses on an even subsample of the remaining
+    // points; the refits and the inliers below use all of them.
+    pcl::IndicesPtr sample = remaining;
+    if (static_cast<int>(remaining->size()) > ransac_points) {
+      sample = std::make_shared<pcl::Indices>();
+      const double step = static_cast<double>(remaining->size()) / ransac_points;
+      sample->reserve(static_cast<std::size_t>(ransac_points));
+      for (int k = 0; k < ransac_points; ++k) {
+        sample->push_back((*remaining)[static_cast<std::size_t>(k * step)]);
+      }
+    }
     Eigen::Vector4d c;
     std::vector<int> inliers;
-    if (!Ransac(cloud, remaining, options.distance, options.max_iterations, &c, &inliers)) break;
-    if (static_cast<int>(inliers.size()) < options.min_inliers) break;
+    if (!Ransac(cloud, sample, options.distance, options.max_iterations, &c, &inliers)) break;
+    if (static_cast<double>(inliers.size()) * static_cast<double>(remaining->size()) / sample->size() <
+        0.5 * options.min_inliers) {
+      break;  // far too small even before the refits: nothing left worth a plane
+    }
     // RANSAC's model comes from a minimal sample, slightly tilted at best; with
     // a threshold of a few σ a tilted plane keeps only a band of the surface.
     // Least-squares refits over the points it explains straighten it.
@@ -159,6 +179,7 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
       const auto& q = (*cloud)[static_cast<std::size_t>(i)];
       if (std::abs(c.head<3>().dot(Eigen::Vector3d(q.x, q.y, q.z)) + c[3]) < options.distance) inliers.push_back(i);
     }
+    if (static_cast<int>(inliers.size()) < options.min_inliers) break;
 
     // Label the plane at full resolution, not only at the sampled pixels.
     cv::Mat mask = cv::Mat::zeros(depth.size(), CV_8UC1);
@@ -166,10 +187,13 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
       const uint16_t* row = depth.ptr<uint16_t>(v);
       uint8_t* m = mask.ptr<uint8_t>(v);
       uint8_t* t = taken.ptr<uint8_t>(v);
+      const double row_term = c[1] * ray_v[static_cast<std::size_t>(v)] + c[2];
       for (int u = 0; u < depth.cols; ++u) {
         if (row[u] == 0 || t[u]) continue;
-        const Eigen::Vector3d p = K.Unproject(u, v, row[u] * K.depth_scale);
-        if (std::abs(c.head<3>().dot(p) + c[3]) < options.label_distance) m[u] = 255;
+        const double z = row[u] * K.depth_scale;
+        if (std::abs(z * (c[0] * ray_u[static_cast<std::size_t>(u)] + row_term) + c[3]) < options.label_distance) {
+          m[u] = 255;
+        }
       }
     }
     cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel);

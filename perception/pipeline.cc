@@ -31,10 +31,11 @@ Eigen::Vector3d GraspFromPixel(const Eigen::Vector2d& pixel, const cv::Mat& dept
 }
 
 Scene PerceiveScene(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
-                    const PipelineOptions& options) {
+                    const PipelineOptions& options, MarkerTracker* tracker) {
   CheckFrame(color, depth, K);
   Scene r;
-  r.markers = DetectMarkers(color, options.markers, &K, &depth);
+  r.markers = tracker ? tracker->Detect(color, options.markers, &K, &depth)
+                      : DetectMarkers(color, options.markers, &K, &depth);
   r.segments = SegmentPlanes(depth, K, options.planes);
   // A tag's own few dozen depth pixels give a noisy normal; the plane segment
   // it sits on gives a far better one.
@@ -55,14 +56,14 @@ Scene PerceiveScene(const cv::Mat& color, const cv::Mat& depth, const Intrinsics
 }
 
 PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
-                             const GraspInput& grasp, const PipelineOptions& options) {
+                             const GraspInput& grasp, const PipelineOptions& options, MarkerTracker* tracker) {
   CheckFrame(color, depth, K);
   if (grasp.p_C.has_value() == grasp.pixel.has_value()) {
     throw InvalidArgument("grasp: expected exactly one of a point (X,Y,Z) or a pixel (U,V)");
   }
   PerceptionResult r;
   r.grasp_C = grasp.p_C ? *grasp.p_C : GraspFromPixel(*grasp.pixel, depth, K);
-  static_cast<Scene&>(r) = PerceiveScene(color, depth, K, options);
+  static_cast<Scene&>(r) = PerceiveScene(color, depth, K, options, tracker);
 
   std::vector<Vertex> vertices;
   std::set<int> seen;

@@ -27,6 +27,10 @@ struct GraspInput {
 
 struct PipelineOptions {
   MarkerOptions markers;
+  /// How a stream of frames searches for tags (used by whoever holds a
+  /// MarkerTracker, as the perception node does; one frame alone is always
+  /// searched whole).
+  TrackingOptions tracking;
   PlaneOptions planes;
   RectangleOptions rectangles;
   AxisOptions axes;
@@ -63,20 +67,25 @@ Eigen::Vector3d GraspFromPixel(const Eigen::Vector2d& pixel, const cv::Mat& dept
 /// Runs markers → planes → rectangles → axes: everything RunPipeline does
 /// before it needs the grasp. A marker whose centre lies on a plane segment
 /// is snapped to that segment's plane (SnapToPlane).
+/// With `tracker`, the markers come from tracker->Detect (regions of
+/// interest between whole-frame searches, for a stream of frames) instead of
+/// DetectMarkers.
 /// @throws InvalidArgument for frames that do not match the intrinsics (CheckFrame).
 Scene PerceiveScene(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
-                    const PipelineOptions& options = {});
+                    const PipelineOptions& options = {}, MarkerTracker* tracker = nullptr);
 
 /// Runs markers → planes → rectangles → axes (PerceiveScene) → candidates. A marker whose
 /// centre lies on a plane segment is snapped to that segment's plane
 /// (SnapToPlane). The problem is expressed in W via options.X_WC.
 /// Markers that repeat an id keep only the first; no markers or no rectangles
 /// give a problem without candidates and a warning, not an exception.
+/// `tracker` as for PerceiveScene.
 /// @throws InvalidArgument for frames that do not match the intrinsics
 ///   (CheckFrame), a grasp without exactly one of point/pixel, or a grasp
 ///   pixel without depth.
 PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
-                             const GraspInput& grasp, const PipelineOptions& options = {});
+                             const GraspInput& grasp, const PipelineOptions& options = {},
+                             MarkerTracker* tracker = nullptr);
 
 /// `color` with the tags (outline, id), plane outlines, rectangles and axes
 /// (hinges orange, slides magenta) and, when given, the grasp point (cyan

@@ -22,6 +22,11 @@ struct PlaneOptions {
   /// far readings (σ ≈ 6 mm at 2 m) still do.
   double label_distance = 0.012;
   int max_iterations = 300;       ///< RANSAC iterations per round
+  /// RANSAC scores its hypotheses on at most this many of the sampled points
+  /// (an even subsample); the least-squares refits, the inlier count and the
+  /// labels use every sampled point and pixel. Fewer: faster, a coarser model
+  /// for the refits to start from.
+  int ransac_points = 6000;
   int stride = 3;                 ///< [px] RANSAC samples every stride-th pixel in u and v (labels are full resolution)
   double max_depth = 4.0;         ///< [m] ignore readings beyond (Kinect-class range)
   int min_inliers = 350;          ///< stop when a plane has fewer sampled points

@@ -34,20 +34,47 @@ std::size_t WorkerPool::pending() const {
   return pending_;
 }
 
+bool WorkerPool::TryRunInline(const std::function<void()>& job) {
+  {
+    std::lock_guard lock(mu_);
+    if (!queue_.empty() || running_ >= threads_.size() || pending_ >= threads_.size() + max_queue_) return false;
+    ++pending_;
+    ++running_;
+  }
+  job();
+  bool queued = false;
+  {
+    std::lock_guard lock(mu_);
+    --pending_;
+    --running_;
+    queued = !queue_.empty();
+  }
+  // A job queued meanwhile may have found every slot taken: it can start now.
+  if (queued) cv_.notify_one();
+  return true;
+}
+
 void WorkerPool::Loop(std::stop_token stop) {
+  const auto ready = [this] { return !queue_.empty() && running_ < threads_.size(); };
   for (;;) {
     std::function<void()> job;
     {
       std::unique_lock lock(mu_);
-      // A stop request still drains the queue: every accepted job runs.
-      cv_.wait(lock, stop, [this] { return !queue_.empty(); });
-      if (queue_.empty()) return;
+      if (!cv_.wait(lock, stop, ready)) {
+        // Stopping: every accepted job still runs, once a slot is free.
+        cv_.wait(lock, [&] { return ready() || queue_.empty(); });
+        if (queue_.empty()) return;
+      }
       job = std::move(queue_.front());
       queue_.pop_front();
+      ++running_;
     }
     job();
     std::lock_guard lock(mu_);
     --pending_;
+    --running_;
+    // Stopping: a thread waiting for a slot, or for the queue to drain, looks again.
+    if (stop.stop_requested()) cv_.notify_all();
   }
 }
 

@@ -22,6 +22,10 @@ namespace gkplan::server {
 /// `workers` threads run submitted jobs in FIFO order. At most `workers +
 /// max_queue` jobs are accepted at once (running or waiting); TrySubmit refuses
 /// the next one at once instead of letting latency grow without bound.
+///
+/// `workers` is also the number of jobs that run at once: a job run inline
+/// (TryRunInline, on the caller's thread) takes one of the `workers` slots
+/// for as long as it runs, so a pool thread waits meanwhile.
 class WorkerPool {
  public:
   /// @param workers threads, at least 1.
@@ -34,6 +38,10 @@ class WorkerPool {
 
   /// Queues `job`; false (and `job` is dropped) when the pool is full.
   bool TrySubmit(std::function<void()> job);
+  /// Runs `job` on the calling thread, in a free slot, when one is free and
+  /// nothing waits in the queue (inline work never overtakes queued work);
+  /// false, without running it, otherwise.
+  bool TryRunInline(const std::function<void()>& job);
   /// Jobs accepted and not yet finished.
   std::size_t pending() const;
   unsigned workers() const { return static_cast<unsigned>(threads_.size()); }
@@ -46,7 +54,8 @@ class WorkerPool {
   mutable std::mutex mu_;
   std::condition_variable_any cv_;
   std::deque<std::function<void()>> queue_;
-  std::size_t pending_ = 0;
+  std::size_t pending_ = 0;  ///< accepted, not finished (queued + running)
+  std::size_t running_ = 0;  ///< running, on pool threads or inline; at most threads_.size()
   std::vector<std::jthread> threads_;
 };
 

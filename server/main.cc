@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--cancel-poll-ms", cancel_poll_ms, "how often cancellation is checked [ms]")
       ->capture_default_str();
+  app.add_option("--inline-max-sim-calls", config.inline_max_sim_calls,
+                 "requests bounded by this many SIM calls run on gRPC's thread; 0 = none")
+      ->capture_default_str();
   app.add_option("--max-message-bytes", limits.max_message_bytes,
                  "largest request message [bytes]")
       ->capture_default_str();

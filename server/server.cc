@@ -67,7 +67,7 @@ class PlannerService final : public v1::Planner::CallbackService {
                                  const v1::PlanRequest* request,
                                  v1::PlanResponse* response) override {
     return Dispatch(
-        context, "Plan", request->request_id(), CheckLimits(*request, config_.limits),
+        context, "Plan", request->request_id(), CheckLimits(*request, config_.limits), PlanWork(*request),
         [request, response](const Termination& termination) {
           return convert::HandlePlan(*request, termination, response);
         },
@@ -81,6 +81,7 @@ class PlannerService final : public v1::Planner::CallbackService {
                                          v1::UpdateBeliefResponse* response) override {
     return Dispatch(
         context, "UpdateBelief", "", CheckLimits(*request, config_.limits),
+        static_cast<std::uint64_t>(request->problem().candidates_size()),
         [request, response](const Termination&) {
           return convert::HandleUpdateBelief(*request, response);
         },
@@ -91,7 +92,7 @@ class PlannerService final : public v1::Planner::CallbackService {
                                      const v1::SimulateRequest* request,
                                      v1::SimulateResponse* response) override {
     return Dispatch(
-        context, "Simulate", "", CheckLimits(*request, config_.limits),
+        context, "Simulate", "", CheckLimits(*request, config_.limits), 1,
         [request, response](const Termination&) {
           return convert::HandleSimulate(*request, response);
         },
@@ -114,9 +115,27 @@ class PlannerService final : public v1::Planner::CallbackService {
     bool client_deadline = false;
   };
 
+  /// The most SIM calls a Plan may make: its expansion cap (the request's,
+  /// or the server's when it sets none) × candidates × actions; each expansion
+  /// simulates at most every action for every candidate of its belief.
+  std::uint64_t PlanWork(const v1::PlanRequest& request) const {
+    const auto& problem = request.problem();
+    const std::uint64_t cap = problem.options().max_expansions() != 0
+                                  ? std::min(problem.options().max_expansions(), config_.limits.max_expansions)
+                                  : config_.limits.max_expansions;
+    const std::uint64_t actions = problem.actions().forces_size() > 0
+                                      ? static_cast<std::uint64_t>(problem.actions().forces_size())
+                                      : (problem.actions().sphere_samples() != 0 ? problem.actions().sphere_samples()
+                                                                                 : ActionSet{}.sphere_samples);
+    return cap * static_cast<std::uint64_t>(std::max(problem.candidates_size(), 1)) * std::max<std::uint64_t>(actions, 1);
+  }
+
+  /// `work`: the most SIM calls the request may make; at most
+  /// `inline_max_sim_calls`, it runs inline (RunInline) when a worker slot is
+  /// free, else it goes through the pool like any other.
   grpc::ServerUnaryReactor* Dispatch(grpc::CallbackServerContext* context, const char* rpc,
                                      const std::string& request_id, grpc::Status precheck,
-                                     Work work, std::function<Summary()> summary) {
+                                     std::uint64_t work_bound, Work work, std::function<Summary()> summary) {
     auto call = std::make_shared<Call>();
     call->start = Clock::now();
     call->reactor = context->DefaultReactor();
@@ -141,6 +160,17 @@ class PlannerService final : public v1::Planner::CallbackService {
       return call->reactor;
     }
     call->watched = std::make_shared<WatchedCall>(context);
+    // Small requests run here, on gRPC's callback thread, in one of the
+    // workers' slots: no hand-off to a pool thread and back. They take about
+    // a millisecond at most, so they are not watched for cancellation while
+    // they run; a call cancelled before is answered CANCELLED.
+    if (work_bound <= config_.inline_max_sim_calls &&
+        pool_.TryRunInline([&] {
+          call->watched->cancel.store(context->IsCancelled());
+          Run(*call, work, summary);
+        })) {
+      return call->reactor;
+    }
     watcher_.Add(call->watched);
     auto job = [this, call, work = std::move(work), summary = std::move(summary)] {
       Run(*call, work, summary);
@@ -190,7 +220,7 @@ class PlannerService final : public v1::Planner::CallbackService {
         status = {grpc::StatusCode::CANCELLED, "cancelled by the client"};
       }
     }
-    watcher_.Remove(call.watched.get());
+    watcher_.Remove(call.watched.get());  // a no-op for an inline call, never added
     Finish(call, status, done);
   }
 

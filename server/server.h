@@ -36,6 +36,11 @@ struct ServerConfig {
   std::chrono::milliseconds drain_timeout{30000};
   /// How often in-flight calls are checked for client cancellation [ms].
   std::chrono::milliseconds cancel_poll{5};
+  /// A request that can make at most this many SIM calls (Simulate: 1;
+  /// UpdateBelief: one per candidate; Plan: expansion cap × candidates ×
+  /// actions) runs inline on gRPC's thread when a worker is free, without the
+  /// hand-off to a planning thread; 0 = never inline.
+  std::uint64_t inline_max_sim_calls = 20000;
   /// PEM files. TLS when `tls_cert` is set; mutual TLS when `client_ca` is too.
   std::string tls_cert;
   std::string tls_key;

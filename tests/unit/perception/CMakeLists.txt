@@ -5,7 +5,7 @@ target_compile_definitions(perception_test PRIVATE GKPLAN_TEST_DATA="${GKPLAN_TE
 gtest_discover_tests(perception_test DISCOVERY_TIMEOUT 60)
 
 # The synthetic scenes need the bundled scenarios (core) and the camera.
-add_executable(perception_synthetic_test synthetic_test.cc)
+add_executable(perception_synthetic_test synthetic_test.cc tracking_test.cc)
 target_link_libraries(perception_synthetic_test PRIVATE gkplan_perception gkplan_simcamera
                       GTest::gtest_main gkplan_warnings)
 gtest_discover_tests(perception_synthetic_test DISCOVERY_TIMEOUT 60)
