@@ -64,7 +64,7 @@ NodeOutput NodeTracker::Process(const NodeFrame& frame) {
   GraspInput grasp;
   grasp.p_C = frame.X_WC.inverse() * options_.grasp_W;
   // Throws before any state changes for a frame that does not fit.
-  PerceptionResult r = RunPipeline(frame.color, frame.depth, frame.K, grasp, pipeline);
+  PerceptionResult r = RunPipeline(frame.color, frame.depth, frame.K, grasp, pipeline, &markers_);
   const std::map<int, Eigen::Isometry3d> seen = MarkersInWorld(r, frame.X_WC);
 
   NodeOutput out;

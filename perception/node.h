@@ -97,6 +97,7 @@ class NodeTracker {
   bool Near(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) const;
 
   NodeOptions options_;
+  MarkerTracker markers_{options_.pipeline.tracking};  ///< tag search regions across frames
   std::map<int, Eigen::Isometry3d> last_seen_;   ///< X_WM of every marker ever seen, its latest pose
   std::map<int, Eigen::Isometry3d> window_;      ///< the first frame of the current stable window
   int stable_count_ = 0;

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Per-frame cost of each perception stage on 640×480 frames: a synthetic
-// cabinet at 1.5 m (markers, planes, rectangles, candidates, whole pipeline)
-// and the real Kinect laptop frame (planes, rectangles).
+// cabinet at 1.5 m (markers, planes, rectangles, candidates, whole pipeline,
+// and markers and pipeline on a stream with MarkerTracker) and the real Kinect
+// laptop frame (markers, planes, rectangles, whole pipeline).
 #include <benchmark/benchmark.h>
 
 #include "core/scenarios/scenarios.h"
@@ -36,11 +37,13 @@ const Fixture& Scene() {
 }
 
 struct KinectFrame {
+  cv::Mat color;
   cv::Mat depth;
   gp::Intrinsics K;
   std::vector<gp::PlaneSegment> segments;
   KinectFrame() {
     const std::string base = std::string(GKPLAN_TEST_DATA) + "/pcl/kinect_laptop/frame_20121214T142255.814212";
+    color = gp::LoadColor(base + "_rgb.tiff");
     depth = gp::LoadDepth(base + "_depth.tiff");
     K = gp::LoadIntrinsics(base + ".xml");
     segments = gp::SegmentPlanes(depth, K);
@@ -61,6 +64,17 @@ void BM_RenderFrame(benchmark::State& state) {
 void BM_Markers(benchmark::State& state) {
   const auto& f = Scene();
   for (auto _ : state) benchmark::DoNotOptimize(gp::DetectMarkers(f.frame.color, {}, &f.frame.K, &f.frame.depth));
+}
+
+// A stream of frames of a still scene: regions of interest around the last
+// frame's tags, a whole-frame search every `full_search_every` frames (the
+// argument); the time is the average per frame.
+void BM_MarkersTracked(benchmark::State& state) {
+  const auto& f = Scene();
+  gp::TrackingOptions tracking;
+  tracking.full_search_every = static_cast<int>(state.range(0));
+  gp::MarkerTracker tracker(tracking);
+  for (auto _ : state) benchmark::DoNotOptimize(tracker.Detect(f.frame.color, {}, &f.frame.K, &f.frame.depth));
 }
 
 void BM_Planes(benchmark::State& state) {
@@ -91,6 +105,28 @@ void BM_Pipeline(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(gp::RunPipeline(f.frame.color, f.frame.depth, f.frame.K, f.grasp));
 }
 
+void BM_PipelineTracked(benchmark::State& state) {
+  const auto& f = Scene();
+  gp::TrackingOptions tracking;
+  tracking.full_search_every = static_cast<int>(state.range(0));
+  gp::MarkerTracker tracker(tracking);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(gp::RunPipeline(f.frame.color, f.frame.depth, f.frame.K, f.grasp, {}, &tracker));
+  }
+}
+
+void BM_KinectMarkers(benchmark::State& state) {
+  const auto& k = Kinect();
+  for (auto _ : state) benchmark::DoNotOptimize(gp::DetectMarkers(k.color, {}, &k.K, &k.depth));
+}
+
+void BM_KinectPipeline(benchmark::State& state) {
+  const auto& k = Kinect();
+  gp::GraspInput grasp;
+  grasp.pixel = Eigen::Vector2d(250, 230);  // on the lid
+  for (auto _ : state) benchmark::DoNotOptimize(gp::RunPipeline(k.color, k.depth, k.K, grasp));
+}
+
 void BM_KinectPlanes(benchmark::State& state) {
   const auto& k = Kinect();
   for (auto _ : state) benchmark::DoNotOptimize(gp::SegmentPlanes(k.depth, k.K));
@@ -105,10 +141,14 @@ void BM_KinectRectangles(benchmark::State& state) {
 
 BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Markers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MarkersTracked)->Arg(10)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Planes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Rectangles)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Candidates)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pipeline)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PipelineTracked)->Arg(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KinectMarkers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_KinectPlanes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_KinectRectangles)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KinectPipeline)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
