@@ -164,7 +164,10 @@ class PlannerService final : public v1::Planner::CallbackService {
     // workers' slots: no hand-off to a pool thread and back. They take about
     // a millisecond at most, so they are not watched for cancellation while
     // they run; a call cancelled before is answered CANCELLED.
-    if (work_bound <= config_.inline_max_sim_calls &&
+    // Not with a short deadline: an inline answer cut by it missed the
+    // client's deadline in tests/integration (the reply waits for gRPC's thread).
+    const bool roomy = !call->client_deadline || call->deadline - call->start > std::chrono::seconds(1);
+    if (roomy && work_bound <= config_.inline_max_sim_calls &&
         pool_.TryRunInline([&] {
           call->watched->cancel.store(context->IsCancelled());
           Run(*call, work, summary);
