@@ -138,6 +138,42 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
       unreachable_ |= CandidateMask{1} << k;
     }
   }
+  const bool forces_at_goal = action_vertex_ == goal_vertex_;
+  for (std::size_t k = 0; k < n; ++k) {
+    double travel = 0.0;
+    double rate = 0.0;
+    const bool closed_form =
+        forces_at_goal && CalcMinTravel(graphs_[k], start_, goal_vertex_, travel_goal_, forces_, &travel, &rate);
+    const CandidateMask bit = CandidateMask{1} << k;
+    if (!closed_form && !(unreachable_ & bit)) refinable_ |= bit;
+  }
+  // Reachability of the refinable candidates over their relaxed joints: a
+  // goal outside every configuration they can take makes them dead ends from
+  // the start (the latched door's hinge on the handle's side, whose swing
+  // falls short of the goal).
+  relaxed_.resize(n);
+  const double reach_slack = 1e-6;  // [m] rounding
+  for (std::size_t k = 0; k < n; ++k) {
+    const CandidateMask bit = CandidateMask{1} << k;
+    if (!(refinable_ & bit)) continue;
+    std::vector<int> modes;
+    if (!RelaxedModes(graphs_[k], &modes)) continue;
+    BodyTreeResult tree = graphs_[k].BuildBodyTree(start_, modes);
+    if (tree.error != TreeError::kNone) continue;
+    relaxed_[k] = std::move(tree.tree);
+    double dmin = 0.0;
+    double dmax = 0.0;
+    CalcChainReach(graphs_[k], *relaxed_[k], start_, goal_vertex_, travel_goal_.anchor, 1e-3, 200000, &dmin, &dmax);
+    const bool out_of_reach = travel_goal_.displacement ? dmax < travel_goal_.distance - reach_slack
+                                                        : dmin > travel_goal_.distance + reach_slack;
+    if (out_of_reach) {
+      unreachable_ |= bit;
+      refinable_ &= ~bit;
+    }
+  }
+  refinable_ &= full_mask_;
+  group_cost_factor_ = std::max(
+      0.0, 1.0 - problem_.cost.per_meter * std::sqrt(3.0) * problem_.options.state_tolerance / problem_.cost.per_action);
 }
 
 bool BeliefMdp::IsGoal(const State& x) const {
@@ -153,16 +189,26 @@ bool BeliefMdp::IsGoal(const State& x) const {
   return q.angularDistance(qt) <= goal.orientation_tolerance + 1e-9;
 }
 
-double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask) const {
+double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
   const Goal& goal = problem_.goal;
   const Eigen::Vector3d& p = x[goal_vertex_].translation();
   const double dead_end = problem_.options.dead_end_cost;
+  if (unreachable_ & (CandidateMask{1} << k)) return dead_end;
+  if (relaxed_[k]) {
+    // Every state reachable from x is a configuration of the relaxed joints.
+    double dmin = 0.0;
+    double dmax = 0.0;
+    CalcChainReach(graphs_[k], *relaxed_[k], x, goal_vertex_, travel_goal_.anchor, 0.0, 0, &dmin, &dmax);
+    const bool out_of_reach =
+        travel_goal_.displacement ? dmax < travel_goal_.distance - 1e-6 : dmin > travel_goal_.distance + 1e-6;
+    if (out_of_reach) return dead_end;
+  }
+  // The bounds below count actions of the goal vertex's own travel; forces at
+  // another vertex can move it further per action, so only reachability holds.
+  if (action_vertex_ != goal_vertex_) return 0.0;
   const double per_action = problem_.cost.per_action;
   const double per_meter = problem_.cost.per_meter;
   const double step = problem_.actions.step;
-  // The bounds below count actions of the goal vertex's own travel; forces at
-  // another vertex can move it further per action, so only reachability holds.
-  const bool forces_at_goal = action_vertex_ == goal_vertex_;
   // Euclidean fallback: each action moves the vertex at most step × max |f|.
   double remaining = goal.kind == Goal::Kind::kDisplacement
                          ? goal.displacement - (p - travel_goal_.anchor).norm()
@@ -173,27 +219,39 @@ double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask) const {
     if (rate <= 0.0) return dead_end;
     return std::max(0.0, std::ceil(travel / (step * rate) - 1e-6)) * per_action + per_meter * travel;
   };
-  const double euclidean = forces_at_goal ? actions_for(remaining, max_force_) : 0.0;
+  double euclidean = actions_for(remaining, max_force_);
+  if (refinable_ & (CandidateMask{1} << k)) {
+    // A successor is the representative of the cell SIM lands in, up to √3
+    // cells from SIM's own outcome: per action the goal vertex's
+    // representative moves at most step × max |f| + √3 × tolerance.
+    const double drift = std::sqrt(3.0) * problem_.options.state_tolerance;
+    if (remaining <= 0.0) {
+      euclidean = 0.0;
+    } else {
+      const double actions = std::max(0.0, std::ceil(remaining / (step * max_force_ + drift) - 1e-6));
+      euclidean = actions * per_action + per_meter * std::max(0.0, remaining - actions * drift);
+    }
+  }
   // States shared by several candidates agree only within the tolerance.
   const double slack = 2.0 * problem_.options.state_tolerance;
+  double h_k = euclidean;
+  double travel = 0.0;
+  double rate = 0.0;
+  if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate)) {
+    h_k = std::isinf(travel) ? dead_end : std::max(euclidean, actions_for(std::max(0.0, travel - slack), rate));
+  }
+  return std::min(h_k, dead_end);
+}
 
+double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask) const {
+  const double dead_end = problem_.options.dead_end_cost;
   double total = 0.0;
   double h = 0.0;
   for (std::size_t k = 0; k < prior_.size(); ++k) {
     const CandidateMask bit = CandidateMask{1} << k;
     if (!(mask & bit)) continue;
     total += prior_[k];
-    double h_k = euclidean;
-    if (unreachable_ & bit) {
-      h_k = dead_end;
-    } else if (forces_at_goal) {
-      double travel = 0.0;
-      double rate = 0.0;
-      if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate)) {
-        h_k = std::isinf(travel) ? dead_end : std::max(euclidean, actions_for(std::max(0.0, travel - slack), rate));
-      }
-    }
-    h += prior_[k] * std::min(h_k, dead_end);
+    h += prior_[k] * EvalCandidateHeuristic(x, k);
   }
   if (total > 0.0) h /= total;
   return std::min(h, dead_end);
@@ -237,6 +295,28 @@ void BeliefMdp::MakeKeyInto(const State& x, CandidateMask mask, StateKey* out) c
   key.hash = h;
 }
 
+std::uint64_t BeliefMdp::QuantiseInto(const State& x, std::int64_t* cells) const {
+  const double pos_cell = problem_.options.state_tolerance;
+  const double quat_cell = 0.5 * problem_.options.orientation_tolerance;
+  std::uint64_t h = 0x243f6a8885a308d3ull;
+  for (const int v : movable_) {
+    const Eigen::Isometry3d& X = x[v];
+    for (int i = 0; i < 3; ++i) {
+      const auto c = static_cast<std::int64_t>(std::llround(X.translation()[i] / pos_cell));
+      *cells++ = c;
+      h = Mix(h, static_cast<std::uint64_t>(c));
+    }
+    Eigen::Quaterniond q(X.linear());
+    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+    for (int i = 0; i < 4; ++i) {
+      const auto c = static_cast<std::int64_t>(std::llround(q.coeffs()[i] / quat_cell));
+      *cells++ = c;
+      h = Mix(h, static_cast<std::uint64_t>(c));
+    }
+  }
+  return h;
+}
+
 bool BeliefMdp::SameMovable(const State& a, const State& b) const {
   const double pos2 = problem_.options.state_tolerance * problem_.options.state_tolerance;
   for (const int v : movable_) {
@@ -265,7 +345,13 @@ std::vector<double> BeliefMdp::Belief(CandidateMask mask) const {
 std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int action,
                                       std::vector<SuccessorGroup>* groups, std::uint64_t* sim_calls) const {
   const Eigen::Vector3d& force = forces_[action];
+  const std::size_t cells = key_size();
   thread_local State next;
+  thread_local std::vector<std::int64_t> key;
+  thread_local std::vector<std::int64_t> here;
+  key.resize(cells);
+  here.resize(cells);
+  const std::uint64_t here_hash = QuantiseInto(x, here.data());
   std::size_t used = 0;
   double total = 0.0;
   bool all_still = true;
@@ -275,11 +361,16 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
     simulator_->StepInto(graphs_[k], x, action_vertex_, force, &next);
     ++*sim_calls;
     total += prior_[k];
-    // Group by the same tolerance that identifies states.
+    // Group by the cell that identifies belief states, so that every member
+    // of a group leads to the same belief state as it would alone; and an
+    // outcome that stays in x's cell is standing still.
+    const std::uint64_t hash = QuantiseInto(next, key.data());
+    if (all_still && (hash != here_hash || !std::equal(key.begin(), key.end(), here.begin()))) all_still = false;
     SuccessorGroup* match = nullptr;
     for (std::size_t g = 0; g < used; ++g) {
-      if (SameMovable((*groups)[g].x, next)) {
-        match = &(*groups)[g];
+      SuccessorGroup& group = (*groups)[g];
+      if (group.hash == hash && std::equal(key.begin(), key.end(), group.cells.begin())) {
+        match = &group;
         break;
       }
     }
@@ -288,11 +379,12 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
       match->probability += prior_[k];
       continue;
     }
-    if (all_still && !SameMovable(x, next)) all_still = false;
     if (used == groups->size()) groups->emplace_back();
     SuccessorGroup& g = (*groups)[used++];
     g.cost = CalcCost(x, next);
     g.x = next;
+    g.cells.assign(key.begin(), key.end());
+    g.hash = hash;
     g.mask = bit;
     g.probability = prior_[k];
   }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/gkgraph/gkgraph.h"
@@ -30,9 +31,13 @@ struct StateKeyHash {
   std::size_t operator()(const StateKey& key) const { return key.hash; }
 };
 
-/// One successor group of an action: the models in `mask` all lead to `x`.
+/// One successor group of an action: the models in `mask` all lead to the
+/// tolerance cell `cells` (BeliefMdp::QuantiseInto); `x` is the first one's
+/// exact outcome.
 struct SuccessorGroup {
   State x;
+  std::vector<std::int64_t> cells;
+  std::uint64_t hash = 0;  ///< of `cells`
   CandidateMask mask = 0;
   double probability = 0.0;  ///< Σ b(θ) over the group, renormalised over S
   double cost = 0.0;         ///< cost(x, a, x')
@@ -67,6 +72,25 @@ class BeliefMdp {
   /// paper's distance bound (docs/design.md §5, with its typo fixed), using the
   /// straight-line remaining distance and max |f|. Capped at the dead-end cost.
   double EvalHeuristic(const State& x, CandidateMask mask) const;
+  /// h_θ of candidate `k` alone: the term of EvalHeuristic, before the
+  /// belief weighting; at most the dead-end cost.
+  double EvalCandidateHeuristic(const State& x, std::size_t k) const;
+  /// The candidates whose h_θ is not the closed form (state-dependent
+  /// mechanisms, chains, forces applied away from the goal vertex) and whose
+  /// goal is not known to be out of reach: the search refines their bound
+  /// (SearchGraph, docs/planner.md "Heuristic").
+  CandidateMask refinable() const { return refinable_; }
+  /// A factor 1 − ε ≤ 1 such that every arc cost of a successor group is at
+  /// least (1 − ε) times each of its members' own cost: members share a
+  /// tolerance cell, so the action vertex's travel differs by at most √3
+  /// cells, ε = per_meter × √3 × state_tolerance / per_action.
+  double group_cost_factor() const { return group_cost_factor_; }
+  /// Cells in a state's key: 7 per vertex that can move.
+  std::size_t key_size() const { return movable_.size() * 7; }
+  /// The key cells of `x` (positions to the state tolerance, quaternion
+  /// components to half the orientation tolerance) into `cells[0, key_size())`;
+  /// returns their hash. Two states are one belief cell when their cells agree.
+  std::uint64_t QuantiseInto(const State& x, std::int64_t* cells) const;
   /// True when the goal is out of reach under every candidate in `mask`: no
   /// policy can reach it, so the state is a dead end without search.
   bool Hopeless(CandidateMask mask) const { return (mask & ~unreachable_) == 0; }
@@ -78,10 +102,11 @@ class BeliefMdp {
   /// The prior restricted to `mask` and renormalised.
   std::vector<double> Belief(CandidateMask mask) const;
 
-  /// Algorithm 2 for one action: simulate every model in `mask`, group equal
-  /// outcomes into the first entries of `*groups` (their storage is reused
-  /// across calls) and return how many there are; 0 for a no-op (every model
-  /// leaves x where it is). `sim_calls` is incremented per SIM call.
+  /// Algorithm 2 for one action: simulate every model in `mask`, group the
+  /// outcomes that fall into one tolerance cell into the first entries of
+  /// `*groups` (their storage is reused across calls) and return how many
+  /// there are; 0 for a no-op (every model leaves x in its own cell).
+  /// `sim_calls` is incremented per SIM call.
   std::size_t CalcSuccessors(const State& x, CandidateMask mask, int action, std::vector<SuccessorGroup>* groups,
                              std::uint64_t* sim_calls) const;
 
@@ -101,6 +126,11 @@ class BeliefMdp {
   /// on the fixed body, or its one joint's whole range falls short).
   CandidateMask unreachable_ = 0;
   TravelGoal travel_goal_;
+  CandidateMask refinable_ = 0;
+  /// Per candidate: its body tree with every edge as its relaxed joint
+  /// (RelaxedModes), when that is a tree: for reachability bounds.
+  std::vector<std::optional<BodyTree>> relaxed_;
+  double group_cost_factor_ = 1.0;
   /// Vertices that are not fixed: fixed ones never move under any candidate,
   /// so keys and outcome comparisons skip them.
   std::vector<int> movable_;

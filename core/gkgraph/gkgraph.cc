@@ -247,9 +247,18 @@ int GkGraph::ActiveMode(int e, const State& x) const {
 }
 
 std::vector<int> GkGraph::ActiveModes(const State& x) const {
-  std::vector<int> modes(edges_.size());
-  for (std::size_t e = 0; e < edges_.size(); ++e) modes[e] = ActiveMode(static_cast<int>(e), x);
+  std::vector<int> modes;
+  ActiveModesInto(x, &modes);
   return modes;
+}
+
+void GkGraph::ActiveModesInto(const State& x, std::vector<int>* modes) const {
+  modes->resize(edges_.size());
+  for (std::size_t e = 0; e < edges_.size(); ++e) {
+    // Single-mode edges without conditions need no evaluation.
+    const auto& m = edges_[e].modes;
+    (*modes)[e] = m.size() == 1 && m[0].when.empty() ? 0 : ActiveMode(static_cast<int>(e), x);
+  }
 }
 
 const Joint& GkGraph::JointOf(int e, int mode) const {

@@ -81,6 +81,8 @@ class GkGraph {
   int ActiveMode(int e, const State& x) const;
   /// The active mode of every edge in state `x`.
   std::vector<int> ActiveModes(const State& x) const;
+  /// ActiveModes into `*modes`, reusing its storage.
+  void ActiveModesInto(const State& x, std::vector<int>* modes) const;
   /// The joint of edge `e` under mode `mode` (-1 = rigid).
   const Joint& JointOf(int e, int mode) const;
 

@@ -592,7 +592,7 @@ Scenario MakeFridge(std::uint64_t seed) {
 }
 
 constexpr double kLatchReleased = 0.5;   // [rad] lever angle past which the latch lets the hinge turn
-constexpr double kLatchedDoorGoal = 0.2;  // [m] travel of the lever's end
+constexpr double kLatchedDoorGoal = 0.3;  // [m] travel of the lever's end
 
 Scenario MakeLatchedDoor(std::uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -601,7 +601,7 @@ Scenario MakeLatchedDoor(std::uint64_t seed) {
   s.truth = static_cast<std::uint32_t>(rng() % 2);
   s.description = Format(
       "A room door (0.8 m x 2 m) hinged on its {} side whose latch holds it shut until the lever handle is pushed "
-      "down past 0.5 rad. Candidates: the five axes of the door, each latched by the lever. Open it 0.2 m at the "
+      "down past 0.5 rad. Candidates: the five axes of the door, each latched by the lever. Open it 0.3 m at the "
       "lever's end.",
       s.truth == 0 ? "left" : "right");
   DoorLayout L;
@@ -614,10 +614,11 @@ Scenario MakeLatchedDoor(std::uint64_t seed) {
   L.handle_height = 1.0;
   L.lever = true;
   const DoorScene d = BuildDoor(rng, L, HandleOpposite(kAxisSides[s.truth]));
-  // 0.2 m leaves the door ajar. It also keeps the wrong-side hinge (0.16 m
-  // from the lever's end, so at most 0.25 m of swing) able to reach the goal;
-  // at 0.3 m that branch is a dead end the planner can only prove by
-  // exhausting the handle-by-hinge state space (about 10^5 expansions).
+  // 0.3 m opens the door far enough to walk the hand round it. The hinge on
+  // the handle's side (0.16 m from the lever's end, so at most about 0.25 m
+  // of swing) cannot reach it: the planner's reachability bound over the
+  // relaxed joints proves that branch a dead end from the start
+  // (docs/planner.md, "Heuristic").
   TakeDoorScene(s, d, kLatchedDoorGoal);
   for (int k = 0; k < 5; ++k) {
     const WorldJoint j = AxisFor(d.axes, k);

@@ -88,24 +88,38 @@ class KinematicSimulator final : public Simulator {
     // Only a state-dependent mechanism rebuilds its tree per sub-step (and
     // allocates); a static tree costs no allocation once the scratch below has
     // grown and `out` has room for the state.
-    BodyTreeResult dynamic;
     // Per-thread scratch: Step runs millions of times per plan and is called
     // from several solver threads at once.
+    thread_local BodyTreeResult dynamic;
+    thread_local std::vector<int> modes;
+    thread_local std::vector<int> tree_modes;
     thread_local std::vector<ChainJoint> chain;
     thread_local std::vector<char> blocked;
     chain.clear();
 
     for (int s = 0; s < substeps; ++s) {
       const BodyTree* tree = fixed_tree;
+      // The tree (and the chain, whose ranges are tracked as the joints move)
+      // carries over from the last sub-step unless a mode changed.
+      bool same_tree = fixed_tree != nullptr && s > 0;
       if (tree == nullptr) {
-        dynamic = graph.BuildBodyTree(y, graph.ActiveModes(y));
-        // A state whose bodies do not form a tree cannot be moved consistently:
-        // it stays where it is.
-        if (dynamic.error != TreeError::kNone) break;
+        graph.ActiveModesInto(y, &modes);
+        // While every edge keeps its mode the bodies move rigidly along the
+        // tree's own joints: parallel edges stay parallel (a rotation about
+        // the group axis keeps every member's angle to it and its axis line's
+        // distance from it), so rebuilding would give the same tree.
+        same_tree = s > 0 && modes == tree_modes;
+        if (!same_tree) {
+          dynamic = graph.BuildBodyTree(y, modes);
+          tree_modes = modes;
+          // A state whose bodies do not form a tree cannot be moved
+          // consistently: it stays where it is.
+          if (dynamic.error != TreeError::kNone) break;
+        }
         tree = &dynamic.tree;
       }
 
-      if (fixed_tree == nullptr || s == 0) {
+      if (!same_tree) {
         chain.clear();
         for (int body = tree->body_of_vertex[vertex]; tree->parent_group[body] >= 0;) {
           const int g = tree->parent_group[body];
@@ -311,6 +325,104 @@ bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const Trave
   }
   *max_rate = rate;
   return true;
+}
+
+bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes) {
+  modes->assign(graph.edges().size(), 0);
+  for (std::size_t e = 0; e < graph.edges().size(); ++e) {
+    const auto& m = graph.edges()[e].modes;
+    int joint = -1;
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      if (m[k].joint.type == JointType::kRigid) continue;
+      if (joint >= 0) return false;
+      joint = static_cast<int>(k);
+    }
+    (*modes)[e] = std::max(joint, 0);
+  }
+  return true;
+}
+
+void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
+                    const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
+                    double* dmax) {
+  const Eigen::Vector3d p = x[vertex].translation();
+  // The chain, leaf first, with each group's coordinate range (containing 0).
+  struct Link {
+    const JointGroup* group;
+    ChainJoint joint;
+    double lo, hi;
+    double lipschitz;  // most |dp/dq| of the vertex [m/rad or 1]
+  };
+  std::vector<Link> chain;
+  for (int body = tree.body_of_vertex[vertex]; tree.parent_group[body] >= 0;) {
+    const int g = tree.parent_group[body];
+    const ChainJoint cj = MakeChainJoint(graph, tree, g, x);
+    chain.push_back({&tree.groups[g], cj, std::min(0.0, cj.lo), std::max(0.0, cj.hi), 0.0});
+    body = tree.groups[g].parent_body;
+  }
+  // Lipschitz constants and reach, leaf to root: joint k's motion of the
+  // vertex is at most its distance from the axis, which the leafward joints
+  // change by at most what they can move it.
+  double moved = 0.0;  // most the leafward joints can move the vertex [m]
+  for (Link& l : chain) {
+    const double range = std::max(-l.lo, l.hi);
+    if (l.group->type == JointType::kPrismatic) {
+      l.lipschitz = 1.0;
+      moved += range;
+    } else {
+      const Eigen::Vector3d w = p - l.joint.point;
+      const double radius = (w - w.dot(l.joint.axis) * l.joint.axis).norm() + moved;
+      l.lipschitz = radius;
+      moved += std::min(2.0 * radius, radius * range);
+    }
+  }
+  const double now = (p - anchor).norm();
+  *dmin = std::max(0.0, now - moved);
+  *dmax = now + moved;
+  if (resolution <= 0.0 || chain.empty()) return;
+
+  // A grid over the coordinates: every configuration is within half a cell of
+  // a grid point in each coordinate, so within Σ L_k Δ_k / 2 of its vertex.
+  const std::size_t m = chain.size();
+  std::vector<int> points(m);
+  std::vector<double> delta(m);
+  double scale = 1.0;
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    std::size_t total = 1;
+    for (std::size_t k = 0; k < m; ++k) {
+      const double range = chain[k].hi - chain[k].lo;
+      const double want = 2.0 * resolution * scale / (static_cast<double>(m) * std::max(chain[k].lipschitz, 1e-12));
+      points[k] = range <= 0.0 ? 1 : static_cast<int>(std::min(1e6, std::ceil(range / want))) + 1;
+      total = total > max_points ? total : total * static_cast<std::size_t>(points[k]);
+    }
+    if (total <= max_points) break;
+    scale *= 2.0;
+  }
+  double error = 0.0;
+  for (std::size_t k = 0; k < m; ++k) {
+    delta[k] = points[k] > 1 ? (chain[k].hi - chain[k].lo) / (points[k] - 1) : 0.0;
+    error += 0.5 * chain[k].lipschitz * delta[k];
+  }
+  double lo_d = std::numeric_limits<double>::infinity();
+  double hi_d = 0.0;
+  std::vector<int> index(m, 0);
+  while (true) {
+    // Leaf first: each joint moves the point about its axis in the current
+    // configuration, then its parents carry it.
+    Eigen::Vector3d q = p;
+    for (std::size_t k = 0; k < m; ++k) {
+      const double dq = chain[k].lo + delta[k] * index[k];
+      q = GroupMotion(*chain[k].group, chain[k].joint, dq) * q;
+    }
+    const double d = (q - anchor).norm();
+    lo_d = std::min(lo_d, d);
+    hi_d = std::max(hi_d, d);
+    std::size_t k = 0;
+    while (k < m && ++index[k] == points[k]) index[k++] = 0;
+    if (k == m) break;
+  }
+  *dmin = std::max(*dmin, lo_d - error);
+  *dmax = std::min(*dmax, hi_d + error);
 }
 
 std::unique_ptr<Simulator> MakeKinematicSimulator(double step, double max_substep) {

@@ -86,4 +86,23 @@ struct TravelGoal {
 bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
                    const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate);
 
+/// Relaxation for reachability bounds of state-dependent mechanisms: per
+/// edge, the index of its only non-rigid mode (0 when every mode is rigid).
+/// An edge whose modes are that joint or rigid is the joint, locked at times,
+/// so every configuration the mechanism reaches is one of the relaxed
+/// mechanism's (joint coordinates within the joint's limits). Returns false
+/// when some edge has two non-rigid modes.
+bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes);
+
+/// Bounds [m] on |p − anchor| over every configuration of the chain of joint
+/// groups that carries `vertex` from the fixed body in `tree` (built at `x`,
+/// e.g. with RelaxedModes), each group anywhere in its limits. With
+/// `resolution` = 0 the cheap bound |p − anchor| ± Σ (most each joint can
+/// move the vertex); with `resolution` > 0 [m] the extremes over a grid of
+/// the chain's coordinates, widened by the grid's Lipschitz error (at most
+/// about `resolution` unless that would take more than `max_points` points).
+void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
+                    const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
+                    double* dmax);
+
 }  // namespace gkplan

@@ -45,19 +45,17 @@ PlanResult SolveLaoStar(const BeliefMdp& mdp, const Termination& termination) {
   return SolveLaoStar(graph, termination);
 }
 
-PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination) {
+SolveStop RunLaoStar(SearchGraph& graph, std::uint32_t root, const Termination& termination) {
   const BeliefMdp& mdp = graph.mdp();
-  const std::uint32_t root = graph.GetOrCreate(mdp.start(), mdp.full_mask());
   const double epsilon = mdp.problem().options.epsilon;
   std::vector<std::uint32_t> postorder;
   // (node, next arc to visit) frames of the depth-first traversal.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;
-  std::uint32_t stamp = 0;
   Stop stop = Stop::kNone;
 
   while (true) {
     ++graph.stats().iterations;
-    ++stamp;
+    const std::uint32_t stamp = graph.NextStamp();
     postorder.clear();
     stack.clear();
     std::uint64_t expanded_this_pass = 0;
@@ -77,6 +75,8 @@ PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination) {
         if (stop != Stop::kNone) break;
         const std::uint32_t tip = n;
         stack.pop_back();
+        // Expand may refine the new successors by nested solves, which take
+        // stamps of their own: nodes they visit may be visited again here.
         graph.Expand(tip);
         ++expanded_this_pass;
         // A new tip gets its first best action now; its successors wait for
@@ -114,6 +114,27 @@ PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination) {
       if (stop != Stop::kNone) break;
     }
   }
+  switch (stop) {
+    case Stop::kNone: return SolveStop::kConverged;
+    case Stop::kBudget: return SolveStop::kBudget;
+    case Stop::kCancelled: return SolveStop::kCancelled;
+  }
+  return SolveStop::kConverged;
+}
+
+PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination) {
+  const BeliefMdp& mdp = graph.mdp();
+  const std::uint32_t root = graph.GetOrCreate(mdp.start(), mdp.full_mask());
+  graph.SetRefinement(&termination);
+  // The root is nobody's successor: refine it here.
+  graph.Refine(root);
+  Stop stop = Stop::kNone;
+  switch (RunLaoStar(graph, root, termination)) {
+    case SolveStop::kConverged: break;
+    case SolveStop::kBudget: stop = Stop::kBudget; break;
+    case SolveStop::kCancelled: stop = Stop::kCancelled; break;
+  }
+  graph.SetRefinement(nullptr);
   return Finish(graph, root, stop);
 }
 
@@ -129,7 +150,7 @@ PlanResult SolveValueIteration(SearchGraph& graph, const Termination& terminatio
   Stop stop = Stop::kNone;
   // Enumerate everything reachable: node ids are already breadth-first.
   for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
-    if (graph.nodes()[n].goal || graph.nodes()[n].hopeless) continue;
+    if (graph.nodes()[n].goal || graph.nodes()[n].hopeless || graph.nodes()[n].expanded) continue;
     stop = CheckTermination(termination, graph.stats());
     if (stop != Stop::kNone) break;
     graph.Expand(n);

@@ -1,30 +1,110 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "core/solvers/search_graph.h"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <unordered_map>
 
 namespace gkplan {
 namespace {
 // Ties between actions (and with giving up) go to the earlier one, so LAO*
 // and value iteration pick the same policy when values agree.
 constexpr double kTie = 1e-12;
+constexpr std::size_t kInitialSlots = 1024;
+
+std::uint64_t MixNode(std::uint32_t cell, CandidateMask mask) {
+  std::uint64_t v = mask ^ (static_cast<std::uint64_t>(cell) * 0x9e3779b97f4a7c15ull);
+  v = (v ^ (v >> 30)) * 0xbf58476d1ce4e5b9ull;
+  v = (v ^ (v >> 27)) * 0x94d049bb133111ebull;
+  return v ^ (v >> 31);
+}
+
+std::uint32_t HighHalf(std::uint64_t h) { return static_cast<std::uint32_t>(h >> 32); }
 }  // namespace
 
-SearchGraph::SearchGraph(const BeliefMdp& mdp) : mdp_(mdp) {}
+SearchGraph::SearchGraph(const BeliefMdp& mdp)
+    : mdp_(mdp), key_size_(mdp.key_size()), cell_slots_(kInitialSlots), node_slots_(kInitialSlots) {
+  scratch_cells_.resize(key_size_);
+}
 
-std::uint32_t SearchGraph::GetOrCreate(State x, CandidateMask mask) {
-  mdp_.MakeKeyInto(x, mask, &scratch_key_);
-  if (const auto found = index_.find(scratch_key_); found != index_.end()) return found->second;
-  const auto it = index_.emplace(scratch_key_, static_cast<std::uint32_t>(nodes_.size())).first;
+void SearchGraph::GrowCells() {
+  std::vector<CellSlot> slots(cell_slots_.size() * 2);
+  const std::size_t mask = slots.size() - 1;
+  for (const CellSlot& s : cell_slots_) {
+    if (s.cell == 0) continue;
+    for (std::size_t i = cell_hashes_[s.cell - 1] & mask;; i = (i + 1) & mask) {
+      if (slots[i].cell == 0) {
+        slots[i] = s;
+        break;
+      }
+    }
+  }
+  cell_slots_ = std::move(slots);
+}
+
+void SearchGraph::GrowNodes() {
+  std::vector<NodeSlot> slots(node_slots_.size() * 2);
+  const std::size_t mask = slots.size() - 1;
+  for (const NodeSlot& s : node_slots_) {
+    if (s.node == 0) continue;
+    for (std::size_t i = MixNode(s.cell, s.mask) & mask;; i = (i + 1) & mask) {
+      if (slots[i].node == 0) {
+        slots[i] = s;
+        break;
+      }
+    }
+  }
+  node_slots_ = std::move(slots);
+}
+
+std::uint32_t SearchGraph::FindOrAddCell(const State& x, const std::int64_t* cells, std::uint64_t hash) {
+  const std::size_t mask = cell_slots_.size() - 1;
+  const std::uint32_t high = HighHalf(hash);
+  std::size_t i = hash & mask;
+  for (;; i = (i + 1) & mask) {
+    const CellSlot& s = cell_slots_[i];
+    if (s.cell == 0) break;
+    if (s.hash == high &&
+        std::equal(cells, cells + key_size_, rep_cells_.begin() + static_cast<std::ptrdiff_t>((s.cell - 1) * key_size_))) {
+      return s.cell - 1;
+    }
+  }
+  const auto cell = static_cast<std::uint32_t>(reps_.size());
+  reps_.push_back(x);
+  rep_cells_.insert(rep_cells_.end(), cells, cells + key_size_);
+  cell_hashes_.push_back(hash);
+  cell_slots_[i] = CellSlot{cell + 1, high};
+  if (2 * reps_.size() > cell_slots_.size()) GrowCells();
+  return cell;
+}
+
+std::uint32_t SearchGraph::GetOrCreateInCell(std::uint32_t cell, CandidateMask mask) {
+  const std::size_t slots_mask = node_slots_.size() - 1;
+  std::size_t i = MixNode(cell, mask) & slots_mask;
+  for (;; i = (i + 1) & slots_mask) {
+    const NodeSlot& s = node_slots_[i];
+    if (s.node == 0) break;
+    if (s.cell == cell && s.mask == mask) return s.node - 1;
+  }
+  const auto id = static_cast<std::uint32_t>(nodes_.size());
+  node_slots_[i] = NodeSlot{mask, cell, id + 1};
+  const State& x = reps_[cell];
   SearchNode node;
+  node.cell = cell;
+  node.mask = mask;
   node.goal = mdp_.IsGoal(x);
   node.hopeless = !node.goal && mdp_.Hopeless(mask);
   node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(x, mask);
-  node.x = std::move(x);
-  node.mask = mask;
-  nodes_.push_back(std::move(node));
+  nodes_.push_back(node);
   ++stats_.states_generated;
-  return it->second;
+  if (2 * nodes_.size() > node_slots_.size()) GrowNodes();
+  return id;
+}
+
+std::uint32_t SearchGraph::GetOrCreate(const State& x, CandidateMask mask) {
+  const std::uint64_t hash = mdp_.QuantiseInto(x, scratch_cells_.data());
+  return GetOrCreateInCell(FindOrAddCell(x, scratch_cells_.data(), hash), mask);
 }
 
 void SearchGraph::ForgetExpansions() {
@@ -32,11 +112,14 @@ void SearchGraph::ForgetExpansions() {
   arcs_.clear();
   for (SearchNode& node : nodes_) {
     node.expanded = false;
+    node.refined = false;
+    node.solved = false;
     node.best = -1;
     node.stamp = 0;
     node.actions_begin = node.actions_end = 0;
-    node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(node.x, node.mask);
+    node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(reps_[node.cell], node.mask);
   }
+  stamp_ = 0;
   stats_ = PlanStats{};
 }
 
@@ -44,10 +127,11 @@ void SearchGraph::Expand(std::uint32_t n) {
   ++stats_.expansions;
   const std::uint32_t begin = static_cast<std::uint32_t>(actions_.size());
   const int num_actions = static_cast<int>(mdp_.forces().size());
+  const CandidateMask mask = nodes_[n].mask;
+  const std::uint32_t cell = nodes_[n].cell;
   for (int a = 0; a < num_actions; ++a) {
-    // nodes_ may grow below: copy what is needed first.
-    const CandidateMask mask = nodes_[n].mask;
-    const std::size_t num_groups = mdp_.CalcSuccessors(nodes_[n].x, mask, a, &scratch_, &stats_.sim_calls);
+    // reps_ and nodes_ may grow below: index, do not hold references.
+    const std::size_t num_groups = mdp_.CalcSuccessors(reps_[cell], mask, a, &scratch_, &stats_.sim_calls);
     if (num_groups == 0) continue;
     SearchAction action;
     action.action = a;
@@ -58,7 +142,7 @@ void SearchGraph::Expand(std::uint32_t n) {
       arc.probability = g.probability;
       arc.cost = g.cost;
       arc.mask = g.mask;
-      arc.child = GetOrCreate(g.x, g.mask);
+      arc.child = GetOrCreateInCell(FindOrAddCell(g.x, g.cells.data(), g.hash), g.mask);
       arcs_.push_back(arc);
     }
     action.arcs_end = static_cast<std::uint32_t>(arcs_.size());
@@ -68,6 +152,56 @@ void SearchGraph::Expand(std::uint32_t n) {
   node.expanded = true;
   node.actions_begin = begin;
   node.actions_end = static_cast<std::uint32_t>(actions_.size());
+  if (refine_ == nullptr) return;
+  // Refine the successors only now: the nested solves expand other nodes,
+  // whose actions must not interleave with this node's.
+  new_children_.clear();
+  for (std::uint32_t a = begin; a < node.actions_end; ++a) {
+    for (std::uint32_t k = actions_[a].arcs_begin; k < actions_[a].arcs_end; ++k) {
+      if (!nodes_[arcs_[k].child].refined) new_children_.push_back(arcs_[k].child);
+    }
+  }
+  // A nested solve's own Expand reuses new_children_: take a copy.
+  const std::vector<std::uint32_t> children = new_children_;
+  for (const std::uint32_t child : children) Refine(child);
+}
+
+double SearchGraph::CandidateValue(std::uint32_t cell, std::size_t k) {
+  const CandidateMask bit = CandidateMask{1} << k;
+  const std::uint32_t single = GetOrCreateInCell(cell, bit);
+  if (!(mdp_.refinable() & bit)) {
+    return std::max(nodes_[single].value, mdp_.EvalCandidateHeuristic(reps_[cell], k));
+  }
+  if (!nodes_[single].solved && !nodes_[single].goal && !nodes_[single].hopeless) {
+    const SolveStop stop = RunLaoStar(*this, single, *refine_);
+    if (stop == SolveStop::kConverged) nodes_[single].solved = true;
+  }
+  return nodes_[single].value;
+}
+
+double SearchGraph::RefinedBound(std::uint32_t n) {
+  const SearchNode node = nodes_[n];
+  if (node.goal) return 0.0;
+  const double dead_end = mdp_.problem().options.dead_end_cost;
+  const std::vector<double>& prior = mdp_.prior();
+  double total = 0.0;
+  double h = 0.0;
+  for (std::size_t k = 0; k < prior.size(); ++k) {
+    if (!(node.mask & (CandidateMask{1} << k))) continue;
+    total += prior[k];
+    h += prior[k] * std::min(dead_end, CandidateValue(node.cell, k));
+  }
+  if (total > 0.0) h /= total;
+  return std::min(dead_end, mdp_.group_cost_factor() * h);
+}
+
+void SearchGraph::Refine(std::uint32_t n) {
+  SearchNode& node = nodes_[n];
+  node.refined = true;
+  if (node.goal || node.hopeless || node.expanded) return;
+  if (std::popcount(node.mask) < 2 || (node.mask & mdp_.refinable()) == 0) return;
+  const double bound = RefinedBound(n);
+  nodes_[n].value = std::max(nodes_[n].value, bound);
 }
 
 double SearchGraph::QValue(const SearchAction& action) const {
@@ -119,7 +253,7 @@ Policy SearchGraph::ExtractPolicy(std::uint32_t root, bool* reaches_goal) const 
     const SearchNode& node = nodes_[order[id]];
     PolicyNode out;
     out.id = static_cast<std::uint32_t>(id);
-    out.vertices = node.x;
+    out.vertices = reps_[node.cell];
     out.belief = mdp_.Belief(node.mask);
     out.goal = node.goal;
     out.value = node.value;

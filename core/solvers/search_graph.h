@@ -3,11 +3,11 @@
 #pragma once
 
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include "core/bmdp/belief_mdp.h"
 #include "core/solvers/policy.h"
+#include "core/solvers/termination.h"
 
 namespace gkplan {
 
@@ -25,12 +25,19 @@ struct SearchAction {
 };
 
 struct SearchNode {
-  State x;
+  /// Its tolerance cell (SearchGraph::state): every belief state of one cell,
+  /// whatever its mask, is represented by the same exact state.
+  std::uint32_t cell = 0;
   CandidateMask mask = 0;
   double value = 0.0;
   bool goal = false;
   bool hopeless = false;  ///< the goal is out of reach under every candidate in mask
   bool expanded = false;
+  /// The belief-weighted bound of the candidates' own problems has been
+  /// applied to `value` (or is not needed).
+  bool refined = false;
+  /// A single-candidate node whose value was solved to convergence.
+  bool solved = false;
   std::uint32_t actions_begin = 0;
   std::uint32_t actions_end = 0;
   /// Index into SearchGraph::actions() of the best action; -1 = give up (or
@@ -43,8 +50,9 @@ class SearchGraph {
  public:
   explicit SearchGraph(const BeliefMdp& mdp);
 
-  std::uint32_t GetOrCreate(State x, CandidateMask mask);
-  /// Generates every non-no-op action's successor groups (Algorithm 2).
+  std::uint32_t GetOrCreate(const State& x, CandidateMask mask);
+  /// Generates every non-no-op action's successor groups (Algorithm 2); then,
+  /// when refinement is on, refines the heuristic value of new successors.
   void Expand(std::uint32_t n);
   /// Bellman backup with the give-up option at dead_end_cost; returns |ΔV|.
   /// Sets *best_changed when the best action changed (it is left alone
@@ -63,7 +71,25 @@ class SearchGraph {
   /// first exact state generated in it).
   void ForgetExpansions();
 
+  /// Heuristic refinement (docs/planner.md, "Heuristic"): a node whose mask
+  /// holds several candidates, some of them refinable (BeliefMdp::refinable),
+  /// gets the value max(h, Σ_θ b(θ) V_θ), V_θ the value of the single-
+  /// candidate node of its cell, solved by LAO* in this graph for refinable
+  /// θ. Off by default; LAO* turns it on, bounded by `termination`
+  /// (null = off). Expansions it makes are counted in stats().
+  void SetRefinement(const Termination* termination) { refine_ = termination; }
+  /// The refined bound of node `n` (solving the single-candidate problems it
+  /// needs) without storing it; the heuristic the admissibility tests check.
+  double RefinedBound(std::uint32_t n);
+  /// Applies the refined bound to node `n` once, if it needs one (several
+  /// candidates, some refinable, not expanded).
+  void Refine(std::uint32_t n);
+  /// A fresh traversal stamp: solves nested inside a solve share the nodes.
+  std::uint32_t NextStamp() { return ++stamp_; }
+
   const BeliefMdp& mdp() const { return mdp_; }
+  /// The exact state representing node `n`.
+  const State& state(std::uint32_t n) const { return reps_[nodes_[n].cell]; }
   std::vector<SearchNode>& nodes() { return nodes_; }
   const std::vector<SearchNode>& nodes() const { return nodes_; }
   const std::vector<SearchAction>& actions() const { return actions_; }
@@ -71,14 +97,48 @@ class SearchGraph {
   PlanStats& stats() { return stats_; }
 
  private:
+  // Open-addressing tables, power-of-two sized, at most half full.
+  struct CellSlot {
+    std::uint32_t cell = 0;  ///< index + 1; 0 = empty
+    std::uint32_t hash = 0;  ///< high half of the cell's hash
+  };
+  struct NodeSlot {
+    CandidateMask mask = 0;
+    std::uint32_t cell = 0;
+    std::uint32_t node = 0;  ///< index + 1; 0 = empty
+  };
+
+  std::uint32_t FindOrAddCell(const State& x, const std::int64_t* cells, std::uint64_t hash);
+  std::uint32_t GetOrCreateInCell(std::uint32_t cell, CandidateMask mask);
+  void GrowCells();
+  void GrowNodes();
+  /// V_θ: the value of the single-candidate node of `cell` for candidate k.
+  double CandidateValue(std::uint32_t cell, std::size_t k);
+
   const BeliefMdp& mdp_;
+  std::size_t key_size_ = 0;
   std::vector<SearchNode> nodes_;
   std::vector<SearchAction> actions_;
   std::vector<SearchArc> arcs_;
-  std::unordered_map<StateKey, std::uint32_t, StateKeyHash> index_;
+  std::vector<State> reps_;
+  std::vector<std::int64_t> rep_cells_;  ///< key_size_ per cell, inline
+  std::vector<std::uint64_t> cell_hashes_;
+  std::vector<CellSlot> cell_slots_;
+  std::vector<NodeSlot> node_slots_;
   std::vector<SuccessorGroup> scratch_;
-  StateKey scratch_key_;
+  std::vector<std::int64_t> scratch_cells_;
+  std::vector<std::uint32_t> new_children_;
+  const Termination* refine_ = nullptr;
+  std::uint32_t stamp_ = 0;
   PlanStats stats_;
 };
+
+/// Why a solve loop ended.
+enum class SolveStop { kConverged, kBudget, kCancelled };
+
+/// LAO* from node `root` of `graph` until convergence or `termination`: the
+/// solve loop of SolveLaoStar, callable inside another solve on the same
+/// graph (the heuristic refinement does).
+SolveStop RunLaoStar(SearchGraph& graph, std::uint32_t root, const Termination& termination);
 
 }  // namespace gkplan

@@ -3,7 +3,8 @@
 // latency of the drawer and the cabinet, the cost of one SIM call, scaling
 // with candidates and actions, LAO* against value iteration on one MDP, and
 // planning time against the work floor solution_size × actions × candidates ×
-// one SIM call, all on one thread.
+// one SIM call, the latched door with its hinge side unknown, and planning
+// time per SIM call, all on one thread.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -259,6 +260,63 @@ BENCHMARK(BM_PlanScaling)
     ->Apply(ScalingArgs)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(0.5);
+
+/// The 26 directions of a 3 × 3 × 3 grid about its centre, as unit forces:
+/// the six axes, the twelve edge diagonals and the eight corner diagonals.
+std::vector<Eigen::Vector3d> GridDirections() {
+  std::vector<Eigen::Vector3d> forces;
+  for (int x = -1; x <= 1; ++x) {
+    for (int y = -1; y <= 1; ++y) {
+      for (int z = -1; z <= 1; ++z) {
+        if (x != 0 || y != 0 || z != 0) forces.push_back(Eigen::Vector3d(x, y, z).normalized());
+      }
+    }
+  }
+  return forces;
+}
+
+/// The latched door (seed 0) with the hinge side unknown: the two hinge
+/// candidates (latched-hinge-left, latched-hinge-right), uniform belief, the
+/// 26 grid directions as actions and a displacement goal of `goal` [m] at
+/// the lever's end. The lever must turn past 0.5 rad before the door swings.
+Problem LatchedDoorTwoHinges(double goal) {
+  Problem p = gkplan::MakeScenario("latched-door", 0).problem;
+  p.candidates.resize(2);
+  p.belief.assign(2, 0.5);
+  p.goal.displacement = goal;
+  p.actions.forces = GridDirections();
+  return p;
+}
+
+/// 3b. The latched door's two hinges, 26 directions, goal `range(0)` mm.
+void BM_PlanLatchedDoor(benchmark::State& state) {
+  RunPlan(state, LatchedDoorTwoHinges(static_cast<double>(state.range(0)) * 1e-3));
+}
+BENCHMARK(BM_PlanLatchedDoor)->ArgName("goal_mm")->Arg(250)->Arg(300)->Unit(benchmark::kMillisecond)->MinTime(0.5);
+
+/// 3c. Planning time per SIM call, search included: the cabinet's plan CPU
+/// time over its SIM calls (`plan_us_per_sim`), against one SIM call from the
+/// start state (`sim_us`, as BM_SimCall) measured in the same process.
+void BM_PlanPerSimCall(benchmark::State& state) {
+  const Problem problem = gkplan::MakeScenario("cabinet", 0).problem;
+  const double sim_s = CabinetSimCall();
+  std::vector<double> cpu_ms;
+  gkplan::PlanStats stats;
+  for (auto _ : state) {
+    const double c0 = ThreadCpuMs();
+    const gkplan::PlanResult result = gkplan::Plan(problem);
+    cpu_ms.push_back(ThreadCpuMs() - c0);
+    stats = result.stats;
+    benchmark::DoNotOptimize(result);
+  }
+  const double per_sim_us = Median(cpu_ms) * 1e3 / static_cast<double>(std::max<std::uint64_t>(stats.sim_calls, 1));
+  state.counters["sim_calls"] = static_cast<double>(stats.sim_calls);
+  state.counters["plan_cpu_ms"] = Median(cpu_ms);
+  state.counters["plan_us_per_sim"] = per_sim_us;
+  state.counters["sim_us"] = sim_s * 1e6;
+  state.counters["x_sim"] = per_sim_us / (sim_s * 1e6);
+}
+BENCHMARK(BM_PlanPerSimCall)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
 /// 4. LAO* against value iteration on one belief MDP: value iteration
 /// enumerates every reachable belief state of a SearchGraph, which then

@@ -109,7 +109,7 @@ TEST(ScenariosTest, GoalAndActionsAreAtTheGraspVertex) {
     const std::string grasp = name == "drawer" ? "v7" : "grasp";
     EXPECT_EQ(s.problem.goal.vertex, grasp) << name;
     EXPECT_EQ(s.problem.goal.kind, Goal::Kind::kDisplacement);
-    const double goal = name == "fridge" ? 0.4 : name == "latched-door" ? 0.2 : 0.3;  // [m]
+    const double goal = name == "fridge" ? 0.4 : 0.3;  // [m]
     EXPECT_DOUBLE_EQ(s.problem.goal.displacement, goal) << name;
     EXPECT_EQ(s.problem.actions.vertex, grasp);
     EXPECT_EQ(s.problem.actions.sphere_samples, 20u);

@@ -1,0 +1,183 @@
+// SPDX-License-Identifier: Apache-2.0
+// The heuristic of state-dependent and multi-joint mechanisms (docs/planner.md,
+// "Heuristic"): on random small latches, locks and chains, the refined bound
+// never exceeds the value-iteration value of any belief state, and LAO* with
+// it still finds value iteration's expected cost.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "core/bmdp/belief_mdp.h"
+#include "core/planner.h"
+#include "core/scenarios/scenarios.h"
+#include "core/solvers/solvers.h"
+#include "checked_plan.h"
+#include "test_problems.h"
+
+namespace gkplan {
+namespace {
+
+using testing::At;
+using testing::RigidEdge;
+
+Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  return Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
+}
+
+/// A joint in its `from` vertex frame (the vertices below are axis-aligned
+/// translations, so frame and W directions agree).
+Joint RandomJoint(std::mt19937_64& rng, double scale) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Joint j;
+  if (u(rng) < 0.5) {
+    j.type = JointType::kPrismatic;
+    j.upper = scale * (0.05 + 0.1 * u(rng));
+  } else {
+    j.type = JointType::kRevolute;
+    j.point = Eigen::Vector3d(0.2 * u(rng) - 0.1, 0.2 * u(rng) - 0.1, 0.2 * u(rng) - 0.1);
+    j.upper = 0.2 + 0.6 * u(rng);
+  }
+  j.lower = -0.3 * j.upper * u(rng);
+  j.axis = RandomUnit(rng);
+  return j;
+}
+
+enum class Kind { kLatch, kLock, kChain };
+
+/// Vertices: the fixed "w", a door body "a", a handle "b" on the door and
+/// the grasp "g" on the handle.
+/// - latch: w→a is rigid until the a→b handle's coordinate passes a
+///   threshold, then a joint;
+/// - lock: w→a is a joint only while the handle is held within a window of
+///   its travel, rigid otherwise;
+/// - chain: w→a and a→b are joints.
+/// Each candidate draws its own door joint, so the candidates differ; the
+/// goal is the grasp's displacement, or (a third of the seeds) the door's,
+/// with forces still at the grasp.
+Problem RandomStateDependentProblem(std::uint64_t seed, Kind* kind_out) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const Kind kind = static_cast<Kind>(seed % 3);
+  *kind_out = kind;
+  Problem p;
+  p.vertices.push_back(Vertex{"w", At(0, 0, 0), true});
+  p.vertices.push_back(Vertex{"a", At(0.1 + 0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng)), false});
+  p.vertices.push_back(Vertex{"b", At(0.2 + 0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng)), false});
+  p.vertices.push_back(Vertex{"g", At(0.25 + 0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng)), false});
+  const int n = 1 + static_cast<int>(u(rng) * 3);
+  // One handle shared by the candidates, as on a real door.
+  const Joint handle = RandomJoint(rng, 0.5);
+  const double t1 = handle.lower + (0.2 + 0.5 * u(rng)) * (handle.upper - handle.lower);
+  const double t2 = t1 + (0.1 + 0.3 * u(rng)) * (handle.upper - t1);
+  for (int c = 0; c < n; ++c) {
+    Mechanism m;
+    m.name = "m" + std::to_string(c);
+    const Joint door = RandomJoint(rng, 1.0);
+    Edge wa{"wa", "w", "a", {}, std::nullopt};
+    Edge ab{"ab", "a", "b", {EdgeMode{{}, handle}}, std::nullopt};
+    switch (kind) {
+      case Kind::kLatch:
+        wa.modes = {EdgeMode{{Condition{"ab", -10.0, t1}}, Joint{}}, EdgeMode{{}, door}};
+        break;
+      case Kind::kLock:
+        wa.modes = {EdgeMode{{Condition{"ab", t1, t2}}, door}, EdgeMode{{}, Joint{}}};
+        break;
+      case Kind::kChain:
+        wa.modes = {EdgeMode{{}, door}};
+        ab.modes = {EdgeMode{{}, RandomJoint(rng, 0.5)}};
+        break;
+    }
+    m.edges = {wa, ab, RigidEdge("bg", "b", "g")};
+    p.candidates.push_back(m);
+  }
+  if (u(rng) < 0.5) {
+    double total = 0.0;
+    for (int c = 0; c < n; ++c) {
+      p.belief.push_back(0.2 + u(rng));
+      total += p.belief.back();
+    }
+    for (double& b : p.belief) b /= total;
+  }
+  p.goal.vertex = u(rng) < 0.33 ? "a" : "g";
+  p.actions.vertex = "g";
+  p.goal.displacement = 0.03 + 0.1 * u(rng);
+  p.actions.sphere_samples = 6 + 2 * static_cast<std::uint32_t>(u(rng) * 2);
+  p.actions.step = 0.05;
+  // Coarse cells keep the whole reachable belief space small enough for the
+  // value-iteration reference.
+  p.options.state_tolerance = 0.01;
+  p.options.orientation_tolerance = 0.1;
+  p.options.epsilon = 1e-10;
+  p.options.dead_end_cost = 40.0;
+  return p;
+}
+
+TEST(Heuristic, RefinedBoundNeverExceedsValueIterationOnRandomStateDependentProblems) {
+  int checked = 0;
+  int tighter = 0;  // nodes where the refined bound beats the closed-form/distance one
+  int solved_problems = 0;
+  int reached_goal = 0;
+  std::uint64_t lao_expansions = 0;
+  std::uint64_t vi_expansions = 0;
+  for (std::uint64_t seed = 0; seed < 48; ++seed) {
+    Kind kind{};
+    const Problem p = RandomStateDependentProblem(seed, &kind);
+    const BeliefMdp mdp(p);
+    SearchGraph graph(mdp);
+    const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(20000));
+    if (vi.status == PlanStatus::kBudgetExhausted) continue;  // too large for the reference
+    ++solved_problems;
+    const std::size_t enumerated = graph.nodes().size();
+    std::vector<double> value(enumerated);
+    for (std::size_t n = 0; n < enumerated; ++n) value[n] = graph.nodes()[n].value;
+
+    graph.ForgetExpansions();
+    const Termination unbounded;
+    graph.SetRefinement(&unbounded);
+    for (std::uint32_t n = 0; n < enumerated; ++n) {
+      const double base = mdp.EvalHeuristic(graph.state(n), graph.nodes()[n].mask);
+      EXPECT_LE(base, value[n] + 1e-6) << "seed " << seed << ", node " << n;
+      if (graph.nodes()[n].goal) continue;
+      const double refined = graph.RefinedBound(n);
+      EXPECT_LE(refined, value[n] + 1e-6) << "seed " << seed << ", node " << n << ", mask " << graph.nodes()[n].mask;
+      ++checked;
+      if (refined > base + 1e-6) ++tighter;
+    }
+    graph.SetRefinement(nullptr);
+
+    graph.ForgetExpansions();
+    const PlanResult lao = SolveLaoStar(graph, Termination());
+    EXPECT_EQ(convert::CheckPolicy(p, lao), "") << "seed " << seed;
+    EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6) << "seed " << seed;
+    EXPECT_EQ(lao.status, vi.status) << "seed " << seed;
+    lao_expansions += lao.stats.expansions;
+    vi_expansions += vi.stats.expansions;
+    if (vi.status == PlanStatus::kOptimal) ++reached_goal;
+  }
+  // The set must exercise real planning and the refinement.
+  EXPECT_GE(solved_problems, 36);
+  EXPECT_GE(reached_goal, 15);
+  EXPECT_GT(checked, 1000);
+  EXPECT_GT(tighter, 100);
+  EXPECT_LT(lao_expansions, vi_expansions);
+}
+
+TEST(Heuristic, LatchedDoorHingeOnTheHandleSideIsADeadEndFromTheStartAtThirtyCentimetres) {
+  // The hinge on the handle's side swings the lever's end by at most about
+  // 0.25 m: over the relaxed joints (latch released, any lever angle) no
+  // configuration reaches 0.3 m, so that candidate is hopeless at once.
+  Scenario s = MakeScenario("latched-door", 0);
+  s.problem.goal.displacement = 0.3;
+  const BeliefMdp mdp(s.problem);
+  const std::uint32_t handle_side = s.truth == 0 ? 1 : 0;  // the other hinge (left/right)
+  EXPECT_TRUE(mdp.Hopeless(CandidateMask{1} << handle_side));
+  EXPECT_FALSE(mdp.Hopeless(CandidateMask{1} << s.truth));
+  // Below that swing the same hinge is not hopeless.
+  s.problem.goal.displacement = 0.15;
+  EXPECT_FALSE(BeliefMdp(s.problem).Hopeless(CandidateMask{1} << handle_side));
+}
+
+}  // namespace
+}  // namespace gkplan
