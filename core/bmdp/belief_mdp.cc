@@ -145,9 +145,9 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     const bool closed_form =
         forces_at_goal && CalcMinTravel(graphs_[k], start_, goal_vertex_, travel_goal_, forces_, &travel, &rate);
     const CandidateMask bit = CandidateMask{1} << k;
-    if (!closed_form && !(unreachable_ & bit)) refinable_ |= bit;
+    if (!closed_form && !(unreachable_ & bit)) without_closed_form_ |= bit;
   }
-  // Reachability of the refinable candidates over their relaxed joints: a
+  // Reachability of the candidates without the closed form over their relaxed joints: a
   // goal outside every configuration they can take makes them dead ends from
   // the start (the latched door's hinge on the handle's side, whose swing
   // falls short of the goal).
@@ -155,7 +155,7 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
   const double reach_slack = 1e-6;  // [m] rounding
   for (std::size_t k = 0; k < n; ++k) {
     const CandidateMask bit = CandidateMask{1} << k;
-    if (!(refinable_ & bit)) continue;
+    if (!(without_closed_form_ & bit)) continue;
     std::vector<int> modes;
     if (!RelaxedModes(graphs_[k], &modes)) continue;
     BodyTreeResult tree = graphs_[k].BuildBodyTree(start_, modes);
@@ -168,12 +168,10 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
                                                         : dmin > travel_goal_.distance + reach_slack;
     if (out_of_reach) {
       unreachable_ |= bit;
-      refinable_ &= ~bit;
+      without_closed_form_ &= ~bit;
     }
   }
-  refinable_ &= full_mask_;
-  group_cost_factor_ = std::max(
-      0.0, 1.0 - problem_.cost.per_meter * std::sqrt(3.0) * problem_.options.state_tolerance / problem_.cost.per_action);
+  without_closed_form_ &= full_mask_;
 }
 
 bool BeliefMdp::IsGoal(const State& x) const {
@@ -220,7 +218,7 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
     return std::max(0.0, std::ceil(travel / (step * rate) - 1e-6)) * per_action + per_meter * travel;
   };
   double euclidean = actions_for(remaining, max_force_);
-  if (refinable_ & (CandidateMask{1} << k)) {
+  if (without_closed_form_ & (CandidateMask{1} << k)) {
     // A successor is the representative of the cell SIM lands in, up to √3
     // cells from SIM's own outcome: per action the goal vertex's
     // representative moves at most step × max |f| + √3 × tolerance.

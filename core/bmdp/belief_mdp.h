@@ -77,14 +77,9 @@ class BeliefMdp {
   double EvalCandidateHeuristic(const State& x, std::size_t k) const;
   /// The candidates whose h_θ is not the closed form (state-dependent
   /// mechanisms, chains, forces applied away from the goal vertex) and whose
-  /// goal is not known to be out of reach: the search refines their bound
-  /// (SearchGraph, docs/planner.md "Heuristic").
-  CandidateMask refinable() const { return refinable_; }
-  /// A factor 1 − ε ≤ 1 such that every arc cost of a successor group is at
-  /// least (1 − ε) times each of its members' own cost: members share a
-  /// tolerance cell, so the action vertex's travel differs by at most √3
-  /// cells, ε = per_meter × √3 × state_tolerance / per_action.
-  double group_cost_factor() const { return group_cost_factor_; }
+  /// goal is not known to be out of reach: their h_θ is the reachability bound
+  /// over the relaxed joints, then the distance bound.
+  CandidateMask without_closed_form() const { return without_closed_form_; }
   /// Cells in a state's key: 7 per vertex that can move.
   std::size_t key_size() const { return movable_.size() * 7; }
   /// The key cells of `x` (positions to the state tolerance, quaternion
@@ -126,11 +121,10 @@ class BeliefMdp {
   /// on the fixed body, or its one joint's whole range falls short).
   CandidateMask unreachable_ = 0;
   TravelGoal travel_goal_;
-  CandidateMask refinable_ = 0;
+  CandidateMask without_closed_form_ = 0;
   /// Per candidate: its body tree with every edge as its relaxed joint
   /// (RelaxedModes), when that is a tree: for reachability bounds.
   std::vector<std::optional<BodyTree>> relaxed_;
-  double group_cost_factor_ = 1.0;
   /// Vertices that are not fixed: fixed ones never move under any candidate,
   /// so keys and outcome comparisons skip them.
   std::vector<int> movable_;

@@ -75,8 +75,6 @@ SolveStop RunLaoStar(SearchGraph& graph, std::uint32_t root, const Termination& 
         if (stop != Stop::kNone) break;
         const std::uint32_t tip = n;
         stack.pop_back();
-        // Expand may refine the new successors by nested solves, which take
-        // stamps of their own: nodes they visit may be visited again here.
         graph.Expand(tip);
         ++expanded_this_pass;
         // A new tip gets its first best action now; its successors wait for
@@ -125,16 +123,12 @@ SolveStop RunLaoStar(SearchGraph& graph, std::uint32_t root, const Termination& 
 PlanResult SolveLaoStar(SearchGraph& graph, const Termination& termination) {
   const BeliefMdp& mdp = graph.mdp();
   const std::uint32_t root = graph.GetOrCreate(mdp.start(), mdp.full_mask());
-  graph.SetRefinement(&termination);
-  // The root is nobody's successor: refine it here.
-  graph.Refine(root);
   Stop stop = Stop::kNone;
   switch (RunLaoStar(graph, root, termination)) {
     case SolveStop::kConverged: break;
     case SolveStop::kBudget: stop = Stop::kBudget; break;
     case SolveStop::kCancelled: stop = Stop::kCancelled; break;
   }
-  graph.SetRefinement(nullptr);
   return Finish(graph, root, stop);
 }
 

@@ -2,7 +2,6 @@
 #include "core/solvers/search_graph.h"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <unordered_map>
 
@@ -112,14 +111,11 @@ void SearchGraph::ForgetExpansions() {
   arcs_.clear();
   for (SearchNode& node : nodes_) {
     node.expanded = false;
-    node.refined = false;
-    node.solved = false;
     node.best = -1;
     node.stamp = 0;
     node.actions_begin = node.actions_end = 0;
     node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(reps_[node.cell], node.mask);
   }
-  stamp_ = 0;
   stats_ = PlanStats{};
 }
 
@@ -152,56 +148,6 @@ void SearchGraph::Expand(std::uint32_t n) {
   node.expanded = true;
   node.actions_begin = begin;
   node.actions_end = static_cast<std::uint32_t>(actions_.size());
-  if (refine_ == nullptr) return;
-  // Refine the successors only now: the nested solves expand other nodes,
-  // whose actions must not interleave with this node's.
-  new_children_.clear();
-  for (std::uint32_t a = begin; a < node.actions_end; ++a) {
-    for (std::uint32_t k = actions_[a].arcs_begin; k < actions_[a].arcs_end; ++k) {
-      if (!nodes_[arcs_[k].child].refined) new_children_.push_back(arcs_[k].child);
-    }
-  }
-  // A nested solve's own Expand reuses new_children_: take a copy.
-  const std::vector<std::uint32_t> children = new_children_;
-  for (const std::uint32_t child : children) Refine(child);
-}
-
-double SearchGraph::CandidateValue(std::uint32_t cell, std::size_t k) {
-  const CandidateMask bit = CandidateMask{1} << k;
-  const std::uint32_t single = GetOrCreateInCell(cell, bit);
-  if (!(mdp_.refinable() & bit)) {
-    return std::max(nodes_[single].value, mdp_.EvalCandidateHeuristic(reps_[cell], k));
-  }
-  if (!nodes_[single].solved && !nodes_[single].goal && !nodes_[single].hopeless) {
-    const SolveStop stop = RunLaoStar(*this, single, *refine_);
-    if (stop == SolveStop::kConverged) nodes_[single].solved = true;
-  }
-  return nodes_[single].value;
-}
-
-double SearchGraph::RefinedBound(std::uint32_t n) {
-  const SearchNode node = nodes_[n];
-  if (node.goal) return 0.0;
-  const double dead_end = mdp_.problem().options.dead_end_cost;
-  const std::vector<double>& prior = mdp_.prior();
-  double total = 0.0;
-  double h = 0.0;
-  for (std::size_t k = 0; k < prior.size(); ++k) {
-    if (!(node.mask & (CandidateMask{1} << k))) continue;
-    total += prior[k];
-    h += prior[k] * std::min(dead_end, CandidateValue(node.cell, k));
-  }
-  if (total > 0.0) h /= total;
-  return std::min(dead_end, mdp_.group_cost_factor() * h);
-}
-
-void SearchGraph::Refine(std::uint32_t n) {
-  SearchNode& node = nodes_[n];
-  node.refined = true;
-  if (node.goal || node.hopeless || node.expanded) return;
-  if (std::popcount(node.mask) < 2 || (node.mask & mdp_.refinable()) == 0) return;
-  const double bound = RefinedBound(n);
-  nodes_[n].value = std::max(nodes_[n].value, bound);
 }
 
 double SearchGraph::QValue(const SearchAction& action) const {

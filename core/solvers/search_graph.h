@@ -33,11 +33,6 @@ struct SearchNode {
   bool goal = false;
   bool hopeless = false;  ///< the goal is out of reach under every candidate in mask
   bool expanded = false;
-  /// The belief-weighted bound of the candidates' own problems has been
-  /// applied to `value` (or is not needed).
-  bool refined = false;
-  /// A single-candidate node whose value was solved to convergence.
-  bool solved = false;
   std::uint32_t actions_begin = 0;
   std::uint32_t actions_end = 0;
   /// Index into SearchGraph::actions() of the best action; -1 = give up (or
@@ -51,8 +46,7 @@ class SearchGraph {
   explicit SearchGraph(const BeliefMdp& mdp);
 
   std::uint32_t GetOrCreate(const State& x, CandidateMask mask);
-  /// Generates every non-no-op action's successor groups (Algorithm 2); then,
-  /// when refinement is on, refines the heuristic value of new successors.
+  /// Generates every non-no-op action's successor groups (Algorithm 2).
   void Expand(std::uint32_t n);
   /// Bellman backup with the give-up option at dead_end_cost; returns |ΔV|.
   /// Sets *best_changed when the best action changed (it is left alone
@@ -71,20 +65,8 @@ class SearchGraph {
   /// first exact state generated in it).
   void ForgetExpansions();
 
-  /// Heuristic refinement (docs/planner.md, "Heuristic"): a node whose mask
-  /// holds several candidates, some of them refinable (BeliefMdp::refinable),
-  /// gets the value max(h, Σ_θ b(θ) V_θ), V_θ the value of the single-
-  /// candidate node of its cell, solved by LAO* in this graph for refinable
-  /// θ. Off by default; LAO* turns it on, bounded by `termination`
-  /// (null = off). Expansions it makes are counted in stats().
-  void SetRefinement(const Termination* termination) { refine_ = termination; }
-  /// The refined bound of node `n` (solving the single-candidate problems it
-  /// needs) without storing it; the heuristic the admissibility tests check.
-  double RefinedBound(std::uint32_t n);
-  /// Applies the refined bound to node `n` once, if it needs one (several
-  /// candidates, some refinable, not expanded).
-  void Refine(std::uint32_t n);
-  /// A fresh traversal stamp: solves nested inside a solve share the nodes.
+  /// A fresh traversal stamp (the stamps of earlier solves on this graph stay
+  /// below it).
   std::uint32_t NextStamp() { return ++stamp_; }
 
   const BeliefMdp& mdp() const { return mdp_; }
@@ -112,8 +94,6 @@ class SearchGraph {
   std::uint32_t GetOrCreateInCell(std::uint32_t cell, CandidateMask mask);
   void GrowCells();
   void GrowNodes();
-  /// V_θ: the value of the single-candidate node of `cell` for candidate k.
-  double CandidateValue(std::uint32_t cell, std::size_t k);
 
   const BeliefMdp& mdp_;
   std::size_t key_size_ = 0;
@@ -127,8 +107,6 @@ class SearchGraph {
   std::vector<NodeSlot> node_slots_;
   std::vector<SuccessorGroup> scratch_;
   std::vector<std::int64_t> scratch_cells_;
-  std::vector<std::uint32_t> new_children_;
-  const Termination* refine_ = nullptr;
   std::uint32_t stamp_ = 0;
   PlanStats stats_;
 };
@@ -137,8 +115,7 @@ class SearchGraph {
 enum class SolveStop { kConverged, kBudget, kCancelled };
 
 /// LAO* from node `root` of `graph` until convergence or `termination`: the
-/// solve loop of SolveLaoStar, callable inside another solve on the same
-/// graph (the heuristic refinement does).
+/// solve loop of SolveLaoStar.
 SolveStop RunLaoStar(SearchGraph& graph, std::uint32_t root, const Termination& termination);
 
 }  // namespace gkplan

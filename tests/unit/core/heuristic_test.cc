@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The heuristic of state-dependent and multi-joint mechanisms (docs/planner.md,
-// "Heuristic"): on random small latches, locks and chains, the refined bound
-// never exceeds the value-iteration value of any belief state, and LAO* with
-// it still finds value iteration's expected cost.
+// "Heuristic"): on random small latches, locks and chains, it never exceeds
+// the value-iteration value of any belief state, and LAO* with it still finds
+// value iteration's expected cost.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -114,9 +114,9 @@ Problem RandomStateDependentProblem(std::uint64_t seed, Kind* kind_out) {
   return p;
 }
 
-TEST(Heuristic, RefinedBoundNeverExceedsValueIterationOnRandomStateDependentProblems) {
+TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
   int checked = 0;
-  int tighter = 0;  // nodes where the refined bound beats the closed-form/distance one
+  int dead_ends = 0;  // candidates the reachability bound proves out of reach at the start
   int solved_problems = 0;
   int reached_goal = 0;
   std::uint64_t lao_expansions = 0;
@@ -125,28 +125,19 @@ TEST(Heuristic, RefinedBoundNeverExceedsValueIterationOnRandomStateDependentProb
     Kind kind{};
     const Problem p = RandomStateDependentProblem(seed, &kind);
     const BeliefMdp mdp(p);
+    for (std::size_t k = 0; k < mdp.num_candidates(); ++k) {
+      if (mdp.Hopeless(CandidateMask{1} << k)) ++dead_ends;
+    }
     SearchGraph graph(mdp);
     const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(20000));
     if (vi.status == PlanStatus::kBudgetExhausted) continue;  // too large for the reference
     ++solved_problems;
-    const std::size_t enumerated = graph.nodes().size();
-    std::vector<double> value(enumerated);
-    for (std::size_t n = 0; n < enumerated; ++n) value[n] = graph.nodes()[n].value;
-
-    graph.ForgetExpansions();
-    const Termination unbounded;
-    graph.SetRefinement(&unbounded);
-    for (std::uint32_t n = 0; n < enumerated; ++n) {
-      const double base = mdp.EvalHeuristic(graph.state(n), graph.nodes()[n].mask);
-      EXPECT_LE(base, value[n] + 1e-6) << "seed " << seed << ", node " << n;
-      if (graph.nodes()[n].goal) continue;
-      const double refined = graph.RefinedBound(n);
-      EXPECT_LE(refined, value[n] + 1e-6) << "seed " << seed << ", node " << n << ", mask " << graph.nodes()[n].mask;
+    for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
+      const SearchNode& node = graph.nodes()[n];
+      const double h = mdp.EvalHeuristic(graph.state(n), node.mask);
+      EXPECT_LE(h, node.value + 1e-6) << "seed " << seed << ", node " << n << ", mask " << node.mask;
       ++checked;
-      if (refined > base + 1e-6) ++tighter;
     }
-    graph.SetRefinement(nullptr);
-
     graph.ForgetExpansions();
     const PlanResult lao = SolveLaoStar(graph, Termination());
     EXPECT_EQ(convert::CheckPolicy(p, lao), "") << "seed " << seed;
@@ -156,11 +147,11 @@ TEST(Heuristic, RefinedBoundNeverExceedsValueIterationOnRandomStateDependentProb
     vi_expansions += vi.stats.expansions;
     if (vi.status == PlanStatus::kOptimal) ++reached_goal;
   }
-  // The set must exercise real planning and the refinement.
+  // The set must exercise real planning and the reachability bound.
   EXPECT_GE(solved_problems, 36);
   EXPECT_GE(reached_goal, 15);
   EXPECT_GT(checked, 1000);
-  EXPECT_GT(tighter, 100);
+  EXPECT_GT(dead_ends, 0);
   EXPECT_LT(lao_expansions, vi_expansions);
 }
 
