@@ -261,30 +261,18 @@ BENCHMARK(BM_PlanScaling)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(0.5);
 
-/// The 26 directions of a 3 × 3 × 3 grid about its centre, as unit forces:
-/// the six axes, the twelve edge diagonals and the eight corner diagonals.
-std::vector<Eigen::Vector3d> GridDirections() {
-  std::vector<Eigen::Vector3d> forces;
-  for (int x = -1; x <= 1; ++x) {
-    for (int y = -1; y <= 1; ++y) {
-      for (int z = -1; z <= 1; ++z) {
-        if (x != 0 || y != 0 || z != 0) forces.push_back(Eigen::Vector3d(x, y, z).normalized());
-      }
-    }
-  }
-  return forces;
-}
-
 /// The latched door (seed 0) with the hinge side unknown: the two hinge
-/// candidates (latched-hinge-left, latched-hinge-right), uniform belief, the
-/// 26 grid directions as actions and a displacement goal of `goal` [m] at
-/// the lever's end. The lever must turn past 0.5 rad before the door swings.
+/// candidates (latched-hinge-left, latched-hinge-right), uniform belief, 26
+/// sphere-sampled directions as actions and a displacement goal of `goal`
+/// [m] at the lever's end. The lever must turn past 0.5 rad before the door
+/// swings.
 Problem LatchedDoorTwoHinges(double goal) {
   Problem p = gkplan::MakeScenario("latched-door", 0).problem;
   p.candidates.resize(2);
   p.belief.assign(2, 0.5);
   p.goal.displacement = goal;
-  p.actions.forces = GridDirections();
+  p.actions.forces.clear();
+  p.actions.sphere_samples = 26;
   return p;
 }
 
