@@ -346,10 +346,7 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
   const std::size_t cells = key_size();
   thread_local State next;
   thread_local std::vector<std::int64_t> key;
-  thread_local std::vector<std::int64_t> here;
   key.resize(cells);
-  here.resize(cells);
-  const std::uint64_t here_hash = QuantiseInto(x, here.data());
   std::size_t used = 0;
   double total = 0.0;
   bool all_still = true;
@@ -360,10 +357,9 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
     ++*sim_calls;
     total += prior_[k];
     // Group by the cell that identifies belief states, so that every member
-    // of a group leads to the same belief state as it would alone; and an
-    // outcome that stays in x's cell is standing still.
+    // of a group leads to the same belief state as it would alone.
     const std::uint64_t hash = QuantiseInto(next, key.data());
-    if (all_still && (hash != here_hash || !std::equal(key.begin(), key.end(), here.begin()))) all_still = false;
+    if (all_still && !SameMovable(x, next)) all_still = false;
     SuccessorGroup* match = nullptr;
     for (std::size_t g = 0; g < used; ++g) {
       SuccessorGroup& group = (*groups)[g];

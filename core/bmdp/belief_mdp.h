@@ -100,8 +100,8 @@ class BeliefMdp {
   /// Algorithm 2 for one action: simulate every model in `mask`, group the
   /// outcomes that fall into one tolerance cell into the first entries of
   /// `*groups` (their storage is reused across calls) and return how many
-  /// there are; 0 for a no-op (every model leaves x in its own cell).
-  /// `sim_calls` is incremented per SIM call.
+  /// there are; 0 for a no-op (every model leaves x where it is, within the
+  /// tolerance). `sim_calls` is incremented per SIM call.
   std::size_t CalcSuccessors(const State& x, CandidateMask mask, int action, std::vector<SuccessorGroup>* groups,
                              std::uint64_t* sim_calls) const;
 
