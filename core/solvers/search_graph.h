@@ -3,11 +3,11 @@
 #pragma once
 
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include "core/bmdp/belief_mdp.h"
 #include "core/solvers/policy.h"
+#include "core/solvers/termination.h"
 
 namespace gkplan {
 
@@ -25,7 +25,9 @@ struct SearchAction {
 };
 
 struct SearchNode {
-  State x;
+  /// Its tolerance cell (SearchGraph::state): every belief state of one cell,
+  /// whatever its mask, is represented by the same exact state.
+  std::uint32_t cell = 0;
   CandidateMask mask = 0;
   double value = 0.0;
   bool goal = false;
@@ -43,7 +45,7 @@ class SearchGraph {
  public:
   explicit SearchGraph(const BeliefMdp& mdp);
 
-  std::uint32_t GetOrCreate(State x, CandidateMask mask);
+  std::uint32_t GetOrCreate(const State& x, CandidateMask mask);
   /// Generates every non-no-op action's successor groups (Algorithm 2).
   void Expand(std::uint32_t n);
   /// Bellman backup with the give-up option at dead_end_cost; returns |ΔV|.
@@ -63,7 +65,13 @@ class SearchGraph {
   /// first exact state generated in it).
   void ForgetExpansions();
 
+  /// A fresh traversal stamp (the stamps of earlier solves on this graph stay
+  /// below it).
+  std::uint32_t NextStamp() { return ++stamp_; }
+
   const BeliefMdp& mdp() const { return mdp_; }
+  /// The exact state representing node `n`.
+  const State& state(std::uint32_t n) const { return reps_[nodes_[n].cell]; }
   std::vector<SearchNode>& nodes() { return nodes_; }
   const std::vector<SearchNode>& nodes() const { return nodes_; }
   const std::vector<SearchAction>& actions() const { return actions_; }
@@ -71,14 +79,43 @@ class SearchGraph {
   PlanStats& stats() { return stats_; }
 
  private:
+  // Open-addressing tables, power-of-two sized, at most half full.
+  struct CellSlot {
+    std::uint32_t cell = 0;  ///< index + 1; 0 = empty
+    std::uint32_t hash = 0;  ///< high half of the cell's hash
+  };
+  struct NodeSlot {
+    CandidateMask mask = 0;
+    std::uint32_t cell = 0;
+    std::uint32_t node = 0;  ///< index + 1; 0 = empty
+  };
+
+  std::uint32_t FindOrAddCell(const State& x, const std::int64_t* cells, std::uint64_t hash);
+  std::uint32_t GetOrCreateInCell(std::uint32_t cell, CandidateMask mask);
+  void GrowCells();
+  void GrowNodes();
+
   const BeliefMdp& mdp_;
+  std::size_t key_size_ = 0;
   std::vector<SearchNode> nodes_;
   std::vector<SearchAction> actions_;
   std::vector<SearchArc> arcs_;
-  std::unordered_map<StateKey, std::uint32_t, StateKeyHash> index_;
+  std::vector<State> reps_;
+  std::vector<std::int64_t> rep_cells_;  ///< key_size_ per cell, inline
+  std::vector<std::uint64_t> cell_hashes_;
+  std::vector<CellSlot> cell_slots_;
+  std::vector<NodeSlot> node_slots_;
   std::vector<SuccessorGroup> scratch_;
-  StateKey scratch_key_;
+  std::vector<std::int64_t> scratch_cells_;
+  std::uint32_t stamp_ = 0;
   PlanStats stats_;
 };
+
+/// Why a solve loop ended.
+enum class SolveStop { kConverged, kBudget, kCancelled };
+
+/// LAO* from node `root` of `graph` until convergence or `termination`: the
+/// solve loop of SolveLaoStar.
+SolveStop RunLaoStar(SearchGraph& graph, std::uint32_t root, const Termination& termination);
 
 }  // namespace gkplan
