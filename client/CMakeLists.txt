@@ -15,7 +15,8 @@ set(GKPLAN_CLIENT_SRCS
   show_commands.cc
   remote.cc
   record_replay.cc
-  bench_server.cc)
+  bench_server.cc
+  fit_commands.cc)
 
 add_library(gkplan_client STATIC ${GKPLAN_CLIENT_SRCS})
 target_include_directories(gkplan_client PUBLIC ${CMAKE_SOURCE_DIR})

@@ -77,5 +77,7 @@ void RegisterShowCommands(CLI::App& app, CliContext& ctx);
 /// `check-policy FILE --request REQUEST`: exit 0 when well formed, 1 with the
 /// first violation, 2 for a bad file.
 void RegisterCheckCommands(CLI::App& app, CliContext& ctx);
+/// `fit-model --track FILE`: articulation models fitted to a track (client/fit_commands.cc).
+void RegisterFitCommands(CLI::App& app, CliContext& ctx);
 
 }  // namespace gkplan::client

@@ -25,5 +25,6 @@ int main(int argc, char** argv) {
   gkplan::client::RegisterBenchServerCommand(app, ctx);
   gkplan::client::RegisterTopicsCommands(app, ctx);  // topics list, topics echo (DDS)
   gkplan::client::RegisterEpisodeCommand(app, ctx);  // episode: the whole system on this machine
+  gkplan::client::RegisterFitCommands(app, ctx);  // fit-model: articulation models from a track
   return gkplan::client::RunCli(app, ctx, argc, argv);
 }

@@ -5,7 +5,7 @@ include(GoogleTest)
 # Every test subtree, listed by name: a subtree that goes missing is a
 # configure error, never a silently smaller suite.
 set(GKPLAN_TEST_SUBDIRS unit/core unit/proto unit/client unit/robot_bridge unit/reach unit/bullet
-  unit/executive unit/simnode)
+  unit/executive unit/simnode unit/fit)
 if(GKPLAN_BUILD_SERVER)
   list(APPEND GKPLAN_TEST_SUBDIRS e2e)
 endif()

@@ -103,6 +103,24 @@ EpisodeResult EpisodeFromProto(const v1::Episode& msg, const std::string& path) 
     r.plans.push_back(std::move(p));
   }
   r.grasp_start_W = Point(msg.grasp_start());
+  for (const v1::EpisodeFit& fit : msg.fits()) {
+    FitRecord f;
+    f.step = static_cast<int>(fit.step());
+    f.why = fit.why();
+    f.model = fit.model();
+    f.direction = Point(fit.direction());
+    f.point = Point(fit.point());
+    f.lower = fit.lower();
+    f.upper = fit.upper();
+    f.inliers = fit.inliers();
+    f.rows = static_cast<int>(fit.rows());
+    for (const v1::FitModelScore& m : fit.models()) {
+      f.models.push_back({m.model(), m.fitted(), m.log_likelihood(), m.bic(), m.noise()});
+    }
+    f.added = Belief(fit.added());
+    f.replaced.assign(fit.replaced().begin(), fit.replaced().end());
+    r.fits.push_back(std::move(f));
+  }
   return r;
 }
 
@@ -155,6 +173,29 @@ v1::Episode EpisodeToProto(const EpisodeResult& r) {
     AddBelief(p.belief, plan->mutable_belief());
   }
   *msg.mutable_grasp_start() = Vec(r.grasp_start_W);
+  for (const FitRecord& f : r.fits) {
+    v1::EpisodeFit* fit = msg.add_fits();
+    fit->set_step(static_cast<std::uint32_t>(f.step));
+    fit->set_why(f.why);
+    fit->set_model(f.model);
+    *fit->mutable_direction() = Vec(f.direction);
+    *fit->mutable_point() = Vec(f.point);
+    fit->set_lower(f.lower);
+    fit->set_upper(f.upper);
+    fit->set_inliers(f.inliers);
+    fit->set_rows(static_cast<std::uint32_t>(f.rows));
+    for (const FitScore& m : f.models) {
+      v1::FitModelScore* score = fit->add_models();
+      score->set_model(m.model);
+      score->set_fitted(m.fitted);
+      // JSON has no infinity: a model that was not fitted scores 0.
+      score->set_log_likelihood(m.fitted ? m.log_likelihood : 0.0);
+      score->set_bic(m.fitted ? m.bic : 0.0);
+      score->set_noise(m.noise);
+    }
+    AddBelief(f.added, fit->mutable_added());
+    for (const std::string& c : f.replaced) fit->add_replaced(c);
+  }
   return msg;
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "core/fit/fit.h"
 #include "core/gkgraph/gkgraph.h"
 #include "core/planner.h"
 #include "core/util/format.h"
@@ -58,6 +59,13 @@ void ValidateOptions(const ExecutiveOptions& o) {
   CheckOption(o.explain_sigmas > 0.0, "explain_sigmas", o.explain_sigmas, "> 0");
   CheckOption(o.prune_below >= 0.0 && o.prune_below < 1.0, "prune_below", o.prune_below, "a probability in [0, 1)");
   CheckOption(o.max_actions >= 0, "max_actions", o.max_actions, ">= 0");
+  CheckOption(o.track_tolerance > 0.0 && std::isfinite(o.track_tolerance), "track_tolerance", o.track_tolerance,
+              "a finite distance > 0 m");
+  CheckOption(o.max_fits >= 0, "max_fits", o.max_fits, ">= 0");
+  CheckOption(o.fit_prismatic_travel > 0.0 && std::isfinite(o.fit_prismatic_travel), "fit_prismatic_travel",
+              o.fit_prismatic_travel, "a finite distance > 0 m");
+  CheckOption(o.fit_revolute_travel > 0.0 && std::isfinite(o.fit_revolute_travel), "fit_revolute_travel",
+              o.fit_revolute_travel, "a finite angle > 0 rad");
 }
 
 /// The problem with every edge's reference pinned to the relative pose in the
@@ -128,10 +136,29 @@ class Episode {
                std::vector<Seen>* seen, std::vector<VertexObservation>* estimated) const;
   void Stop(StopReason reason, std::string why);
   void StopCannotOpen(const std::vector<double>& b, const std::string& what);
-  /// UpdateBelief from x_prev after `force`; false (and the episode stopped)
-  /// when it fails or nothing explains the observation.
-  bool UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, const std::vector<Seen>& seen,
-                    StepRecord* record);
+  enum class Update { kUpdated, kStopped, kUnexplained };
+  /// UpdateBelief from x_prev after `force`: kStopped (and the episode
+  /// stopped) when it fails, kUnexplained (the belief unchanged, the sentence
+  /// in `*unexplained`) when nothing explains the observation.
+  Update UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, const std::vector<Seen>& seen,
+                      StepRecord* record, std::string* unexplained);
+
+  /// The path candidate i gives the action vertex from its start on the
+  /// track: its one joint between the world body and the action vertex's
+  /// body (rigid when they are one body). None when the candidate's bodies
+  /// change with the state or the action vertex hangs on a chain of joints.
+  std::optional<fit::ModelFit> CandidatePath(int i) const;
+  /// True (and why) when the path of every candidate still possible misses
+  /// the track by more than track_tolerance.
+  bool TrackMissed(std::string* why) const;
+  /// Candidate `base` with the edges between the world body and the action
+  /// vertex's body given the fitted joint; none when the action vertex is on
+  /// the world body of `base` or no edge joins the two.
+  std::optional<Mechanism> FittedCandidate(int base, const fit::ModelFit& fit, const std::string& name) const;
+  /// Fits the track, adds the fits as candidates with priors from their BIC
+  /// and zeroes the others; true then (and a summary in `*summary`), false
+  /// with the reason in `*failure` when no fit could be added.
+  bool Refit(int step, const std::string& why, std::string* summary, std::string* failure);
 
   Problem problem_;
   VertexTable table_;
@@ -155,6 +182,8 @@ class Episode {
   std::unordered_map<std::uint32_t, int> node_index_;
   std::uint32_t node_ = 0;
   std::uint64_t seq_ = 0;
+  /// X_WV of the action vertex at the start and after every step it was seen.
+  std::vector<Eigen::Isometry3d> track_;
 };
 
 BeliefEntries Episode::Entries(const std::vector<double>& b) const {
@@ -338,8 +367,8 @@ State Episode::Ingest(const WorldObservation& z, const State& x_prev, const std:
   return x;
 }
 
-bool Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, const std::vector<Seen>& seen,
-                           StepRecord* record) {
+Episode::Update Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force,
+                                     const std::vector<Seen>& seen, StepRecord* record, std::string* unexplained) {
   v1::UpdateBeliefRequest request;
   *request.mutable_problem() = convert::ToProto(ProblemAt(x_prev));
   *request.mutable_force() = [&] {
@@ -361,7 +390,7 @@ bool Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, co
   if (request.observed_size() == 0) {
     Stop(StopReason::kWorldError, Format("nothing to update the belief with: no movable vertex seen after step {}",
                                          record->index));
-    return false;
+    return Update::kStopped;
   }
   request.set_position_sigma(options_.position_sigma);
   request.set_orientation_sigma(options_.orientation_sigma);
@@ -372,20 +401,19 @@ bool Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, co
     Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,
          Format("{}: UpdateBelief failed: {}: {}", transient ? "planning service unreachable" : "planner error",
                 convert::StatusCodeName(status.error_code()), status.error_message()));
-    return false;
+    return Update::kStopped;
   }
   if (!response.explained()) {
-    Stop(StopReason::kUnexplained,
-         Format("no candidate explains the observation after step {}: every likelihood underflows; vertex '{}' "
-                "disagrees most",
-                record->index, response.worst_vertex()));
-    return false;
+    *unexplained = Format("no candidate explains the observation after step {}: every likelihood underflows; vertex '{}' "
+                          "disagrees most",
+                          record->index, response.worst_vertex());
+    return Update::kUnexplained;
   }
   if (response.belief_size() != static_cast<int>(belief_.size()) ||
       response.log_likelihood_size() != static_cast<int>(belief_.size())) {
     Stop(StopReason::kPlannerError, Format("planner error: UpdateBelief answered {} probabilities for {} candidates",
                                            response.belief_size(), belief_.size()));
-    return false;
+    return Update::kStopped;
   }
   int best = -1;
   for (std::size_t i = 0; i < belief_.size(); ++i) {
@@ -400,12 +428,12 @@ bool Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, co
   if (!(rms <= options_.explain_sigmas)) {
     std::ostringstream sigmas;
     sigmas << std::fixed << std::setprecision(1) << rms;
-    Stop(StopReason::kUnexplained,
-         Format("no candidate explains the observation after step {}: the most likely, '{}', is off by {} sigma "
-                "per seen vertex (sigma = {} m, limit {}); vertex '{}' disagrees most",
-                record->index, problem_.candidates[best].name, sigmas.str(), options_.position_sigma,
-                options_.explain_sigmas, response.worst_vertex()));
-    return false;
+    *unexplained =
+        Format("no candidate explains the observation after step {}: the most likely, '{}', is off by {} sigma "
+               "per seen vertex (sigma = {} m, limit {}); vertex '{}' disagrees most",
+               record->index, problem_.candidates[best].name, sigmas.str(), options_.position_sigma,
+               options_.explain_sigmas, response.worst_vertex());
+    return Update::kUnexplained;
   }
   std::vector<double> posterior(response.belief().begin(), response.belief().end());
   const double top = *std::max_element(posterior.begin(), posterior.end());
@@ -416,6 +444,201 @@ bool Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d& force, co
   }
   for (double& b : posterior) b /= total;
   belief_ = std::move(posterior);
+  return Update::kUpdated;
+}
+
+std::optional<fit::ModelFit> Episode::CandidatePath(int i) const {
+  const GkGraph& graph = graphs_[i];
+  const BodyTree* tree = graph.static_tree();
+  if (tree == nullptr || track_.empty()) return std::nullopt;
+  fit::ModelFit path;
+  path.fitted = true;
+  path.start = track_.front().translation();
+  path.point = path.start;
+  const int body = tree->body_of_vertex[action_];
+  if (body == tree->world_body) return path;  // rigid: the action vertex stays where it started
+  const int g = tree->parent_group[body];
+  if (g < 0 || tree->groups[g].parent_body != tree->world_body) return std::nullopt;
+  const JointMember& rep = tree->groups[g].members[0];
+  const Joint& joint = graph.JointOf(rep.edge, rep.mode);
+  // Fixed vertices never move and the from vertex's start pose anchors the
+  // axis: the problem's vertices, the frames the candidate was built in.
+  const Eigen::Isometry3d& X_Wi = problem_.vertices[graph.edges()[rep.edge].from].pose;
+  path.direction = (X_Wi.linear() * joint.axis).normalized();
+  if (joint.type == JointType::kPrismatic) {
+    path.type = fit::ModelType::kPrismatic;
+  } else if (joint.type == JointType::kRevolute) {
+    path.type = fit::ModelType::kRevolute;
+    const Eigen::Vector3d c = X_Wi * joint.point;
+    const Eigen::Vector3d v = path.start - c;
+    path.point = c;
+    path.radius = (v - v.dot(path.direction) * path.direction).norm();
+  }
+  return path;
+}
+
+bool Episode::TrackMissed(std::string* why) const {
+  if (!options_.fit_models || static_cast<int>(result_.fits.size()) >= options_.max_fits || track_.size() < 3) {
+    return false;
+  }
+  int nearest = -1;
+  double nearest_miss = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < belief_.size(); ++i) {
+    if (!(belief_[i] > 0.0)) continue;
+    const std::optional<fit::ModelFit> path = CandidatePath(static_cast<int>(i));
+    if (!path) return false;  // a path this test cannot draw: the candidate may explain it
+    double miss = 0.0;
+    for (const Eigen::Isometry3d& X : track_) miss = std::max(miss, fit::PathDistance(*path, X.translation()));
+    if (miss <= options_.track_tolerance) return false;
+    if (miss < nearest_miss) {
+      nearest_miss = miss;
+      nearest = static_cast<int>(i);
+    }
+  }
+  if (nearest < 0) return false;
+  *why = Format("the path of every candidate misses the track: the nearest, '{}', by {} (tolerance {})",
+                problem_.candidates[nearest].name, Distance(nearest_miss), Distance(options_.track_tolerance));
+  return true;
+}
+
+std::optional<Mechanism> Episode::FittedCandidate(int base, const fit::ModelFit& fit, const std::string& name) const {
+  const GkGraph& graph = graphs_[base];
+  const State x0 = table_.start_state();
+  const BodyTreeResult tree = graph.BuildBodyTree(x0, graph.ActiveModes(x0));
+  if (tree.error != TreeError::kNone) return std::nullopt;
+  const int world = tree.tree.world_body;
+  const int moving = tree.tree.body_of_vertex[action_];
+  if (moving == world) return std::nullopt;
+  Mechanism c = problem_.candidates[base];
+  c.name = name;
+  bool joined = false;
+  for (Edge& e : c.edges) {
+    const int from = table_.Find(e.from);
+    const int to = table_.Find(e.to);
+    const int body_from = tree.tree.body_of_vertex[from];
+    const int body_to = tree.tree.body_of_vertex[to];
+    const bool forward = body_from == world && body_to == moving;
+    const bool backward = body_from == moving && body_to == world;
+    if (!forward && !backward) continue;
+    // The joint lives in the from vertex's frame at the start; with `from`
+    // on the moving side the fixed side turns the other way relative to it.
+    const Eigen::Isometry3d& X_Wi = x0[from];
+    Joint j;
+    j.type = fit.type == fit::ModelType::kPrismatic ? JointType::kPrismatic : JointType::kRevolute;
+    j.axis = (X_Wi.linear().transpose() * (forward ? fit.direction : Eigen::Vector3d(-fit.direction))).normalized();
+    j.point = j.type == JointType::kRevolute ? Eigen::Vector3d(X_Wi.inverse() * fit.point) : Eigen::Vector3d::Zero();
+    // The observed range, widened to the joint's plausible travel in the
+    // direction it opened (the fit orients the axis so that it is positive),
+    // and a little behind the start for the noise of the first sighting.
+    const bool prismatic = j.type == JointType::kPrismatic;
+    const double slack = prismatic ? 0.02 : 0.05;
+    j.lower = std::min(fit.lower, 0.0) - slack;
+    j.upper = std::max(fit.upper, prismatic ? options_.fit_prismatic_travel : options_.fit_revolute_travel);
+    e.modes = {EdgeMode{{}, j}};
+    joined = true;
+  }
+  if (!joined) return std::nullopt;
+  return c;
+}
+
+bool Episode::Refit(int step, const std::string& why, std::string* summary, std::string* failure) {
+  if (!options_.fit_models) return false;
+  if (static_cast<int>(result_.fits.size()) >= options_.max_fits) {
+    *failure = Format("no fit added: {} fits made (max_fits)", result_.fits.size());
+    return false;
+  }
+  fit::Track track;
+  for (const Eigen::Isometry3d& X : track_) {
+    track.positions.push_back(X.translation());
+    track.orientations.emplace_back(X.linear());
+  }
+  fit::FitResult r;
+  try {
+    r = fit::FitArticulation(track);
+  } catch (const InvalidArgument& e) {
+    *failure = Format("no fit added: {}", e.what());
+    return false;
+  }
+  if (r.model == fit::ModelType::kRigid) {
+    *failure = Format("no fit added: the track of '{}' ({} rows) shows no motion (RIGID has the lowest BIC)",
+                      table_.vertices()[action_].id, track.positions.size());
+    return false;
+  }
+  const fit::ModelFit& best = r.best();
+  double miss = 0.0;
+  for (const Eigen::Vector3d& p : track.positions) miss = std::max(miss, fit::PathDistance(best, p));
+  if (miss > options_.track_tolerance) {
+    *failure = Format("no fit added: the best fit, {}, misses the track by {}", fit::ToString(best.type),
+                      Distance(miss));
+    return false;
+  }
+  // The moving models within reach of the best, weighted by BIC (exp(-BIC/2)
+  // approximates each model's evidence).
+  std::vector<std::pair<const fit::ModelFit*, double>> kept;
+  double total = 0.0;
+  for (const fit::ModelFit& m : r.models) {
+    if (!m.fitted || m.type == fit::ModelType::kRigid) continue;
+    const double w = std::exp(-0.5 * (m.bic - best.bic));
+    if (w < 1e-3) continue;
+    kept.emplace_back(&m, w);
+    total += w;
+  }
+  // The candidate to give the fitted joint: the most likely one whose action
+  // vertex is on a moving body, else the first such.
+  std::vector<int> order{MostLikely()};
+  for (std::size_t i = 0; i < problem_.candidates.size(); ++i) order.push_back(static_cast<int>(i));
+  std::vector<Mechanism> added;
+  std::vector<double> priors;
+  const int k = static_cast<int>(result_.fits.size()) + 1;
+  for (const auto& [m, w] : kept) {
+    const std::string name = Format("fit{}-{}", k, m->type == fit::ModelType::kPrismatic ? "prismatic" : "revolute");
+    for (int base : order) {
+      std::optional<Mechanism> c = FittedCandidate(base, *m, name);
+      if (!c) continue;
+      added.push_back(std::move(*c));
+      priors.push_back(w / total);
+      break;
+    }
+  }
+  if (added.empty()) {
+    *failure = "no fit added: no candidate has an edge between the fixed body and the body of the action vertex";
+    return false;
+  }
+  if (problem_.candidates.size() + added.size() > kMaxCandidates) {
+    *failure = Format("no fit added: {} candidates would exceed the {} a request allows",
+                      problem_.candidates.size() + added.size(), kMaxCandidates);
+    return false;
+  }
+
+  FitRecord record;
+  record.step = step;
+  record.why = why;
+  record.model = fit::ToString(best.type);
+  record.direction = best.direction;
+  record.point = best.point;
+  record.lower = best.lower;
+  record.upper = best.upper;
+  record.inliers = best.inliers;
+  record.rows = r.rows;
+  for (const fit::ModelFit& m : r.models) {
+    record.models.push_back({fit::ToString(m.type), m.fitted, m.log_likelihood, m.bic, m.position_noise});
+  }
+  for (std::size_t i = 0; i < belief_.size(); ++i) {
+    if (belief_[i] > 0.0) record.replaced.push_back(problem_.candidates[i].name);
+    belief_[i] = 0.0;
+  }
+  for (std::size_t a = 0; a < added.size(); ++a) {
+    record.added.emplace_back(added[a].name, priors[a]);
+    problem_.candidates.push_back(added[a]);
+    graphs_.emplace_back(table_, problem_.candidates.back(), Format("candidates[{}]", problem_.candidates.size() - 1));
+    belief_.push_back(priors[a]);
+  }
+  std::ostringstream axis;
+  axis << std::fixed << std::setprecision(3) << "axis (" << best.direction.x() << ", " << best.direction.y() << ", "
+       << best.direction.z() << ") through " << Point(best.point);
+  *summary = Format("{} fitted to {} track rows, {}; added {}", record.model, r.rows, axis.str(),
+                    Names(belief_));
+  result_.fits.push_back(std::move(record));
   return true;
 }
 
@@ -427,6 +650,7 @@ EpisodeResult Episode::Run() {
   }
   result_.replans = std::max(0, static_cast<int>(result_.plans.size()) - 1);
   result_.final_belief = Entries(belief_);
+  result_.candidates = problem_.candidates;
   return result_;
 }
 
@@ -444,6 +668,7 @@ void Episode::Loop() {
     x_ = Ingest(z, table_.start_state(), std::nullopt, &seen, &estimated);
     X_WE_ = z.X_WE.matrix().allFinite() ? z.X_WE : x_[action_];
   }
+  track_.push_back(x_[action_]);
   p0_ = problem_.goal.origin ? *problem_.goal.origin : Eigen::Vector3d(x_[goal_].translation());
   result_.grasp_start_W = p0_;
   const double d_goal = problem_.goal.displacement;
@@ -570,9 +795,28 @@ void Episode::Loop() {
     const bool within = !distances.empty() && distances[0].first <= options_.match_tolerance;
     const bool unique = distances.size() < 2 || distances[1].first > options_.match_tolerance;
     x_ = x_next;
-    const bool updated = UpdateBelief(x_prev, record.force, seen, &record);
-    if (!updated) {
+    if (std::any_of(seen.begin(), seen.end(), [&](const Seen& s) { return s.k == action_; })) {
+      track_.push_back(x_[action_]);
+    }
+    std::string unexplained;
+    const Update update = UpdateBelief(x_prev, record.force, seen, &record, &unexplained);
+    // No candidate explains what moved: fit the motion and replan with the fits.
+    std::string fitted, failure;
+    if (update == Update::kUnexplained) {
+      if (!Refit(record.index, unexplained, &fitted, &failure)) {
+        Stop(StopReason::kUnexplained, failure.empty() ? unexplained : Format("{}; {}", unexplained, failure));
+      }
+    } else if (update == Update::kUpdated) {
+      std::string missed;
+      // A failed fit here leaves the candidates as they are.
+      if (TrackMissed(&missed)) Refit(record.index, missed, &fitted, &failure);
+    }
+    if (stopped_) {
       record.match = "not matched: the belief update stopped the episode";
+    } else if (!fitted.empty()) {
+      record.match = "fit: " + fitted;
+      record.replanned = true;
+      MakePlan(Format("fit: {}", result_.fits.back().why));
     } else if (within && unique) {
       const v1::Outcome& o = node->outcomes(distances[0].second);
       record.matched = true;

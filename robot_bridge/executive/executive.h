@@ -42,6 +42,23 @@ struct ExecutiveOptions {
   /// IK seeds the next query with the last answer). Must outlive Run; one
   /// episode at a time.
   reach::Reachability* reachability = nullptr;
+  /// When no candidate explains what moved (the observation is unexplained,
+  /// see explain_sigmas, or every candidate's path misses the track, see
+  /// track_tolerance), fit articulation models to the track of the action
+  /// vertex (core/fit), add them as candidates and replan (docs/executive.md,
+  /// "Fitting what moved"). false: stop with kUnexplained as before.
+  bool fit_models = true;
+  /// [m] A candidate with one joint between the fixed body and the action
+  /// vertex explains the track while every track position lies within this
+  /// of the path (circle or line) its joint gives the action vertex's start.
+  double track_tolerance = 0.02;
+  /// Fits one episode may make.
+  int max_fits = 3;
+  /// [m] and [rad] The travel a fitted joint is allowed beyond what was
+  /// observed: its limits are the observed range widened to at least these
+  /// (the plausible travel of a drawer and of a door).
+  double fit_prismatic_travel = 0.5;
+  double fit_revolute_travel = 1.75;
   /// Prefix of the plan requests' ids: "<prefix>-plan-<k>" for plan k.
   std::string request_id = "episode";
 };
@@ -102,6 +119,31 @@ struct StepRecord {
   BeliefEntries belief;
 };
 
+/// A fitted model's score (core/fit).
+struct FitScore {
+  std::string model;  ///< RIGID, PRISMATIC, REVOLUTE
+  bool fitted = false;
+  double log_likelihood = 0.0;
+  double bic = 0.0;
+  double noise = 0.0;  ///< [m]
+};
+
+/// One fit of the mechanism from the observed motion (docs/executive.md).
+struct FitRecord {
+  int step = 0;        ///< the step after which it happened
+  std::string why;     ///< what triggered it
+  std::string model;   ///< the BIC choice
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();  ///< W, unit
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< W [m]
+  double lower = 0.0;  ///< observed joint coordinate range [m or rad], 0 at the start
+  double upper = 0.0;
+  double inliers = 0.0;
+  int rows = 0;
+  std::vector<FitScore> models;
+  BeliefEntries added;                ///< the candidates added and their priors
+  std::vector<std::string> replaced;  ///< the candidates set to 0
+};
+
 struct EpisodeResult {
   bool success = false;
   StopReason stop = StopReason::kGoalReached;
@@ -115,6 +157,12 @@ struct EpisodeResult {
   /// filled by callers that know it; empty when none does or unknown.
   std::string true_candidate;
   Eigen::Vector3d grasp_start_W = Eigen::Vector3d::Zero();  ///< the goal vertex at the start [m]
+  /// Mechanisms fitted from the observed motion and added as candidates;
+  /// their names are in the beliefs after the fit.
+  std::vector<FitRecord> fits;
+  /// The candidates planned with at the end: the problem's, then the fitted
+  /// ones (the beliefs' order).
+  std::vector<Mechanism> candidates;
 };
 
 /// Runs one episode: observe, plan from the observed state with
