@@ -109,6 +109,48 @@ void Principal(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* mean, E
   *values = eig.eigenvalues();
 }
 
+/// The algebraic (Kåsa) circle of the points projected on the plane through
+/// their mean with normal n; false when it is degenerate.
+bool KasaInPlane(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& n, Hypothesis* h) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  const Eigen::Vector3d e1 = n.unitOrthogonal();
+  const Eigen::Vector3d e2 = n.cross(e1);
+  Eigen::MatrixXd A(pts.size(), 3);
+  Eigen::VectorXd b(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double u = (pts[i] - mean).dot(e1);
+    const double v = (pts[i] - mean).dot(e2);
+    A.row(static_cast<Eigen::Index>(i)) << 2.0 * u, 2.0 * v, 1.0;
+    b(static_cast<Eigen::Index>(i)) = u * u + v * v;
+  }
+  const Eigen::Vector3d s = A.colPivHouseholderQr().solve(b);
+  const double r2 = s(2) + s(0) * s(0) + s(1) * s(1);
+  if (!s.allFinite() || !(r2 > 0.0)) return false;
+  h->point = mean + s(0) * e1 + s(1) * e2;
+  h->direction = n;
+  h->radius = std::sqrt(r2);
+  return true;
+}
+
+/// The rotation axis common to the orientations (relative to the first),
+/// each weighted by its angle and turned to agree with `hint`; false when
+/// they hardly turn.
+bool RotationAxis(const std::vector<Eigen::Quaterniond>& q, const Eigen::Vector3d& hint, Eigen::Vector3d* axis) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double turned = 0.0;
+  for (const auto& r : q) {
+    const Eigen::AngleAxisd rel(r * q.front().conjugate());
+    const Eigen::Vector3d w = rel.angle() * rel.axis();
+    sum += w.dot(hint) < 0.0 ? Eigen::Vector3d(-w) : w;
+    turned = std::max(turned, std::abs(rel.angle()));
+  }
+  if (turned < 0.1 || sum.norm() < 1e-9) return false;
+  *axis = sum.normalized();
+  return true;
+}
+
 /// Least squares on the inliers: PCA line; for a circle the best plane, the
 /// algebraic (Kåsa) circle in it, then Gauss–Newton on the geometric residual.
 Hypothesis Refine(ModelType type, const std::vector<Eigen::Vector3d>& pts, const Hypothesis& start) {
@@ -128,27 +170,9 @@ Hypothesis Refine(ModelType type, const std::vector<Eigen::Vector3d>& pts, const
     return h;
   }
   if (pts.size() < 3 || values(1) <= 1e-12 * std::max(values(2), 1e-30)) return h;  // collinear: keep the sample's
-  // The plane: keep the sample's normal when the points hardly span one
-  // (a short arc seen with noise), else PCA's.
   Eigen::Vector3d n = axes.col(0);
   if (n.dot(start.direction) < 0.0) n = -n;
-  const Eigen::Vector3d e1 = axes.col(2);
-  const Eigen::Vector3d e2 = n.cross(e1);
-  Eigen::MatrixXd A(pts.size(), 3);
-  Eigen::VectorXd b(pts.size());
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const double u = (pts[i] - mean).dot(e1);
-    const double v = (pts[i] - mean).dot(e2);
-    A.row(static_cast<Eigen::Index>(i)) << 2.0 * u, 2.0 * v, 1.0;
-    b(static_cast<Eigen::Index>(i)) = u * u + v * v;
-  }
-  const Eigen::Vector3d s = A.colPivHouseholderQr().solve(b);
-  const double r2 = s(2) + s(0) * s(0) + s(1) * s(1);
-  if (s.allFinite() && r2 > 0.0) {
-    h.point = mean + s(0) * e1 + s(1) * e2;
-    h.direction = n;
-    h.radius = std::sqrt(r2);
-  }
+  if (!KasaInPlane(pts, n, &h)) h = start;
   // Gauss–Newton (damped) on the geometric residuals (rho - r, along) over
   // centre, two tilts of the normal and radius, with a numeric Jacobian.
   auto residuals = [&](const Eigen::Matrix<double, 6, 1>& x, const Eigen::Vector3d& n0, const Eigen::Vector3d& t1,
@@ -332,88 +356,113 @@ ModelFit FitModel(ModelType type, const Track& track, const FitOptions& options)
   }
   if (in.empty()) return fit;
 
-  // Orient the axis so that the last row's coordinate is >= 0.
-  if (type != ModelType::kRigid && Coordinate(type, h, P.front(), P.back()) < 0.0) h.direction = -h.direction;
+  auto finish = [&](Hypothesis h, const std::vector<int>& in) {
+    // Orient the axis so that the last row's coordinate is >= 0.
+    if (type != ModelType::kRigid && Coordinate(type, h, P.front(), P.back()) < 0.0) h.direction = -h.direction;
 
-  const int d = ResidualDims(type);
-  double ss = 0.0;
-  for (int i : in) ss += std::pow(Residual(type, h, P[i]), 2);
-  const double sigma = std::max(options.min_position_noise, std::sqrt(ss / (d * static_cast<double>(in.size()))));
+    const int d = ResidualDims(type);
+    double ss = 0.0;
+    for (int i : in) ss += std::pow(Residual(type, h, P[i]), 2);
+    const double sigma = std::max(options.min_position_noise, std::sqrt(ss / (d * static_cast<double>(in.size()))));
 
-  double lo = kInf, hi = -kInf;
-  for (int i : in) {
-    const double q = Coordinate(type, h, P.front(), P[i]);
-    lo = std::min(lo, q);
-    hi = std::max(hi, q);
-  }
-  // The latent coordinate, uniform over the observed path blurred by the
-  // noise: its length plus the width of a Gaussian of the noise
-  // (sqrt(2 pi e) sigma, the width of equal entropy), so that a track that
-  // does not move pays for the coordinate it does not use.
-  double path_length = 0.0;
-  if (type == ModelType::kPrismatic) path_length = hi - lo;
-  if (type == ModelType::kRevolute) path_length = h.radius * (hi - lo);
-  const double blur = std::sqrt(2.0 * kPi * std::exp(1.0)) * sigma;
-  const double log_latent = type == ModelType::kRigid ? 0.0 : -std::log(path_length + blur);
-
-  const double clamp2 = std::pow(options.inlier_sigmas * sigma, 2);
-  double ll = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const double e2 = std::min(std::pow(Residual(type, h, P[i]), 2), clamp2);
-    ll += -0.5 * d * std::log(2.0 * kPi * sigma * sigma) - 0.5 * e2 / (sigma * sigma) + log_latent;
-  }
-  int parameters = PathParameters(type) + 1;
-
-  double orientation_sigma = 0.0;
-  if (poses) {
-    // Rigid and prismatic: one constant orientation; revolute: a reference
-    // orientation turned about the axis by each row's angle.
-    auto expected = [&](int i, const Eigen::Quaterniond& ref) {
-      if (type != ModelType::kRevolute) return ref;
-      return Eigen::Quaterniond(Eigen::AngleAxisd(Coordinate(type, h, P.front(), P[i]), h.direction)) * ref;
-    };
-    std::vector<Eigen::Quaterniond> unturned;
+    double lo = kInf, hi = -kInf;
     for (int i : in) {
-      const Eigen::Quaterniond& q = track.orientations[i];
-      unturned.push_back(type == ModelType::kRevolute
-                             ? Eigen::Quaterniond(Eigen::AngleAxisd(-Coordinate(type, h, P.front(), P[i]),
-                                                                    h.direction)) *
-                                   q
-                             : q);
+      const double q = Coordinate(type, h, P.front(), P[i]);
+      lo = std::min(lo, q);
+      hi = std::max(hi, q);
     }
-    const Eigen::Quaterniond ref = MeanRotation(unturned);
-    double sa = 0.0;
-    for (int i : in) sa += std::pow(expected(i, ref).angularDistance(track.orientations[i]), 2);
-    orientation_sigma = std::max(options.min_orientation_noise, std::sqrt(sa / (3.0 * static_cast<double>(in.size()))));
-    const double clamp_a = std::pow(options.inlier_sigmas * orientation_sigma, 2);
-    for (int i = 0; i < n; ++i) {
-      const double a2 = std::min(std::pow(expected(i, ref).angularDistance(track.orientations[i]), 2), clamp_a);
-      ll += -1.5 * std::log(2.0 * kPi * orientation_sigma * orientation_sigma) -
-            0.5 * a2 / (orientation_sigma * orientation_sigma);
-    }
-    parameters += 3 + 1;
-  }
+    // The latent coordinate, uniform over the observed path blurred by the
+    // noise: its length plus the width of a Gaussian of the noise
+    // (sqrt(2 pi e) sigma, the width of equal entropy), so that a track that
+    // does not move pays for the coordinate it does not use.
+    double path_length = 0.0;
+    if (type == ModelType::kPrismatic) path_length = hi - lo;
+    if (type == ModelType::kRevolute) path_length = h.radius * (hi - lo);
+    const double blur = std::sqrt(2.0 * kPi * std::exp(1.0)) * sigma;
+    const double log_latent = type == ModelType::kRigid ? 0.0 : -std::log(path_length + blur);
 
-  fit.fitted = true;
-  fit.direction = type == ModelType::kRigid ? Eigen::Vector3d::Zero() : h.direction;
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (int i : in) centroid += P[i];
-  centroid /= static_cast<double>(in.size());
-  if (type == ModelType::kRigid) {
-    fit.point = h.point;
-  } else {
-    fit.point = h.point + h.direction * h.direction.dot(centroid - h.point);
+    const double clamp2 = std::pow(options.inlier_sigmas * sigma, 2);
+    double ll = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double e2 = std::min(std::pow(Residual(type, h, P[i]), 2), clamp2);
+      ll += -0.5 * d * std::log(2.0 * kPi * sigma * sigma) - 0.5 * e2 / (sigma * sigma) + log_latent;
+    }
+    int parameters = PathParameters(type) + 1;
+
+    double orientation_sigma = 0.0;
+    if (poses) {
+      // Rigid and prismatic: one constant orientation; revolute: a reference
+      // orientation turned about the axis by each row's angle.
+      auto expected = [&](int i, const Eigen::Quaterniond& ref) {
+        if (type != ModelType::kRevolute) return ref;
+        return Eigen::Quaterniond(Eigen::AngleAxisd(Coordinate(type, h, P.front(), P[i]), h.direction)) * ref;
+      };
+      std::vector<Eigen::Quaterniond> unturned;
+      for (int i : in) {
+        const Eigen::Quaterniond& q = track.orientations[i];
+        unturned.push_back(type == ModelType::kRevolute
+                               ? Eigen::Quaterniond(Eigen::AngleAxisd(-Coordinate(type, h, P.front(), P[i]),
+                                                                      h.direction)) *
+                                     q
+                               : q);
+      }
+      const Eigen::Quaterniond ref = MeanRotation(unturned);
+      double sa = 0.0;
+      for (int i : in) sa += std::pow(expected(i, ref).angularDistance(track.orientations[i]), 2);
+      orientation_sigma = std::max(options.min_orientation_noise, std::sqrt(sa / (3.0 * static_cast<double>(in.size()))));
+      const double clamp_a = std::pow(options.inlier_sigmas * orientation_sigma, 2);
+      for (int i = 0; i < n; ++i) {
+        const double a2 = std::min(std::pow(expected(i, ref).angularDistance(track.orientations[i]), 2), clamp_a);
+        ll += -1.5 * std::log(2.0 * kPi * orientation_sigma * orientation_sigma) -
+              0.5 * a2 / (orientation_sigma * orientation_sigma);
+      }
+      parameters += 3 + 1;
+    }
+    fit.fitted = true;
+    fit.direction = type == ModelType::kRigid ? Eigen::Vector3d::Zero() : h.direction;
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (int i : in) centroid += P[i];
+    centroid /= static_cast<double>(in.size());
+    if (type == ModelType::kRigid) {
+      fit.point = h.point;
+    } else {
+      fit.point = h.point + h.direction * h.direction.dot(centroid - h.point);
+    }
+    fit.radius = type == ModelType::kRevolute ? h.radius : 0.0;
+    fit.lower = type == ModelType::kRigid ? 0.0 : lo;
+    fit.upper = type == ModelType::kRigid ? 0.0 : hi;
+    fit.position_noise = sigma;
+    fit.orientation_noise = orientation_sigma;
+    fit.inliers = static_cast<double>(in.size()) / n;
+    fit.parameters = parameters;
+    fit.log_likelihood = ll;
+    fit.bic = -2.0 * ll + parameters * std::log(static_cast<double>(n));
+    return fit;
+  };
+  ModelFit out = finish(h, in);
+  // A track of poses that turn: the rotation axis of the orientations is a
+  // second estimate of the hinge's direction, far better than the plane of a
+  // short arc; the circle in its plane competes on the whole likelihood.
+  Eigen::Vector3d n_o;
+  std::vector<Eigen::Quaterniond> turning;
+  std::vector<Eigen::Vector3d> in_pts;
+  for (int i : in) {
+    if (poses) turning.push_back(track.orientations[i]);
+    in_pts.push_back(P[i]);
   }
-  fit.radius = type == ModelType::kRevolute ? h.radius : 0.0;
-  fit.lower = type == ModelType::kRigid ? 0.0 : lo;
-  fit.upper = type == ModelType::kRigid ? 0.0 : hi;
-  fit.position_noise = sigma;
-  fit.orientation_noise = orientation_sigma;
-  fit.inliers = static_cast<double>(in.size()) / n;
-  fit.parameters = parameters;
-  fit.log_likelihood = ll;
-  fit.bic = -2.0 * ll + parameters * std::log(static_cast<double>(n));
-  return fit;
+  Hypothesis by_rotation;
+  if (type == ModelType::kRevolute && poses && in_pts.size() >= 3 && RotationAxis(turning, h.direction, &n_o) &&
+      KasaInPlane(in_pts, n_o, &by_rotation)) {
+    std::vector<int> in_o;
+    for (int i = 0; i < n; ++i) {
+      if (Residual(type, by_rotation, P[i]) <= bound) in_o.push_back(i);
+    }
+    if (!in_o.empty()) {
+      ModelFit alternative = finish(by_rotation, in_o);
+      if (alternative.log_likelihood > out.log_likelihood) out = alternative;
+    }
+  }
+  return out;
 }
 
 }  // namespace
