@@ -55,6 +55,7 @@ WorldSpec HingeInset(std::uint64_t seed) {
     j->point = X_Wi.inverse() * Eigen::Vector3d(point + kHingeInset * Inward(axis, point, grasp));
   });
   w.name = "cabinet-hinge-inset";
+  w.truth.name += "-inset";
   w.description = Format("{} The hinge axis is set {} m in from the door's edge, where no rectangle side lies.",
                          w.description, kHingeInset);
   return w;
@@ -75,6 +76,7 @@ WorldSpec SlidesSideways(std::uint64_t seed) {
     j->upper = kSlideTravel;
   });
   w.name = "cabinet-slides-sideways";
+  w.truth.name = "slide-sideways";
   w.description = Format("{} The door slides sideways in its own plane, away from its handle, up to {} m, instead.",
                          w.description, kSlideTravel);
   return w;
@@ -91,6 +93,7 @@ WorldSpec TiltedRunner(std::uint64_t seed) {
     j->axis = (X_Wi.linear().transpose() * tilted).normalized();
   });
   w.name = "drawer-tilted-runner";
+  w.truth.name = "slide-tilted";
   w.description = Format("{} Its runner is tilted {} degrees down as it comes out.", w.description, 15);
   return w;
 }

@@ -19,6 +19,9 @@
 namespace gkplan::executive {
 namespace {
 
+/// [m] A track row this close to the previous one (and turned < 0.01 rad) repeats it.
+constexpr double kStill = 0.002;
+
 Eigen::Vector3d VecOf(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 /// "4.1 mm" below 1 cm, else "3.2 cm".
@@ -184,6 +187,15 @@ class Episode {
   std::uint64_t seq_ = 0;
   /// X_WV of the action vertex at the start and after every step it was seen.
   std::vector<Eigen::Isometry3d> track_;
+  /// Probing: the last fit found the track still (RIGID), so the next command
+  /// is the action-set force farthest from every force tried, not the policy's.
+  static constexpr int kMaxProbes = 8;
+  bool probing_ = false;
+  bool still_ = false;  ///< the last Refit failed because nothing moved
+  int probes_ = 0;
+  std::vector<Eigen::Vector3d> tried_;  ///< W [unit force] every force sent
+  /// The force of the action set whose largest cosine to the forces tried is smallest.
+  Eigen::Vector3d ProbeForce() const;
 };
 
 BeliefEntries Episode::Entries(const std::vector<double>& b) const {
@@ -541,25 +553,55 @@ std::optional<Mechanism> Episode::FittedCandidate(int base, const fit::ModelFit&
   return c;
 }
 
+Eigen::Vector3d Episode::ProbeForce() const {
+  const std::vector<Eigen::Vector3d> forces = ResolveForces(problem_.actions);
+  Eigen::Vector3d best = forces.front();
+  double best_cos = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& f : forces) {
+    double worst = 0.0;
+    // Signed: the reverse of a force tried is a new probe (a joint at its limit moves only one way).
+    for (const Eigen::Vector3d& t : tried_) worst = std::max(worst, f.normalized().dot(t.normalized()));
+    if (worst < best_cos - 1e-9) {
+      best_cos = worst;
+      best = f;
+    }
+  }
+  return best;
+}
+
 bool Episode::Refit(int step, const std::string& why, std::string* summary, std::string* failure) {
+  still_ = false;
   if (!options_.fit_models) return false;
   if (static_cast<int>(result_.fits.size()) >= options_.max_fits) {
     *failure = Format("no fit added: {} fits made (max_fits)", result_.fits.size());
     return false;
   }
+  // The distinct poses visited: a vertex held still by pushes that did not
+  // move it repeats one pose, and a robust fit would take the few rows that
+  // moved for outliers of that one.
   fit::Track track;
   for (const Eigen::Isometry3d& X : track_) {
+    if (!track.positions.empty() && (X.translation() - track.positions.back()).norm() < kStill &&
+        Eigen::Quaterniond(X.linear()).angularDistance(track.orientations.back()) < 0.01) {
+      continue;
+    }
     track.positions.push_back(X.translation());
     track.orientations.emplace_back(X.linear());
   }
   fit::FitResult r;
+  if (track.positions.size() < 2) {
+    still_ = true;
+    *failure = Format("no fit added: '{}' has not moved", table_.vertices()[action_].id);
+    return false;
+  }
   try {
     r = fit::FitArticulation(track);
   } catch (const InvalidArgument& e) {
     *failure = Format("no fit added: {}", e.what());
     return false;
   }
-  if (r.model == fit::ModelType::kRigid) {
+  if (r.model == fit::ModelType::kRigid || track.positions.size() < 2) {
+    still_ = true;
     *failure = Format("no fit added: the track of '{}' ({} rows) shows no motion (RIGID has the lowest BIC)",
                       table_.vertices()[action_].id, track.positions.size());
     return false;
@@ -691,7 +733,7 @@ void Episode::Loop() {
       break;
     }
     const v1::PolicyNode* node = &Node(node_);
-    if (node->dead_end() || node->goal() || node->frontier() || node->action() < 0) {
+    if (!probing_ && (node->dead_end() || node->goal() || node->frontier() || node->action() < 0)) {
       std::string why;
       if (node->dead_end()) {
         // The branch's candidates are all stuck; the evidence may still
@@ -731,8 +773,8 @@ void Episode::Loop() {
     record.index = static_cast<int>(result_.steps.size());
     record.plan = static_cast<int>(result_.plans.size()) - 1;
     record.node = node_;
-    record.action = node->action();
-    record.force = VecOf(node->force());
+    record.action = probing_ ? -1 : node->action();
+    record.force = probing_ ? ProbeForce() : VecOf(node->force());
     record.X_W_hand = X_WE_;
     record.X_W_hand.translation() = x_[action_].translation() + problem_.actions.step * record.force;
     reach::AlwaysReachable everywhere;
@@ -765,7 +807,8 @@ void Episode::Loop() {
     // The most likely candidate's predicted outcome, for the occlusion estimate.
     const int best = MostLikely();
     std::optional<State> predicted;
-    for (const v1::Outcome& o : node->outcomes()) {
+    for (int i = 0; i < (probing_ ? 0 : node->outcomes_size()); ++i) {
+      const v1::Outcome& o = node->outcomes(i);
       if (std::find(o.candidates().begin(), o.candidates().end(), static_cast<std::uint32_t>(best)) !=
               o.candidates().end() &&
           node_index_.count(o.node()) != 0) {
@@ -781,7 +824,7 @@ void Episode::Loop() {
     // Match: the largest distance of a seen movable vertex from its predicted
     // position, per outcome; exactly one outcome may lie within tolerance.
     std::vector<std::pair<double, int>> distances;
-    for (int i = 0; i < node->outcomes_size(); ++i) {
+    for (int i = 0; i < (probing_ ? 0 : node->outcomes_size()); ++i) {
       const v1::Outcome& o = node->outcomes(i);
       if (node_index_.count(o.node()) == 0) continue;
       const State predicted_x = NodeState(o.node());
@@ -802,9 +845,30 @@ void Episode::Loop() {
     const Update update = UpdateBelief(x_prev, record.force, seen, &record, &unexplained);
     // No candidate explains what moved: fit the motion and replan with the fits.
     std::string fitted, failure;
+    tried_.push_back(record.force);
+    const bool probed = probing_;
+    probing_ = false;
     if (update == Update::kUnexplained) {
       if (!Refit(record.index, unexplained, &fitted, &failure)) {
-        Stop(StopReason::kUnexplained, failure.empty() ? unexplained : Format("{}; {}", unexplained, failure));
+        if (still_ && probes_ < kMaxProbes) {
+          // Nothing moved under a force every candidate said would move it:
+          // push where no force has pushed yet, then fit what that moves.
+          probing_ = true;
+          ++probes_;
+        } else {
+          Stop(StopReason::kUnexplained, failure.empty() ? unexplained : Format("{}; {}", unexplained, failure));
+        }
+      }
+    } else if (update == Update::kUpdated && probed) {
+      // A probe: fit whatever it moved, whether or not a candidate explains it.
+      if (!Refit(record.index, "a probe moved the action vertex", &fitted, &failure)) {
+        if (still_ && probes_ < kMaxProbes) {
+          probing_ = true;
+          ++probes_;
+        } else {
+          Stop(StopReason::kUnexplained,
+               Format("no candidate explains the motion and {} probes moved nothing to fit; {}", probes_, failure));
+        }
       }
     } else if (update == Update::kUpdated) {
       std::string missed;
@@ -817,6 +881,8 @@ void Episode::Loop() {
       record.match = "fit: " + fitted;
       record.replanned = true;
       MakePlan(Format("fit: {}", result_.fits.back().why));
+    } else if (probing_) {
+      record.match = Format("probe next: {}; {}", unexplained.empty() ? "nothing moved" : unexplained, failure);
     } else if (within && unique) {
       const v1::Outcome& o = node->outcomes(distances[0].second);
       record.matched = true;

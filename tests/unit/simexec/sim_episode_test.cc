@@ -191,6 +191,8 @@ TEST(SimEpisodeTest, EveryOpenableScenarioOpensForSeedsOneToTen) {
       EXPECT_TRUE(e.result.success) << name << " seed " << seed << " truth " << truth << ": " << Describe(e.result);
       EXPECT_EQ(e.result.true_candidate, truth) << name << " seed " << seed;
       EXPECT_EQ(e.result.final_belief.at(s.truth).first, truth);
+      // The truth is among the candidates: nothing is fitted (docs/fit.md).
+      EXPECT_TRUE(e.result.fits.empty()) << name << " seed " << seed << ": " << Describe(e.result);
       tally.Add(e);
     }
     // Both hinge sides of the doors (several truths of the maybe-locked cabinet) were drawn.
@@ -239,6 +241,8 @@ TEST(SimEpisodeTest, PerceivedCandidatesOpenTheDrawerCabinetAndFridgeForSeedsOne
         }
       }
       EXPECT_EQ(believed, e.result.true_candidate) << name << " seed " << seed;
+      // A world perception explains never triggers fitting (docs/fit.md).
+      EXPECT_TRUE(e.result.fits.empty()) << name << " seed " << seed << ": " << Describe(e.result);
       tally.Add(e);
     }
     if (name != "drawer") {
