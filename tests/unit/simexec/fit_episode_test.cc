@@ -149,6 +149,12 @@ void ExpectOpensByFitting(const std::string& name) {
     EXPECT_FALSE(f.replaced.empty());
     const std::string json = EpisodeToJson(r);
     EXPECT_THAT(json, HasSubstr("\"fits\""));
+    const EpisodeResult back = EpisodeFromProto(EpisodeToProto(r), "episode.json");
+    ASSERT_EQ(back.fits.size(), r.fits.size());
+    EXPECT_EQ(back.fits.back().model, f.model);
+    EXPECT_EQ(back.fits.back().added, f.added);
+    EXPECT_EQ(back.fits.back().replaced, f.replaced);
+    EXPECT_TRUE(back.fits.back().direction.isApprox(f.direction));
     opened += r.success ? 1 : 0;
     actions += r.actions;
     replans += r.replans;
