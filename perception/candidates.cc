@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "perception/candidates.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/boykov_kolmogorov_max_flow.hpp>
 #include <cmath>
 #include <limits>
 #include <iterator>
+#include <optional>
+#include <queue>
 #include <set>
 
 #include "core/gkgraph/neighbours.h"
@@ -103,7 +106,234 @@ bool Over(const Rectangle& rect, const Eigen::Vector3d& p, const CandidateOption
          height > -o.plane_tolerance && height < o.grasp_standoff;
 }
 
+/// A depth pixel standing on the grasped panel: its point and pixel.
+struct HandlePixel {
+  Eigen::Vector3d p;  ///< p_C [m]
+  int u = 0, v = 0;   ///< [px]
+};
+
+/// The q-quantile (0..1) of `values` (copied, partially sorted).
+double Quantile(std::vector<double> values, double q) {
+  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
 }  // namespace
+
+int GraspedRectangle(const std::vector<Rectangle>& rects, const Eigen::Vector3d& grasp,
+                     const CandidateOptions& options) {
+  int grasped = -1;
+  double lowest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < rects.size(); ++i) {
+    const double height = (grasp - rects[i].center).dot(rects[i].normal);
+    if (Over(rects[i], grasp, options) && height < lowest) {
+      lowest = height;
+      grasped = static_cast<int>(i);
+    }
+  }
+  return grasped;
+}
+
+std::optional<Lever> DetectLever(const cv::Mat& depth, const Intrinsics& K, const std::vector<Rectangle>& rects,
+                                 const Eigen::Vector3d& grasp, const Eigen::Vector3d& down_C,
+                                 const LatchOptions& latch, const CandidateOptions& options) {
+  if (!latch.enabled) return std::nullopt;
+  if (depth.type() != CV_16UC1 || depth.cols != K.width || depth.rows != K.height) {
+    throw InvalidArgument("depth: " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows) +
+                          " (type " + std::to_string(depth.type()) + "): expected 16UC1 of " +
+                          std::to_string(K.width) + "x" + std::to_string(K.height));
+  }
+  const int r = GraspedRectangle(rects, grasp, options);
+  if (r < 0 || !(grasp.z() > 0.0)) return std::nullopt;
+  const Rectangle& rect = rects[static_cast<std::size_t>(r)];
+  const Eigen::Vector3d& n = rect.normal;
+
+  // The window of the image that can hold a handle point within the search
+  // radius: a handle stands up to grasp_standoff nearer the camera than the grasp.
+  const Eigen::Vector2d g = K.Project(grasp);
+  const double nearest_z = std::max(0.05, grasp.z() - options.grasp_standoff);
+  const double reach = latch.search_radius * std::max(K.fx, K.fy) / nearest_z;
+  const int u0 = std::max(0, static_cast<int>(std::floor(g.x() - reach)));
+  const int u1 = std::min(depth.cols - 1, static_cast<int>(std::ceil(g.x() + reach)));
+  const int v0 = std::max(0, static_cast<int>(std::floor(g.y() - reach)));
+  const int v1 = std::min(depth.rows - 1, static_cast<int>(std::ceil(g.y() + reach)));
+  if (u0 > u1 || v0 > v1) return std::nullopt;
+
+  // Pixels standing in front of the panel near the grasp.
+  const int w = u1 - u0 + 1;
+  std::vector<int> index(static_cast<std::size_t>(w * (v1 - v0 + 1)), -1);
+  std::vector<HandlePixel> pixels;
+  int nearest = -1;
+  double nearest_distance = std::numeric_limits<double>::infinity();
+  for (int v = v0; v <= v1; ++v) {
+    for (int u = u0; u <= u1; ++u) {
+      const uint16_t d = depth.at<uint16_t>(v, u);
+      if (d == 0) continue;
+      const Eigen::Vector3d p = K.Unproject(u, v, d * K.depth_scale);
+      const double height = (p - rect.center).dot(n);
+      if (height < latch.min_height || height > options.grasp_standoff) continue;
+      const Eigen::Vector3d off = p - grasp;
+      if ((off - off.dot(n) * n).norm() > latch.search_radius) continue;
+      index[static_cast<std::size_t>((v - v0) * w + (u - u0))] = static_cast<int>(pixels.size());
+      if (off.norm() < nearest_distance) {
+        nearest_distance = off.norm();
+        nearest = static_cast<int>(pixels.size());
+      }
+      pixels.push_back({p, u, v});
+    }
+  }
+  if (nearest < 0 || nearest_distance > latch.grasp_gap) return std::nullopt;
+
+  // The handle: the 8-connected blob of those pixels around the one nearest
+  // the grasp; neighbours more than 2 cm apart in space (a depth step) split.
+  constexpr double kStep = 0.02;  // [m]
+  std::vector<char> in_blob(pixels.size(), 0);
+  std::vector<int> blob;
+  std::queue<int> open;
+  open.push(nearest);
+  in_blob[static_cast<std::size_t>(nearest)] = 1;
+  while (!open.empty()) {
+    const int k = open.front();
+    open.pop();
+    blob.push_back(k);
+    const HandlePixel& a = pixels[static_cast<std::size_t>(k)];
+    for (int dv = -1; dv <= 1; ++dv) {
+      for (int du = -1; du <= 1; ++du) {
+        const int uu = a.u + du, vv = a.v + dv;
+        if ((du == 0 && dv == 0) || uu < u0 || uu > u1 || vv < v0 || vv > v1) continue;
+        const int j = index[static_cast<std::size_t>((vv - v0) * w + (uu - u0))];
+        if (j < 0 || in_blob[static_cast<std::size_t>(j)] ||
+            (pixels[static_cast<std::size_t>(j)].p - a.p).norm() > kStep) {
+          continue;
+        }
+        in_blob[static_cast<std::size_t>(j)] = 1;
+        open.push(j);
+      }
+    }
+  }
+  if (static_cast<int>(blob.size()) < latch.min_pixels) return std::nullopt;
+
+  // Its principal direction in the panel's plane, and its extent along and across it.
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  std::vector<Eigen::Vector2d> q;
+  for (int k : blob) {
+    const Eigen::Vector3d off = pixels[static_cast<std::size_t>(k)].p - grasp;
+    q.emplace_back(off.dot(rect.u), off.dot(rect.v));
+    mean += q.back();
+  }
+  mean /= static_cast<double>(q.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const Eigen::Vector2d& x : q) cov += (x - mean) * (x - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  const Eigen::Vector2d e1 = eig.eigenvectors().col(1), e2 = eig.eigenvectors().col(0);
+  std::vector<double> along, across;
+  for (const Eigen::Vector2d& x : q) {
+    along.push_back(x.dot(e1));
+    across.push_back(x.dot(e2));
+  }
+  // Quantiles, so that a few noisy pixels at the rim do not stretch it.
+  const double s0 = Quantile(along, 0.01), s1 = Quantile(along, 0.99);
+  const double width = Quantile(across, 0.99) - Quantile(across, 0.01);
+  const double length = s1 - s0;
+  // The grasp is the origin of q: its place along the handle is 0.
+  const double to_start = -s0, to_end = s1;
+  if (!(length > 0.0) || width > latch.max_width) return std::nullopt;
+  if (std::min(to_start, to_end) > latch.end_fraction * length) return std::nullopt;  // grasped in the middle
+  const double reach_to_pivot = std::max(to_start, to_end);
+  if (reach_to_pivot < latch.min_length) return std::nullopt;
+
+  const Eigen::Vector3d dir = (e1.x() * rect.u + e1.y() * rect.v).normalized() * (to_end > to_start ? 1.0 : -1.0);
+  Lever lever;
+  lever.pivot = grasp + reach_to_pivot * dir;
+  lever.length = reach_to_pivot;
+  lever.width = width;
+  lever.rectangle = r;
+  lever.pixels = static_cast<int>(blob.size());
+  // Pushed down: a positive turn moves the grasped end (pivot − reach·dir)
+  // along down's part across the lever in the panel's plane.
+  const Eigen::Vector3d across_dir = n.cross(dir).normalized();
+  double push = down_C.dot(across_dir);
+  if (std::abs(push) < 0.5 * down_C.norm()) push = Eigen::Vector3d::UnitY().dot(across_dir);
+  lever.axis = n;
+  const Eigen::Vector3d tip_velocity = n.cross(grasp - lever.pivot);
+  if (tip_velocity.dot(across_dir) * push < 0.0) lever.axis = -n;
+  return lever;
+}
+
+void CheckLatchOptions(const LatchOptions& latch) {
+  if (!(latch.lever_travel > 0.0 && latch.lever_travel <= M_PI)) {
+    throw InvalidArgument("lever_travel: " + std::to_string(latch.lever_travel) + ": expected 0 < travel <= pi [rad]");
+  }
+  if (!(latch.release > 0.0 && latch.release <= latch.lever_travel)) {
+    throw InvalidArgument("release: " + std::to_string(latch.release) + ": expected 0 < release <= lever_travel (" +
+                          std::to_string(latch.lever_travel) + ") [rad]");
+  }
+}
+
+void AddLatchedCandidates(CandidateSet& set, const Lever& lever, const LatchOptions& latch) {
+  CheckLatchOptions(latch);
+  auto pose_of = [&](const std::string& id) -> const Eigen::Isometry3d* {
+    for (const Vertex& v : set.vertices) {
+      if (v.id == id) return &v.pose;
+    }
+    return nullptr;
+  };
+  std::vector<Mechanism> candidates;
+  std::vector<int> axis_of;
+  for (std::size_t c = 0; c < set.candidates.size(); ++c) {
+    const Mechanism& plain = set.candidates[c];
+    Mechanism m = plain;
+    m.name = "latched-" + plain.name;
+    bool has_grasp = false;
+    for (Edge& e : m.edges) {
+      if (e.id != "e-grasp") continue;
+      const Eigen::Isometry3d* X_CF = pose_of(e.from);
+      if (X_CF == nullptr) break;
+      const Eigen::Isometry3d X_FC = X_CF->inverse();
+      Joint handle;
+      handle.type = JointType::kRevolute;
+      handle.axis = (X_FC.linear() * lever.axis).normalized();
+      handle.point = X_FC * lever.pivot;
+      handle.lower = 0.0;
+      handle.upper = latch.lever_travel;
+      e.id = "handle";
+      e.modes = {Always(handle)};
+      has_grasp = true;
+    }
+    if (has_grasp) {
+      // The door's own joints: held by the latch until the lever is past `release`.
+      const EdgeMode held{{Condition{"handle", -M_PI, latch.release}}, Joint{}};
+      for (Edge& e : m.edges) {
+        if (e.id == "handle") continue;
+        const bool articulated = std::any_of(e.modes.begin(), e.modes.end(),
+                                             [](const EdgeMode& mode) { return mode.joint.type != JointType::kRigid; });
+        if (articulated) e.modes.insert(e.modes.begin(), held);
+      }
+      candidates.push_back(std::move(m));
+      axis_of.push_back(c < set.axis_of.size() ? set.axis_of[c] : -1);
+    }
+    candidates.push_back(plain);
+    axis_of.push_back(c < set.axis_of.size() ? set.axis_of[c] : -1);
+  }
+  set.candidates = std::move(candidates);
+  set.axis_of = std::move(axis_of);
+}
+
+Mechanism LockedCandidate(const Mechanism& like) {
+  Mechanism m;
+  m.name = "locked";
+  for (const Edge& e : like.edges) {
+    Edge rigid;
+    rigid.id = e.id;
+    rigid.from = e.from;
+    rigid.to = e.to;
+    rigid.reference = e.reference;
+    rigid.modes = {EdgeMode{}};
+    m.edges.push_back(std::move(rigid));
+  }
+  return m;
+}
 
 std::vector<Axis> ProposeAxes(const Rectangle& rect, int index, const AxisOptions& options) {
   std::vector<Axis> axes;
@@ -173,15 +403,7 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
   // hinges that swing the frame and the handle with it).
   // When it is over several (a door and the frame ring around it), the
   // frontmost one — the grasp's height above it is smallest — is the panel.
-  int grasped = -1;
-  double lowest = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < rects.size(); ++i) {
-    const double height = (grasp - rects[i].center).dot(rects[i].normal);
-    if (Over(rects[i], grasp, options) && height < lowest) {
-      lowest = height;
-      grasped = static_cast<int>(i);
-    }
-  }
+  const int grasped = GraspedRectangle(rects, grasp, options);
   struct Kept {
     std::vector<bool> moving;
     int attach;

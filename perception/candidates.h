@@ -4,10 +4,13 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/gkgraph/types.h"
+#include "perception/intrinsics.h"
 #include "perception/rectangles.h"
 
 namespace gkplan::perception {
@@ -82,5 +85,80 @@ struct CandidateSet {
 CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vector<Rectangle>& rects,
                              const std::vector<Axis>& axes, const Eigen::Vector3d& grasp,
                              const CandidateOptions& options = {});
+
+/// The rectangle the grasp at p_C `grasp` [m] lies over (inside its outline
+/// grown by options.margin, at most options.grasp_standoff in front of it; the
+/// frontmost of several), or -1: the panel the task moves.
+int GraspedRectangle(const std::vector<Rectangle>& rects, const Eigen::Vector3d& grasp,
+                     const CandidateOptions& options = {});
+
+/// Latched candidates (docs/perception.md "Latches"): when the grasp sits at
+/// the free end of a lever, the door may be held by a latch that the lever
+/// releases, as a room door's is.
+struct LatchOptions {
+  bool enabled = true;  ///< look for a lever at the grasp and propose latched candidates
+  /// [rad] lever angle past which the latch lets the door's joint move; below
+  /// it (from −π) the door's edges are rigid.
+  double release = 0.5;
+  double lever_travel = 0.8;  ///< [rad] upper limit of the lever's turn (lower 0)
+  /// [m] depth pixels this far or more in front of the panel (and at most
+  /// CandidateOptions::grasp_standoff) belong to something standing on it,
+  /// a handle; nearer ones are the panel and its tags.
+  double min_height = 0.015;
+  double search_radius = 0.25;  ///< [m] handle pixels are looked for this close to the grasp
+  double grasp_gap = 0.03;      ///< [m] the grasp lies within this of the handle's nearest pixel
+  double max_width = 0.05;      ///< [m] a lever is narrower than this across its length
+  double min_length = 0.05;     ///< [m] a lever reaches at least this far from the grasp to its pivot
+  /// A lever is grasped near its free end: the grasp within this fraction of
+  /// the handle's length from one end (a bar is grasped in its middle).
+  double end_fraction = 0.25;
+  int min_pixels = 30;  ///< [px] smaller handle blobs are noise
+};
+
+/// A lever handle seen in the depth image, in the camera frame C.
+struct Lever {
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();  ///< p_C [m], the end away from the grasp, on the turning axis
+  /// Unit, C: along the panel's normal, signed so that a positive angle moves
+  /// the grasped end toward `down` (a lever is pushed down to open).
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  double length = 0.0;  ///< [m] pivot to the grasp, along the lever
+  double width = 0.0;   ///< [m] across the lever, in the panel's plane
+  int rectangle = -1;   ///< the panel it stands on (index into the rectangles)
+  int pixels = 0;       ///< [px] depth pixels of the handle
+};
+
+/// Looks for a lever at the grasp p_C `grasp` [m] in `depth` (16UC1, the
+/// intrinsics' size): the depth pixels standing min_height..grasp_standoff in
+/// front of the grasped rectangle (GraspedRectangle) within search_radius of
+/// the grasp, the 8-connected blob nearest the grasp (within grasp_gap), its
+/// length and width along and across its principal direction in the panel's
+/// plane. A lever is narrow (width ≤ max_width), reaches min_length or more
+/// past the grasp, and the grasp is at one end (end_fraction); the pivot is
+/// the other end. `down_C` (C, need not be unit) is the direction a lever is
+/// pushed; when it is nearly along the panel normal (less than half of it
+/// in the panel's plane across the lever), the image's down (+y of C) is used.
+/// nullopt when there is no grasped rectangle, no handle at the grasp, or the
+/// handle is not a lever (e.g. a bar grasped in its middle, a knob).
+std::optional<Lever> DetectLever(const cv::Mat& depth, const Intrinsics& K, const std::vector<Rectangle>& rects,
+                                 const Eigen::Vector3d& grasp, const Eigen::Vector3d& down_C,
+                                 const LatchOptions& latch = {}, const CandidateOptions& options = {});
+
+/// @throws InvalidArgument when latch.release is not in (0, lever_travel] or
+///   latch.lever_travel is not in (0, π] (naming the option).
+void CheckLatchOptions(const LatchOptions& latch);
+
+/// Adds, before each candidate of `set` (whose grasp edge is "e-grasp"), its
+/// latched variant "latched-<name>": the grasp edge becomes the lever, edge
+/// "handle", revolute about `lever` (pivot, axis; C, as the set's vertices)
+/// with limits [0, latch.lever_travel]; every articulated edge gets two
+/// modes, rigid while the handle's coordinate lies in [−π, latch.release],
+/// then its joint (the planner's conditional edges, core/gkgraph/types.h).
+/// axis_of repeats the plain candidate's axis.
+/// @throws InvalidArgument as CheckLatchOptions.
+void AddLatchedCandidates(CandidateSet& set, const Lever& lever, const LatchOptions& latch);
+
+/// The all-rigid candidate "locked": the edges of `like`, every one a single
+/// rigid mode (a door that does not move at all).
+Mechanism LockedCandidate(const Mechanism& like);
 
 }  // namespace gkplan::perception

@@ -305,6 +305,19 @@ void AddFrameOptions(CLI::App* app, FrameArgs& a, gp::PipelineOptions& options) 
   app->add_option("--beta", options.candidates.beta, "min-cut kinematic weight");
 }
 
+/// The candidate options `problem` and `node` share: latches and the locked prior.
+void AddCandidateOptions(CLI::App* app, gp::PipelineOptions& options) {
+  app->add_option("--locked-prior", options.locked_prior,
+                  "prior of the all-rigid 'locked' candidate added to every set; 0 = none")
+      ->check(CLI::Range(0.0, 0.999999));
+  app->add_flag("!--no-latch", options.latch.enabled, "never propose latched candidates (lever at the grasp)");
+  app->add_option("--latch-release", options.latch.release,
+                  "latched candidates: lever angle past which the latch frees the door [rad]")
+      ->check(kPositive);
+  app->add_option("--lever-travel", options.latch.lever_travel, "latched candidates: the lever's travel [rad]")
+      ->check(CLI::Range(1e-6, M_PI));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -337,6 +350,7 @@ int main(int argc, char** argv) {
   problem->add_option("--out", pa.out, "PlanRequest JSON to write")->required();
   problem->add_option("--overlay", pa.overlay, "PNG with tags, planes, rectangles and axes drawn");
   problem->add_option("--request-id", pa.request_id, "request id written into the PlanRequest");
+  AddCandidateOptions(problem, options);
 
   NodeArgs na;
   CLI::App* node = app.add_subcommand(
@@ -359,6 +373,7 @@ int main(int argc, char** argv) {
   node->add_option("--family", options.markers.family, "tag family")->check(CLI::IsMember(gp::MarkerFamilies()));
   node->add_option("--alpha", options.candidates.alpha, "min-cut distance weight [1/m]");
   node->add_option("--beta", options.candidates.beta, "min-cut kinematic weight");
+  AddCandidateOptions(node, options);
 
   try {
     app.parse(argc, argv);

@@ -60,6 +60,10 @@ PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const I
   if (grasp.p_C.has_value() == grasp.pixel.has_value()) {
     throw InvalidArgument("grasp: expected exactly one of a point (X,Y,Z) or a pixel (U,V)");
   }
+  if (!(options.locked_prior >= 0.0 && options.locked_prior < 1.0)) {
+    throw InvalidArgument("locked_prior: " + std::to_string(options.locked_prior) + ": expected 0 <= p < 1");
+  }
+  if (options.latch.enabled) CheckLatchOptions(options.latch);  // not only when a lever happens to be seen
   PerceptionResult r;
   r.grasp_C = grasp.p_C ? *grasp.p_C : GraspFromPixel(*grasp.pixel, depth, K);
   static_cast<Scene&>(r) = PerceiveScene(color, depth, K, options);
@@ -87,13 +91,35 @@ PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const I
   if (set.candidates.empty() && !vertices.empty() && !r.rectangles.empty()) {
     r.warnings.push_back("no axis moves the grasp vertex: no candidates");
   }
+  if (!set.candidates.empty()) {
+    const Eigen::Vector3d down_C = options.X_WC.linear().transpose() * options.down_W;
+    r.lever = DetectLever(depth, K, r.rectangles, r.grasp_C, down_C, options.latch, options.candidates);
+    if (r.lever) AddLatchedCandidates(set, *r.lever, options.latch);
+  }
+  const bool any_rigid = std::any_of(set.candidates.begin(), set.candidates.end(), [](const Mechanism& m) {
+    return std::all_of(m.edges.begin(), m.edges.end(), [](const Edge& e) {
+      return std::all_of(e.modes.begin(), e.modes.end(),
+                         [](const EdgeMode& mode) { return mode.joint.type == JointType::kRigid; });
+    });
+  });
+  const std::size_t movable = set.candidates.size();
+  const bool add_locked = options.locked_prior > 0.0 && movable > 0 && !any_rigid;
+  if (add_locked) {
+    set.candidates.push_back(LockedCandidate(set.candidates.front()));
+    set.axis_of.push_back(-1);
+  }
   r.axis_of = set.axis_of;
 
   Problem& p = r.problem;
   p.vertices = std::move(set.vertices);
   for (auto& v : p.vertices) v.pose = options.X_WC * v.pose;  // joints are relative: unchanged
   p.candidates = std::move(set.candidates);
-  p.belief.assign(p.candidates.size(), p.candidates.empty() ? 0.0 : 1.0 / static_cast<double>(p.candidates.size()));
+  if (add_locked) {
+    p.belief.assign(movable, (1.0 - options.locked_prior) / static_cast<double>(movable));
+    p.belief.push_back(options.locked_prior);
+  } else {
+    p.belief.assign(p.candidates.size(), p.candidates.empty() ? 0.0 : 1.0 / static_cast<double>(p.candidates.size()));
+  }
   p.goal.vertex = "grasp";
   p.goal.kind = Goal::Kind::kDisplacement;
   p.goal.displacement = options.displacement;

@@ -31,6 +31,15 @@ struct PipelineOptions {
   RectangleOptions rectangles;
   AxisOptions axes;
   CandidateOptions candidates;
+  LatchOptions latch;  ///< latched candidates when the grasp is on a lever (docs/perception.md "Latches")
+  /// The world's down, in W: the way a lever is pushed. The robot's base frame
+  /// has z up (REP 103); for a problem in the camera frame (X_WC identity) it
+  /// is along the panel's normal and DetectLever falls back to the image's down.
+  Eigen::Vector3d down_W = -Eigen::Vector3d::UnitZ();
+  /// Prior of the all-rigid candidate "locked" (a door that does not move),
+  /// added when the set has candidates and none is all rigid; the others share
+  /// 1 − locked_prior uniformly. 0 = none; in [0, 1).
+  double locked_prior = 0.1;
   /// Pose of the camera in the world the problem is expressed in; identity =
   /// the problem lives in the camera's optical frame.
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
@@ -47,7 +56,8 @@ struct Scene {
 };
 
 struct PerceptionResult : Scene {
-  std::vector<int> axis_of;  ///< per candidate, the index into `axes`
+  std::vector<int> axis_of;  ///< per candidate, the index into `axes`; -1 for "locked"
+  std::optional<Lever> lever;  ///< the lever at the grasp (C), when one was seen
   Eigen::Vector3d grasp_C = Eigen::Vector3d::Zero();  ///< [m]
   /// Vertices "tag<N>" (X_WV) and "grasp"; candidates; uniform belief; goal
   /// "move grasp by displacement"; default actions (20 sphere forces, 5 cm step).
@@ -67,14 +77,17 @@ Eigen::Vector3d GraspFromPixel(const Eigen::Vector2d& pixel, const cv::Mat& dept
 Scene PerceiveScene(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
                     const PipelineOptions& options = {});
 
-/// Runs markers → planes → rectangles → axes (PerceiveScene) → candidates. A marker whose
+/// Runs markers → planes → rectangles → axes (PerceiveScene) → candidates →
+/// latched variants when the grasp is on a lever (DetectLever,
+/// AddLatchedCandidates) → the "locked" candidate (options.locked_prior). A marker whose
 /// centre lies on a plane segment is snapped to that segment's plane
 /// (SnapToPlane). The problem is expressed in W via options.X_WC.
 /// Markers that repeat an id keep only the first; no markers or no rectangles
 /// give a problem without candidates and a warning, not an exception.
 /// @throws InvalidArgument for frames that do not match the intrinsics
-///   (CheckFrame), a grasp without exactly one of point/pixel, or a grasp
-///   pixel without depth.
+///   (CheckFrame), a grasp without exactly one of point/pixel, a grasp
+///   pixel without depth, or a locked_prior or latch option out of range
+///   (naming the option).
 PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const Intrinsics& K,
                              const GraspInput& grasp, const PipelineOptions& options = {});
 

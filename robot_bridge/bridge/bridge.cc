@@ -194,18 +194,22 @@ void WriteReport(const std::string& dir, const executive::EpisodeResult& result,
 
 }  // namespace
 
-bool AddLockedCandidate(Problem& problem, double prior) {
-  if (!(prior >= 0.0 && prior < 1.0)) {
-    throw InvalidArgument(fmt::format("--locked-prior: {}: expected 0 <= p < 1", prior));
-  }
-  if (prior == 0.0 || problem.candidates.empty()) return false;
+std::string RigidCandidate(const Problem& problem) {
   for (const Mechanism& m : problem.candidates) {
     bool rigid = true;
     for (const Edge& e : m.edges) {
       for (const EdgeMode& mode : e.modes) rigid = rigid && mode.joint.type == JointType::kRigid;
     }
-    if (rigid) return false;
+    if (rigid) return m.name;
   }
+  return "";
+}
+
+bool AddLockedCandidate(Problem& problem, double prior) {
+  if (!(prior >= 0.0 && prior < 1.0)) {
+    throw InvalidArgument(fmt::format("--locked-prior: {}: expected 0 <= p < 1", prior));
+  }
+  if (prior == 0.0 || problem.candidates.empty() || !RigidCandidate(problem).empty()) return false;
   Mechanism locked = problem.candidates.front();
   std::string name = "locked";
   for (int k = 2;; ++k) {
@@ -283,7 +287,16 @@ int RunBridge(const BridgeOptions& options) {
   }
   Problem problem = convert::FromProto(dds::UnpackProblem(*set), "candidates.problem");
   if (options.step > 0.0) problem.actions.step = options.step;
+  if (options.max_expansions > 0 &&
+      (problem.options.max_expansions == 0 || problem.options.max_expansions > options.max_expansions)) {
+    problem.options.max_expansions = options.max_expansions;
+  }
   const bool added_locked = AddLockedCandidate(problem, options.locked_prior);
+  // Perception publishes its own "locked" candidate: say which one is there.
+  const std::string rigid = RigidCandidate(problem);
+  const std::string locked_note = added_locked     ? fmt::format(", '{}' added by the bridge", rigid)
+                                  : rigid.empty() ? std::string()
+                                                  : fmt::format(", '{}' (all rigid) in the set", rigid);
   std::vector<std::string> names;
   for (const Mechanism& m : problem.candidates) names.push_back(m.name);
   status.set_candidates(names);
@@ -292,7 +305,7 @@ int RunBridge(const BridgeOptions& options) {
   status.Publish(dds::EpisodeState::kPlanning,
                  fmt::format("candidate set {}: {} candidates ({}){}, {} vertices, goal vertex {}", set->seq,
                              names.size(), BeliefText(names, status.belief),
-                             added_locked ? fmt::format(", '{}' added by the bridge", names.back()) : "",
+                             locked_note,
                              problem.vertices.size(), problem.goal.vertex));
 
   DdsWorldOptions world_options;

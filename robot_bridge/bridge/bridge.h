@@ -21,6 +21,9 @@ inline constexpr int kExitFailure = 1;   ///< an internal failure (a DDS error)
 inline constexpr int kExitBadInput = 2;  ///< a bad flag, an unreadable file
 inline constexpr int kExitStopped = 3;   ///< the episode stopped with a reason
 
+/// Default BridgeOptions::max_expansions (docs/episode.md "gkplan-bridge").
+inline constexpr std::uint64_t kDefaultBridgeExpansions = 10000;
+
 struct BridgeOptions {
   std::uint32_t domain_id = 0;
   std::string dds_config;  ///< Cyclone XML; empty = $CYCLONEDDS_URI
@@ -31,10 +34,19 @@ struct BridgeOptions {
   int max_actions = 60;
   /// [m] per unit force of every command; 0 = the candidate set's own step.
   double step = 0.0;
+  /// Cap on the belief-state expansions of every plan, written into the
+  /// problem's options (problem.options.max_expansions; the smaller one wins
+  /// when the set has its own). A capped plan comes back BUDGET_EXHAUSTED with
+  /// the best policy so far: the executive runs it and replans where it ends
+  /// (a frontier node). It keeps plans of large candidate sets (a latched door
+  /// with its plain twins, 11 candidates) within the call's deadline. 0 = the
+  /// set's own cap (else the server's).
+  std::uint64_t max_expansions = kDefaultBridgeExpansions;
   /// When the candidate set has no locked (all-rigid) candidate, one named
   /// "locked" is added with this prior (the others scaled by 1 − p), so that
   /// a door that does not move ends as "cannot open" rather than "no
-  /// candidate explains it" (perception proposes axes only). 0 = never; < 1.
+  /// candidate explains it". `gkplan-perception node` publishes its own
+  /// (--locked-prior there); a set that has one gets no second. 0 = never; < 1.
   double locked_prior = 0.1;
   /// The arm: empty = every pose is reachable.
   std::string robot_urdf;
@@ -51,6 +63,10 @@ struct BridgeOptions {
   /// and the episode stops with a world error "stopped: ...". Must outlive Run.
   const std::atomic<bool>* stop = nullptr;
 };
+
+/// The name of the first candidate of `problem` whose every mode is rigid
+/// (a locked door), or "" when there is none.
+std::string RigidCandidate(const Problem& problem);
 
 /// Adds the all-rigid candidate "locked" (edges of the first candidate, every
 /// mode rigid) with prior `prior` when no candidate of `problem` is all rigid;

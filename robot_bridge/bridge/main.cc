@@ -60,6 +60,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-actions", options.max_actions, "stop after this many commands")->capture_default_str();
   app.add_option("--step", options.step, "[m] per unit force of every command; 0 = the candidate set's")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-expansions", options.max_expansions,
+                 "cap on the belief-state expansions of every plan (a capped plan is executed and replanned at "
+                 "its frontier); 0 = the candidate set's own cap")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--locked-prior", options.locked_prior,
                  "prior of the all-rigid 'locked' candidate added when the set has none; 0 = never")
       ->capture_default_str();

@@ -18,3 +18,8 @@ target_compile_definitions(perception_cli_test PRIVATE GKPLAN_PERCEPTION_BIN="$<
                            GKPLAN_TEST_DATA="${GKPLAN_TEST_DATA}")
 add_dependencies(perception_cli_test gkplan-perception)
 gtest_discover_tests(perception_cli_test DISCOVERY_TIMEOUT 60)
+
+# Latched and locked candidates on the worlds' camera views and hand-built depth.
+add_executable(perception_latch_test latch_candidates_test.cc)
+target_link_libraries(perception_latch_test PRIVATE gkplan_perception gkplan_simcamera GTest::gtest_main gkplan_warnings)
+gtest_discover_tests(perception_latch_test DISCOVERY_TIMEOUT 60)

@@ -214,6 +214,11 @@ TEST_F(PerceptionCli, SceneListsTheMarkersWhereTheScenarioPutThem) {
   for (int c = 0; c < scene.grasp().candidates_size(); ++c) {
     const auto& candidate = scene.grasp().candidates(c);
     EXPECT_EQ(candidate.name(), request.problem().candidates(c).name());
+    if (candidate.name() == "locked") {  // the all-rigid candidate has no axis
+      EXPECT_EQ(candidate.axis(), -1);
+      continue;
+    }
+    ASSERT_GE(candidate.axis(), 0);
     ASSERT_LT(candidate.axis(), scene.axes_size());
     EXPECT_EQ(scene.axes(candidate.axis()).name(), candidate.name());
   }

@@ -141,7 +141,9 @@ TEST(SyntheticScenes, MarkersAreAccurateAndTheTrueMechanismIsProposed) {
 
     // At most 5 candidates per rectangle.
     std::vector<int> per_rect(r.rectangles.size(), 0);
-    for (int a : r.axis_of) ++per_rect[static_cast<std::size_t>(r.axes[static_cast<std::size_t>(a)].rectangle)];
+    for (int a : r.axis_of) {
+      if (a >= 0) ++per_rect[static_cast<std::size_t>(r.axes[static_cast<std::size_t>(a)].rectangle)];  // -1: "locked"
+    }
     for (int n : per_rect) EXPECT_LE(n, 5);
 
     // What perception hands the planner must be a valid problem.
