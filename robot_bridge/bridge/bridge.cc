@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -111,9 +112,9 @@ std::string BeliefText(const std::vector<std::string>& names, const std::vector<
 class StatusPlanner final : public executive::Planner {
  public:
   StatusPlanner(std::unique_ptr<executive::Planner> inner, StatusPublisher& status, std::vector<std::string> names,
-                std::vector<Eigen::Vector3d> forces, const std::atomic<bool>* stop)
+                std::vector<Eigen::Vector3d> forces, const std::atomic<bool>* stop, std::string report_dir)
       : inner_(std::move(inner)), status_(status), names_(std::move(names)), forces_(std::move(forces)),
-        stop_(stop) {}
+        stop_(stop), report_dir_(std::move(report_dir)) {}
 
   grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
     if (Stopping(stop_)) return {grpc::StatusCode::CANCELLED, "stopped (SIGTERM)"};
@@ -123,6 +124,12 @@ class StatusPlanner final : public executive::Planner {
                     fmt::format("plan {}: planning from step {} with belief {}", plans_, status_.step,
                                 BeliefText(names_, {request.problem().belief().begin(),
                                                     request.problem().belief().end()})));
+    if (!report_dir_.empty()) {
+      // Each request as sent, so that a slow or failed plan can be replayed
+      // with `gkplan plan --request` (docs/episode.md "The report").
+      std::filesystem::create_directories(report_dir_);
+      std::ofstream(fmt::format("{}/plan-{}.request.json", report_dir_, plans_)) << convert::ToJson(request) << "\n";
+    }
     const grpc::Status result = inner_->Plan(request, response);
     if (result.ok()) {
       status_.Publish(dds::EpisodeState::kExecuting,
@@ -173,6 +180,7 @@ class StatusPlanner final : public executive::Planner {
   std::vector<std::string> names_;
   std::vector<Eigen::Vector3d> forces_;
   const std::atomic<bool>* stop_;
+  std::string report_dir_;
   int plans_ = 0;
 };
 
@@ -316,7 +324,21 @@ int RunBridge(const BridgeOptions& options) {
     if (v.id == world_options.hand_vertex) world_options.X_W_hand_start = v.pose;
   }
   DdsWorld world(participant, world_options);
-  StatusPlanner planner(std::move(remote), status, names, ResolveForces(problem.actions), options.stop);
+  // The grasp vertex takes the hand's orientation: perception cannot see how
+  // the hand holds the handle (it writes the camera's), and a latched
+  // candidate's lever coordinate is the grasp frame's turn from its start
+  // relative to its marker (the reference the executive pins to these
+  // vertices), so the start must be the hand's own frame.
+  try {
+    const Eigen::Matrix3d R_WE = world.Observe().X_WE.linear();  // the start pose without an ee_state
+    for (Vertex& v : problem.vertices) {
+      if (v.id == world_options.hand_vertex) v.pose.linear() = R_WE;
+    }
+  } catch (const executive::WorldError&) {
+    // No observation yet: the episode's own first Observe reports it.
+  }
+  StatusPlanner planner(std::move(remote), status, names, ResolveForces(problem.actions), options.stop,
+                        options.report_dir);
 
   executive::ExecutiveOptions exec;
   exec.max_actions = options.max_actions;
