@@ -218,6 +218,9 @@ TEST_F(BridgeTest, LockedCabinetStopsWithCannotOpen) {
   const RunResult run = RunToEnd(BridgeArgv(domain, server.address(), dir_.path() + "/r"), dir_.path(), 120s);
   EXPECT_EQ(run.code, 3) << run.err;
   EXPECT_THAT(run.err, HasSubstr("CANNOT_OPEN"));
+  // The set carries its own all-rigid candidate (as perception's does): no second one.
+  EXPECT_THAT(run.err, HasSubstr("'locked' (all rigid) in the set"));
+  EXPECT_THAT(run.err, Not(HasSubstr("added by the bridge")));
   EXPECT_FALSE(ReadEpisode(dir_.path() + "/r").success());
 }
 

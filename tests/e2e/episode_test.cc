@@ -29,6 +29,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::Not;
+using ::testing::StartsWith;
 using namespace std::chrono_literals;
 
 RunResult Episode(const std::vector<std::string>& args, const std::string& dir,
@@ -196,16 +197,21 @@ TEST_P(OpensTest, OpensAndReportsTheTruth) {
   EXPECT_TRUE(std::filesystem::exists(report + "/belief.png"));
   EXPECT_TRUE(std::filesystem::exists(report + "/path.png"));
   EXPECT_FALSE(episode.true_candidate().empty()) << "the world's truth matches a candidate";
+  // Perception's own "locked" candidate is in the set: the bridge adds none.
+  EXPECT_THAT(run.out, HasSubstr("'locked' (all rigid) in the set"));
+  EXPECT_THAT(run.out, Not(HasSubstr("added by the bridge")));
+  if (GetParam().scenario == "latched-door") {
+    EXPECT_THAT(episode.true_candidate(), StartsWith("latched-")) << "the truth is a latched candidate";
+    EXPECT_THAT(run.out, HasSubstr("latched-rect"));
+  }
 }
 
 std::vector<Case> OpenCases() {
   std::vector<Case> cases;
   for (int seed = 1; seed <= 10; ++seed) cases.push_back({"cabinet", seed});
-  // The latched door is left out: perception proposes one joint per rectangle
-  // axis and no latch, so its lever's motion is explained by no candidate
-  // (UNEXPLAINED; docs/episode.md "Findings"). e2e_bridge_test opens it with
-  // the scenario's own candidate set.
-  for (const char* name : {"drawer", "fridge"}) {
+  // The latched door: perception sees the lever at the grasp and proposes the
+  // latched variant of every axis (docs/perception.md "Latches").
+  for (const char* name : {"drawer", "fridge", "latched-door"}) {
     for (int seed = 1; seed <= 3; ++seed) cases.push_back({name, seed});
   }
   return cases;
