@@ -50,8 +50,15 @@ struct Finding {
   const char* what;
 };
 constexpr Finding kFindings[] = {
-    // A small tag on the drawer's bottom rail: orientation off by 5.2°
-    // (position within 5 mm). The earlier findings are gone: tags keep their
+    // A tag on the drawer's bottom rail, just under the pulled-out drawer:
+    // orientation off by 5.2° (position 4 mm) in all three frames. Measured
+    // (w4-latch): the tag's centre lies on a plane segment and SnapToPlane
+    // takes its normal, which is within 0.01° of the truth; the whole error
+    // is the in-plane turn about the normal, taken from the four detected
+    // corners (libapriltag's own pose gives 5.1° too). So the corners are
+    // off (about 2 px over the 25 px edge), not the depth plane; the tag is
+    // seen 26° off its normal. Not fixed: the corner estimate lives in
+    // perception/markers.cc. The earlier findings are gone: tags keep their
     // white borders apart (core/scenarios/scenarios.cc), and MakeWorld's
     // camera shows a frame tag on the tall doors (core/scenarios/world.h).
     {"drawer", 3, "tag 6: "},
@@ -104,8 +111,13 @@ std::string RunWorld(const std::string& name, int seed, Tally& tally) {
     }
   }
   if (!problem) return failure;
-  // Uniform prior; the goal on the grasp vertex at --grasp, as `problem` writes it.
-  for (double b : problem->belief) EXPECT_DOUBLE_EQ(b, 1.0 / static_cast<double>(problem->candidates.size()));
+  // The prior: "locked" (all rigid, last) 0.1, the others uniform; the goal
+  // on the grasp vertex at --grasp, as `problem` writes it.
+  const std::size_t n = problem->candidates.size();
+  EXPECT_EQ(problem->candidates.back().name, "locked");
+  for (std::size_t c = 0; c < n; ++c) {
+    EXPECT_DOUBLE_EQ(problem->belief[c], c + 1 == n ? 0.1 : 0.9 / static_cast<double>(n - 1));
+  }
   EXPECT_EQ(problem->goal.vertex, "grasp");
   EXPECT_EQ(problem->actions.vertex, "grasp");
   EXPECT_DOUBLE_EQ(problem->goal.displacement, world.goal.displacement);
@@ -116,7 +128,7 @@ std::string RunWorld(const std::string& name, int seed, Tally& tally) {
 
   const std::optional<bool> truth = ProposesTruth(world, *problem);
   if (!truth) {
-    ++tally.locked;  // a locked truth: perception proposes joints only (docs/perception.md "node")
+    ++tally.locked;  // a locked truth: the "locked" candidate (checked above) is it
     return failure;
   }
   ++tally.articulated;
@@ -145,8 +157,8 @@ TEST(NodeTracker, EveryScenarioAndSeedMatchesTheTruth) {
       }
     }
   }
-  std::printf("true joint proposed in %d of %d articulated worlds with a candidate set; %d locked worlds (no joint "
-              "to propose)\n",
+  std::printf("true joint proposed in %d of %d articulated worlds with a candidate set; %d locked worlds (the "
+              "\"locked\" candidate)\n",
               tally.proposed, tally.articulated, tally.locked);
 }
 
@@ -288,3 +300,4 @@ TEST(NodeTracker, BadOptionsNameTheOption) {
 
 }  // namespace
 }  // namespace gkplan::perception
+
