@@ -15,6 +15,8 @@ option(GKPLAN_BUILD_TESTS "Build the test suite" ON)
 option(GKPLAN_BUILD_BENCH "Build the benchmarks" ON)
 option(GKPLAN_BUILD_SERVER "Build gkplan-server" ON)
 option(GKPLAN_BUILD_PERCEPTION "Build the perception library and node" ON)
+# GKPLAN_SANITIZE and GKPLAN_FUZZ (presets asan, tsan, fuzz; docs/reliability.md).
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/Sanitizers.cmake)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -3,11 +3,15 @@
 // N closed-loop clients send the same request for S seconds; prints the
 // throughput, latency percentiles and errors by status code. Without
 // --server the same load runs in-process, the baseline of the service's
-// overhead. Calls are not retried, so every error counts.
+// overhead. Calls are not retried, so every error counts. For soak runs,
+// --report-every S adds one line per S seconds of the measured time
+// (requests, errors, p50/p99 of the calls that ended in it) and, with
+// --server-pid, the server's resident memory sampled at its end.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -25,6 +29,8 @@ struct BenchArgs {
   unsigned concurrency = 1;
   double duration_s = 10.0;
   double warmup_s = 1.0;
+  double report_every_s = 0.0;
+  int server_pid = 0;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -64,6 +70,29 @@ double Quantile(const std::vector<double>& sorted, double q) {
   return sorted[std::clamp<std::size_t>(rank, 1, sorted.size()) - 1];
 }
 
+/// VmRSS [KiB] of process `pid` from /proc, 0 when it cannot be read.
+long ResidentKib(int pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      long kib = 0;
+      in >> kib;
+      return kib;
+    }
+    in.ignore(1 << 16, '\n');
+  }
+  return 0;
+}
+
+/// One finished call: when it ended [s after the measured start] and its
+/// latency [ms], or the status code name of its error.
+struct Sample {
+  double end_s;
+  double latency_ms;
+  const char* error;  ///< nullptr when OK
+};
+
 }  // namespace
 
 void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
@@ -84,6 +113,13 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
   command->add_option("--warmup", args->warmup_s, "Unmeasured load before it [s]")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  command->add_option("--report-every", args->report_every_s,
+                      "Print one line per this many seconds of the measured time [s]; 0 = none")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  command->add_option("--server-pid", args->server_pid,
+                      "With --report-every: also print this process's resident memory (/proc/PID/status VmRSS)")
+      ->check(CLI::PositiveNumber);
   AddBackendOptions(command, ctx);
   command->callback([&ctx, args] {
     const Load load(args->rpc, args->request);
@@ -105,11 +141,31 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
     std::mutex mu;
     std::vector<double> latencies_ms;
     std::map<std::string, std::uint64_t> errors;
+    std::vector<Sample> samples;
+    std::vector<long> rss_kib;  // sampled at the end of each report interval
+    const bool report = args->report_every_s > 0.0;
     {
+      std::jthread monitor;
+      if (report && args->server_pid > 0) {
+        monitor = std::jthread([&, pid = args->server_pid](std::stop_token stop) {
+          for (std::size_t k = 1;; ++k) {
+            const Clock::time_point at = begin + to_duration(args->report_every_s * static_cast<double>(k));
+            if (at > end + std::chrono::milliseconds(1)) break;
+            while (Clock::now() < at) {
+              if (stop.stop_requested() && at > end) return;
+              std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            }
+            const long kib = ResidentKib(pid);
+            std::lock_guard lock(mu);
+            rss_kib.push_back(kib);
+          }
+        });
+      }
       std::vector<std::jthread> clients;
       for (unsigned i = 0; i < args->concurrency; ++i) {
         clients.emplace_back([&] {
           std::vector<double> mine;
+          std::vector<Sample> my_samples;
           std::map<std::string, std::uint64_t> my_errors;
           for (;;) {
             const Clock::time_point start = Clock::now();
@@ -117,6 +173,11 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
             const grpc::Status status = load.Send(*backend);
             const Clock::time_point stop = Clock::now();
             if (start < begin) continue;
+            if (report) {
+              my_samples.push_back({std::chrono::duration<double>(stop - begin).count(),
+                                    std::chrono::duration<double, std::milli>(stop - start).count(),
+                                    status.ok() ? nullptr : StatusCodeName(status.error_code())});
+            }
             if (status.ok()) {
               mine.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
             } else {
@@ -125,6 +186,7 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
           }
           std::lock_guard lock(mu);
           latencies_ms.insert(latencies_ms.end(), mine.begin(), mine.end());
+          samples.insert(samples.end(), my_samples.begin(), my_samples.end());
           for (const auto& [code, n] : my_errors) errors[code] += n;
         });
       }
@@ -143,6 +205,30 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
                 latencies_ms.empty() ? 0.0 : latencies_ms.back());
     for (const auto& [code, n] : errors) {
       std::printf("error %s=%llu\n", code.c_str(), static_cast<unsigned long long>(n));
+    }
+    if (report) {
+      // Calls that ended after the measured time (the last ones in flight) count in the last interval.
+      const auto intervals = static_cast<std::size_t>(std::ceil(args->duration_s / args->report_every_s - 1e-9));
+      std::vector<std::vector<double>> ok_ms(intervals);
+      std::vector<std::uint64_t> failed_in(intervals, 0), exhausted_in(intervals, 0);
+      for (const Sample& sample : samples) {
+        const auto k = std::min(intervals - 1, static_cast<std::size_t>(std::max(0.0, sample.end_s) / args->report_every_s));
+        if (sample.error == nullptr) {
+          ok_ms[k].push_back(sample.latency_ms);
+        } else {
+          ++failed_in[k];
+          if (std::string(sample.error) == "RESOURCE_EXHAUSTED") ++exhausted_in[k];
+        }
+      }
+      for (std::size_t k = 0; k < intervals; ++k) {
+        std::sort(ok_ms[k].begin(), ok_ms[k].end());
+        std::printf("interval=%zu end_s=%.1f ok=%zu errors=%llu resource_exhausted=%llu p50_ms=%.3f p99_ms=%.3f",
+                    k + 1, std::min(args->duration_s, args->report_every_s * static_cast<double>(k + 1)),
+                    ok_ms[k].size(), static_cast<unsigned long long>(failed_in[k]),
+                    static_cast<unsigned long long>(exhausted_in[k]), Quantile(ok_ms[k], 0.50), Quantile(ok_ms[k], 0.99));
+        if (k < rss_kib.size()) std::printf(" server_rss_kib=%ld", rss_kib[k]);
+        std::printf("\n");
+      }
     }
     std::fflush(stdout);
   });

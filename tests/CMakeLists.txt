@@ -17,6 +17,11 @@ if(GKPLAN_BUILD_PERCEPTION)
   # unit/percnode: `gkplan-perception node` on DDS.
   list(APPEND GKPLAN_TEST_SUBDIRS unit/perception unit/simexec unit/percnode)
 endif()
+if(GKPLAN_BUILD_SERVER)
+  # fuzz: libFuzzer targets (preset fuzz) or their corpus replay; soak: 64
+  # clients for 30 s (docs/reliability.md).
+  list(APPEND GKPLAN_TEST_SUBDIRS fuzz soak)
+endif()
 foreach(dir IN LISTS GKPLAN_TEST_SUBDIRS)
   add_subdirectory(${dir})
 endforeach()

@@ -44,6 +44,8 @@ class ServerProcess {
   /// "127.0.0.1:PORT"
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   int port() const { return port_; }
+  /// The server's process id (e.g. for its /proc/PID/status).
+  pid_t pid() const { return pid_; }
   /// The server's stderr so far.
   std::string log() const { return ReadFile(log_file_); }
   /// Sends SIGTERM and waits (up to 60 s, then SIGKILL) for the exit.

@@ -1,0 +1,31 @@
+# SPDX-License-Identifier: Apache-2.0
+# Sanitizer and fuzzing flags for every target of the build (docs/reliability.md).
+#
+# GKPLAN_SANITIZE: a list of -fsanitize= values, e.g. "address;undefined"
+#   (preset asan) or "thread" (preset tsan). Every translation unit of ours is
+#   instrumented; the Debian libraries (gRPC, protobuf, Cyclone DDS, PCL) are
+#   not, which AddressSanitizer and UBSan tolerate and ThreadSanitizer mostly
+#   does (tests/tsan.supp lists what it reports inside them).
+# GKPLAN_FUZZ: build tests/fuzz with libFuzzer (clang only): every target gets
+#   -fsanitize=fuzzer-no-link coverage, the fuzz executables -fsanitize=fuzzer.
+set(GKPLAN_SANITIZE "" CACHE STRING "Sanitizers for every target: address;undefined, thread, or empty")
+option(GKPLAN_FUZZ "Build the fuzz targets of tests/fuzz with libFuzzer (needs clang)" OFF)
+
+if(GKPLAN_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "GKPLAN_FUZZ needs clang (libFuzzer); use the fuzz preset (clang-14)")
+endif()
+
+if(GKPLAN_SANITIZE)
+  list(JOIN GKPLAN_SANITIZE "," gkplan_sanitize_list)
+  # -fno-sanitize-recover: a UBSan finding fails the test instead of scrolling past.
+  add_compile_options(-fsanitize=${gkplan_sanitize_list} -fno-omit-frame-pointer -fno-sanitize-recover=all -g1)
+  add_link_options(-fsanitize=${gkplan_sanitize_list})
+  if("thread" IN_LIST GKPLAN_SANITIZE AND ("address" IN_LIST GKPLAN_SANITIZE))
+    message(FATAL_ERROR "GKPLAN_SANITIZE: thread cannot be combined with address")
+  endif()
+endif()
+
+if(GKPLAN_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=fuzzer-no-link)
+endif()

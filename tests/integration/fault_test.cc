@@ -1,0 +1,377 @@
+// SPDX-License-Identifier: Apache-2.0
+// Faults against the real gkplan-server (docs/reliability.md): a storm of
+// random malformed requests, clients that cancel or die mid-request,
+// deadlines that expire while planning, SIGTERM under load. After each the
+// server must answer a valid request exactly as before, with no worker lost
+// and its memory where it was.
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/message_differencer.h>
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "client/remote.h"
+#include "proto/convert/convert.h"
+#include "tests/fuzz/mutator.h"
+#include "tests/integration/server_process.h"
+#include "tests/integration/test_requests.h"
+
+extern char** environ;
+
+namespace gkplan::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using client::ClientOptions;
+using client::PlannerClient;
+using google::protobuf::util::MessageDifferencer;
+
+/// [KiB] VmRSS of process `pid`.
+long ResidentKib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      long kib = 0;
+      in >> kib;
+      return kib;
+    }
+  }
+  return 0;
+}
+
+ClientOptions Options(const ServerProcess& server, std::chrono::milliseconds timeout = {}) {
+  ClientOptions options;
+  options.servers = {server.address()};
+  options.max_attempts = 1;
+  options.timeout = timeout;
+  return options;
+}
+
+/// A valid request and the server's first answer to it, to compare later
+/// answers with (planning_ms cleared).
+struct Probe {
+  v1::PlanRequest request = [] {
+    v1::PlanRequest r = SmallPlan("drawer");
+    r.mutable_problem()->mutable_options()->set_max_expansions(40);
+    return r;
+  }();
+  v1::PlanResponse first;
+
+  void Take(PlannerClient& client) {
+    ASSERT_TRUE(client.Plan(request, &first).ok());
+    ClearTiming(&first);
+  }
+  void ExpectSame(PlannerClient& client) const {
+    v1::PlanResponse again;
+    const grpc::Status status = client.Plan(request, &again);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    ClearTiming(&again);
+    EXPECT_TRUE(MessageDifferencer::Equals(first, again)) << "the answer to the probe changed";
+  }
+};
+
+/// The recorded requests (tests/integration/recorded) of each rpc, as JSON
+/// text and as binary, to mutate.
+struct Seeds {
+  std::map<std::string, std::vector<fuzz::Bytes>> by_rpc;  ///< "Plan", "UpdateBelief", "Simulate"
+};
+
+template <typename Message>
+fuzz::Bytes Binary(const std::string& json) {
+  Message msg;
+  convert::ParseJson(json, &msg, "seed");
+  const std::string bytes = msg.SerializeAsString();
+  return fuzz::Bytes(bytes.begin(), bytes.end());
+}
+
+Seeds LoadSeeds() {
+  Seeds seeds;
+  for (const auto& entry : std::filesystem::directory_iterator(GKPLAN_RECORDED_DIR)) {
+    const std::string path = entry.path().string();
+    if (!path.ends_with(".request.json")) continue;
+    const std::string json = ReadFile(path);
+    google::protobuf::Struct response;
+    convert::ParseJson(ReadFile(path.substr(0, path.size() - 13) + ".response.json"), &response, path);
+    const std::string rpc = response.fields().at("rpc").string_value();
+    auto& list = seeds.by_rpc[rpc];
+    list.emplace_back(json.begin(), json.end());
+    if (rpc == "Plan") list.push_back(Binary<v1::PlanRequest>(json));
+    if (rpc == "UpdateBelief") list.push_back(Binary<v1::UpdateBeliefRequest>(json));
+    if (rpc == "Simulate") list.push_back(Binary<v1::SimulateRequest>(json));
+  }
+  return seeds;
+}
+
+bool Decode(const fuzz::Bytes& bytes, google::protobuf::Message* msg) {
+  if (!bytes.empty() && bytes.front() == '{') {
+    return google::protobuf::util::JsonStringToMessage(std::string(bytes.begin(), bytes.end()), msg).ok();
+  }
+  return msg->ParseFromArray(bytes.data(), static_cast<int>(bytes.size()));
+}
+
+/// What the storm saw.
+struct StormCounts {
+  std::mutex mu;
+  std::map<std::string, std::uint64_t> codes;           ///< status code name -> calls
+  std::map<std::string, std::string> unexpected;         ///< code -> first message
+  std::uint64_t sent = 0;
+  std::uint64_t undecodable = 0;  ///< mutations that are no message at all (never sent)
+};
+
+/// Sends `count` mutated requests from `threads` clients.
+void Storm(const ServerProcess& server, const Seeds& seeds, std::uint64_t count, unsigned threads,
+           std::uint64_t seed, StormCounts& counts) {
+  std::atomic<std::uint64_t> next{0};
+  std::vector<std::jthread> clients;
+  for (unsigned t = 0; t < threads; ++t) {
+    clients.emplace_back([&, t] {
+      PlannerClient client(Options(server, std::chrono::seconds(30)));
+      fuzz::Mutator mutator(seed * 1000 + t, 1 << 16);
+      std::mt19937_64 rng(seed * 7919 + t);
+      const std::vector<std::string> rpcs = {"Plan", "UpdateBelief", "Simulate"};
+      std::map<std::string, std::uint64_t> codes;
+      std::map<std::string, std::string> unexpected;
+      std::uint64_t undecodable = 0;
+      while (next.fetch_add(1) < count) {
+        const std::string& rpc = rpcs[rng() % rpcs.size()];
+        const auto& list = seeds.by_rpc.at(rpc);
+        const fuzz::Bytes input = mutator.Mutate(list[rng() % list.size()], list[rng() % list.size()]);
+        grpc::Status status;
+        bool sent = false;
+        if (rpc == "Plan") {
+          v1::PlanRequest request;
+          if ((sent = Decode(input, &request))) {
+            // Most plans get a budget the server allows (a valid one then plans
+            // for milliseconds); the rest keep whatever the mutation left.
+            auto* options = request.mutable_problem()->mutable_options();
+            if (rng() % 10 != 0) options->set_max_expansions(1 + options->max_expansions() % 40);
+            v1::PlanResponse response;
+            status = client.Plan(request, &response);
+          }
+        } else if (rpc == "UpdateBelief") {
+          v1::UpdateBeliefRequest request;
+          if ((sent = Decode(input, &request))) {
+            v1::UpdateBeliefResponse response;
+            status = client.UpdateBelief(request, &response);
+          }
+        } else {
+          v1::SimulateRequest request;
+          if ((sent = Decode(input, &request))) {
+            v1::SimulateResponse response;
+            status = client.Simulate(request, &response);
+          }
+        }
+        if (!sent) {
+          ++undecodable;
+          continue;
+        }
+        const std::string code = convert::StatusCodeName(status.error_code());
+        ++codes[code];
+        const bool documented = status.ok() || status.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+                                status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED ||
+                                status.error_code() == grpc::StatusCode::UNIMPLEMENTED;
+        if (!documented || (!status.ok() && status.error_message().empty())) {
+          unexpected.emplace(code, status.error_message());
+        }
+      }
+      std::lock_guard lock(counts.mu);
+      for (const auto& [code, n] : codes) counts.codes[code] += n;
+      for (const auto& [code, message] : unexpected) counts.unexpected.emplace(code, message);
+      for (const auto& [code, n] : codes) counts.sent += n;
+      counts.undecodable += undecodable;
+    });
+  }
+}
+
+// Every malformed request gets a documented status with a message, and
+// 100 000 of them change nothing: the probe's answer is the same and the
+// server's resident memory has not grown (within 10 % of what it was after
+// the first 10 000, once the allocator and gRPC reached their working size).
+TEST(Fault, HundredThousandMalformedRequestsChangeNothing) {
+  // --max-expansions 40: a mutated Plan that stays valid plans for milliseconds.
+  ServerProcess server({"--max-expansions", "40"});
+  const Seeds seeds = LoadSeeds();
+  ASSERT_EQ(seeds.by_rpc.size(), 3u);
+  PlannerClient client(Options(server));
+  Probe probe;
+  probe.Take(client);
+
+  StormCounts warm;
+  Storm(server, seeds, 10000, 4, 1, warm);
+  const long rss_warm = ResidentKib(server.pid());
+  probe.ExpectSame(client);
+  StormCounts storm;
+  Storm(server, seeds, 90000, 4, 2, storm);
+  const long rss_after = ResidentKib(server.pid());
+  probe.ExpectSame(client);
+
+  std::printf("storm: %llu + %llu requests sent (%llu + %llu mutations undecodable, not sent); server RSS %ld KiB "
+              "after 10000, %ld KiB after 100000\n",
+              static_cast<unsigned long long>(warm.sent), static_cast<unsigned long long>(storm.sent),
+              static_cast<unsigned long long>(warm.undecodable), static_cast<unsigned long long>(storm.undecodable),
+              rss_warm, rss_after);
+  std::map<std::string, std::uint64_t> all = warm.codes;
+  for (const auto& [code, n] : storm.codes) all[code] += n;
+  for (const auto& [code, n] : all) std::printf("storm: %s %llu\n", code.c_str(), static_cast<unsigned long long>(n));
+  EXPECT_EQ(warm.sent + storm.sent, 100000u - 0u - warm.undecodable - storm.undecodable);
+  for (const auto* counts : {&warm, &storm}) {
+    for (const auto& [code, message] : counts->unexpected) {
+      ADD_FAILURE() << "undocumented answer " << code << ": \"" << message << "\"";
+    }
+  }
+  EXPECT_GT(all["INVALID_ARGUMENT"], 1000u) << "the mutations hardly ever reached validation";
+  EXPECT_GT(all["OK"], 100u) << "the mutations hardly ever left a valid request";
+  EXPECT_LT(static_cast<double>(rss_after), 1.10 * static_cast<double>(rss_warm)) << "the server's memory grew";
+  EXPECT_EQ(server.Stop(), 0);
+  EXPECT_EQ(server.log().find("status=INTERNAL"), std::string::npos);
+}
+
+/// Starts `argv` as a child process with stdout and stderr to /dev/null.
+pid_t Spawn(const std::vector<std::string>& argv) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  return rc == 0 ? pid : -1;
+}
+
+// Clients that cancel mid-request, clients killed mid-request (SIGKILL of a
+// `gkplan plan` process), deadlines from 5 ms to 300 ms expiring while hard
+// searches run: every answer is one the API documents, and afterwards both
+// workers are free (two requests at once are served with --max-queue 0) and
+// answer the probe as before. Then SIGTERM under load exits 0 and every
+// in-flight call ends with an answer.
+TEST(Fault, CancelsKilledClientsAndDeadlinesLeakNoWorkerAndSigtermDrains) {
+  ServerProcess server({"--workers", "2", "--max-queue", "4", "--default-budget-ms", "600000", "--drain-ms", "3000"});
+  PlannerClient client(Options(server));
+  Probe probe;
+  probe.Take(client);
+  TempDir dir;
+  const std::string hard_file = dir.File("hard.json");
+  WriteFile(hard_file, convert::ToJson(HardPlan()));
+
+  std::mutex mu;
+  std::map<std::string, std::uint64_t> codes;
+  std::vector<std::string> unexpected;
+  const auto until = Clock::now() + std::chrono::seconds(8);
+  {
+    std::vector<std::jthread> clients;
+    for (unsigned t = 0; t < 6; ++t) {
+      clients.emplace_back([&, t] {
+        std::mt19937_64 rng(t + 1);
+        while (Clock::now() < until) {
+          grpc::Status status;
+          v1::PlanResponse response;
+          std::string kind;
+          switch (rng() % 3) {
+            case 0: {  // a deadline that expires while planning
+              kind = "deadline";
+              PlannerClient c(Options(server, std::chrono::milliseconds(5 + rng() % 296)));
+              status = c.Plan(HardPlan(), &response);
+              if (status.ok() && response.status() != v1::BUDGET_EXHAUSTED) {
+                std::lock_guard lock(mu);
+                unexpected.push_back("deadline: plan status " + v1::PlanStatus_Name(response.status()));
+              }
+              break;
+            }
+            case 1: {  // the client cancels mid-request
+              kind = "cancel";
+              std::atomic<bool> cancel{false};
+              ClientOptions options = Options(server);
+              options.cancel = &cancel;
+              PlannerClient c(options);
+              std::jthread canceller([&cancel, ms = 1 + rng() % 100] {
+                std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+                cancel = true;
+              });
+              status = c.Plan(HardPlan(), &response);
+              break;
+            }
+            default: {  // a client process killed mid-request
+              kind = "killed";
+              const pid_t pid = Spawn({GKPLAN_CLI_BIN, "plan", "--request", hard_file, "--server", server.address()});
+              std::this_thread::sleep_for(std::chrono::milliseconds(50 + rng() % 200));
+              if (pid > 0) {
+                kill(pid, SIGKILL);
+                waitpid(pid, nullptr, 0);
+              }
+              status = grpc::Status(grpc::StatusCode::ABORTED, "killed");
+              break;
+            }
+          }
+          const auto code = status.error_code();
+          const bool documented = kind == "killed" || status.ok() || code == grpc::StatusCode::CANCELLED ||
+                                  code == grpc::StatusCode::DEADLINE_EXCEEDED ||
+                                  code == grpc::StatusCode::RESOURCE_EXHAUSTED;
+          std::lock_guard lock(mu);
+          ++codes[kind + " " + convert::StatusCodeName(code)];
+          if (!documented) unexpected.push_back(kind + ": " + convert::StatusCodeName(code) + " " + status.error_message());
+        }
+      });
+    }
+  }
+  for (const auto& [what, n] : codes) std::printf("faults: %s %llu\n", what.c_str(), static_cast<unsigned long long>(n));
+  for (const auto& u : unexpected) ADD_FAILURE() << u;
+
+  // Both workers free: two probes at once, with no queue, are both served
+  // (a killed client's search is cancelled within --cancel-poll-ms; allow a
+  // few seconds for the last ones to notice).
+  bool both = false;
+  for (int attempt = 0; attempt < 100 && !both; ++attempt) {
+    std::atomic<int> ok{0};
+    {
+      std::jthread a([&] { v1::PlanResponse r; ok += client.Plan(probe.request, &r).ok() ? 1 : 0; });
+      std::jthread b([&] { v1::PlanResponse r; ok += client.Plan(probe.request, &r).ok() ? 1 : 0; });
+    }
+    both = ok == 2;
+    if (!both) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(both) << "a worker stayed busy after its client went away";
+  probe.ExpectSame(client);
+
+  // SIGTERM with hard searches in flight: they end BUDGET_EXHAUSTED or
+  // CANCELLED by the drain, never UNAVAILABLE mid-call; the server exits 0.
+  std::vector<grpc::Status> in_flight(4);
+  {
+    std::vector<std::jthread> clients;
+    for (std::size_t k = 0; k < in_flight.size(); ++k) {
+      clients.emplace_back([&, k] {
+        PlannerClient c(Options(server, std::chrono::seconds(20)));
+        v1::PlanResponse response;
+        in_flight[k] = c.Plan(HardPlan(), &response);
+      });
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    EXPECT_EQ(server.Stop(), 0);
+  }
+  for (const auto& status : in_flight) {
+    const auto code = status.error_code();
+    EXPECT_TRUE(code == grpc::StatusCode::OK || code == grpc::StatusCode::CANCELLED ||
+                code == grpc::StatusCode::RESOURCE_EXHAUSTED)
+        << convert::StatusCodeName(code) << " " << status.error_message();
+  }
+  EXPECT_EQ(server.log().find("status=INTERNAL"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gkplan::testing

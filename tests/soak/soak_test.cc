@@ -1,0 +1,70 @@
+// SPDX-License-Identifier: Apache-2.0
+// 64 closed-loop clients (`gkplan bench-server`) against one gkplan-server for
+// GKPLAN_SOAK_SECONDS: no error but the RESOURCE_EXHAUSTED the limits promise,
+// and the server's resident memory flat after the first interval. Latency is
+// printed per interval (p99 first and last) for docs/reliability.md, not
+// asserted: speed is measured, never tested against the clock.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tests/integration/server_process.h"
+
+namespace gkplan::testing {
+namespace {
+
+struct Interval {
+  long ok = 0, errors = 0, resource_exhausted = 0, rss_kib = 0;
+  double p99_ms = 0.0;
+};
+
+std::vector<Interval> ParseIntervals(const std::string& output) {
+  static const std::regex line(
+      R"(interval=\d+ end_s=\S+ ok=(\d+) errors=(\d+) resource_exhausted=(\d+) p50_ms=\S+ p99_ms=(\S+) server_rss_kib=(\d+))");
+  std::vector<Interval> intervals;
+  std::istringstream in(output);
+  std::string text;
+  while (std::getline(in, text)) {
+    std::smatch m;
+    if (!std::regex_search(text, m, line)) continue;
+    intervals.push_back({std::stol(m[1]), std::stol(m[2]), std::stol(m[3]), std::stol(m[5]), std::stod(m[4])});
+  }
+  return intervals;
+}
+
+TEST(Soak, SixtyFourClientsGetNoErrorsAndTheServerMemoryStaysFlat) {
+  constexpr int kSeconds = GKPLAN_SOAK_SECONDS;   // [s] measured load
+  constexpr int kIntervals = 6;                   // report lines
+  ServerProcess server;
+  const std::string every = std::to_string(static_cast<double>(kSeconds) / kIntervals);
+  const ProcessResult bench = RunProcess(
+      {GKPLAN_CLI_BIN, "bench-server", "--server", server.address(), "--request", GKPLAN_SOAK_REQUEST,
+       "--concurrency", "64", "--duration", std::to_string(kSeconds), "--warmup", "2", "--report-every", every,
+       "--server-pid", std::to_string(server.pid())});
+  std::printf("%s", bench.output.c_str());
+  ASSERT_EQ(bench.exit_code, 0) << bench.output;
+  const std::vector<Interval> intervals = ParseIntervals(bench.output);
+  ASSERT_EQ(intervals.size(), static_cast<std::size_t>(kIntervals)) << bench.output;
+  long ok = 0;
+  for (const Interval& i : intervals) {
+    EXPECT_EQ(i.errors, i.resource_exhausted) << "an error other than RESOURCE_EXHAUSTED";
+    ok += i.ok;
+  }
+  EXPECT_GT(ok, 0);
+  const Interval& first = intervals.front();
+  const Interval& last = intervals.back();
+  std::printf("soak: %ld requests answered in %d s; p99 %.2f ms first interval, %.2f ms last; server RSS %ld KiB "
+              "after the first interval, %ld KiB at the end\n",
+              ok, kSeconds, first.p99_ms, last.p99_ms, first.rss_kib, last.rss_kib);
+  ASSERT_GT(first.rss_kib, 0);
+  EXPECT_LT(static_cast<double>(last.rss_kib), 1.10 * static_cast<double>(first.rss_kib))
+      << "the server's memory grew by more than 10 % after the first interval";
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+}  // namespace
+}  // namespace gkplan::testing
