@@ -36,3 +36,11 @@ target_link_libraries(e2e_dds_world_test PRIVATE gkplan_bridge gkplan_e2e_suppor
   GTest::gtest_main gkplan_warnings)
 target_compile_definitions(e2e_dds_world_test PRIVATE ${GKPLAN_E2E_DEFS})
 gtest_discover_tests(e2e_dds_world_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS e2e TIMEOUT 120)
+
+# Robot-side faults on DDS (docs/reliability.md).
+add_executable(e2e_dds_fault_test dds_fault_test.cc)
+target_link_libraries(e2e_dds_fault_test PRIVATE gkplan_e2e_support GTest::gmock GTest::gtest GTest::gtest_main
+  gkplan_warnings)
+target_compile_definitions(e2e_dds_fault_test PRIVATE ${GKPLAN_E2E_DEFS})
+add_dependencies(e2e_dds_fault_test gkplan-server gkplan-bridge)
+gtest_discover_tests(e2e_dds_fault_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "e2e;fault" TIMEOUT 600)

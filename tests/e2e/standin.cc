@@ -3,6 +3,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <optional>
+#include <random>
 
 #include "proto/convert/convert.h"
 #include "robot_bridge/dds/candidates.h"
@@ -12,8 +14,9 @@
 namespace gkplan::e2e {
 
 StandInRobot::StandInRobot(std::uint32_t domain, const std::string& config, const WorldSpec& world,
-                           const Problem& candidates) {
-  thread_ = std::thread([this, domain, config, world, candidates] { Loop(domain, config, world, candidates); });
+                           const Problem& candidates, const DdsFaults& faults) {
+  thread_ = std::thread(
+      [this, domain, config, world, candidates, faults] { Loop(domain, config, world, candidates, faults); });
   while (!ready_.load()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
 }
 
@@ -22,7 +25,56 @@ StandInRobot::~StandInRobot() {
   thread_.join();
 }
 
-void StandInRobot::Loop(std::uint32_t domain, std::string config, WorldSpec world, Problem candidates) {
+namespace {
+
+/// Sends samples of one topic through TopicFaults.
+template <typename Message>
+class FaultyChannel {
+ public:
+  FaultyChannel(const TopicFaults& faults, std::uint64_t seed, std::atomic<std::uint64_t>& dropped,
+                std::atomic<std::uint64_t>& duplicated, std::atomic<std::uint64_t>& reordered)
+      : faults_(faults), rng_(seed), dropped_(dropped), duplicated_(duplicated), reordered_(reordered) {}
+
+  template <typename Write>
+  void Send(const Message& msg, Write&& write) {
+    if (faults_.max_delay.count() > 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(rng_() % (faults_.max_delay.count() + 1)));
+    }
+    if (Chance(faults_.drop)) {
+      ++dropped_;
+      return;
+    }
+    if (!held_ && Chance(faults_.reorder)) {
+      held_ = msg;
+      ++reordered_;
+      return;
+    }
+    write(msg);
+    if (Chance(faults_.duplicate)) {
+      write(msg);
+      ++duplicated_;
+    }
+    if (held_) {
+      write(*held_);
+      held_.reset();
+    }
+  }
+
+ private:
+  bool Chance(double p) { return p > 0.0 && std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < p; }
+
+  TopicFaults faults_;
+  std::mt19937_64 rng_;
+  std::optional<Message> held_;
+  std::atomic<std::uint64_t>& dropped_;
+  std::atomic<std::uint64_t>& duplicated_;
+  std::atomic<std::uint64_t>& reordered_;
+};
+
+}  // namespace
+
+void StandInRobot::Loop(std::uint32_t domain, std::string config, WorldSpec world, Problem candidates,
+                        DdsFaults faults) {
   dds::Participant participant({domain, config});
   dds::Writer<dds::CandidatesTopic> sets(participant);
   dds::Writer<dds::ObservationTopic> observations(participant);
@@ -30,6 +82,9 @@ void StandInRobot::Loop(std::uint32_t domain, std::string config, WorldSpec worl
   dds::Reader<dds::EeCommandTopic> commands(participant);
   simworld::SimWorld sim(world);
   const std::vector<std::string> ids = sim.vertex_ids();
+  FaultyChannel<dds::Observation> observation_channel(faults.observation, faults.seed, dropped_, duplicated_,
+                                                      reordered_);
+  FaultyChannel<dds::EeState> state_channel(faults.ee_state, faults.seed + 1, dropped_, duplicated_, reordered_);
   sets.Write(dds::PackCandidateSet(convert::ToProto(candidates), {dds::Time::Now(), "base"}, 1));
   ready_.store(true);
 
@@ -44,7 +99,7 @@ void StandInRobot::Loop(std::uint32_t domain, std::string config, WorldSpec worl
       for (int k = 0; k < 6; ++k) m.covariance(k, k) = k < 3 ? 1e-6 : 1e-4;
       obs.markers.push_back(m);
     }
-    observations.Write(obs);
+    observation_channel.Send(obs, [&](const dds::Observation& m) { observations.Write(m); });
   };
   auto state = [&](const simworld::EeState& ee) {
     dds::EeState msg;
@@ -53,7 +108,7 @@ void StandInRobot::Loop(std::uint32_t domain, std::string config, WorldSpec worl
     msg.hand_pose = dds::Pose::FromIsometry(ee.X_WE);
     msg.grasped = ee.grasped;
     msg.settled = ee.settled;
-    states.Write(msg);
+    state_channel.Send(msg, [&](const dds::EeState& m) { states.Write(m); });
   };
   state(sim.ee_state());
   auto last_start = std::chrono::steady_clock::now();

@@ -8,10 +8,12 @@
 #include <google/protobuf/message.h>
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 namespace gkplan::fuzz {
@@ -45,5 +47,42 @@ inline void Require(bool ok, const std::string& what) {
   std::fprintf(stderr, "fuzz: contract broken: %s\n", what.c_str());
   std::abort();
 }
+
+}  // namespace gkplan::fuzz
+
+namespace gkplan::fuzz {
+
+/// Reads typed fields off the front of a fuzzer's bytes (like LLVM's
+/// FuzzedDataProvider, which gcc builds lack); past the end it gives zeros.
+class ByteReader {
+ public:
+  ByteReader(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
+  template <typename T>
+  T Take() {
+    T value{};
+    const std::size_t n = std::min(sizeof(T), size_ - used_);
+    std::memcpy(&value, data_ + used_, n);
+    used_ += n;
+    return value;
+  }
+  /// A string of at most `max` bytes: its length is the next byte.
+  std::string TakeString(std::size_t max) {
+    const std::size_t n = std::min<std::size_t>({Take<std::uint8_t>(), max, size_ - used_});
+    std::string s(reinterpret_cast<const char*>(data_ + used_), n);
+    used_ += n;
+    return s;
+  }
+  /// Everything not read yet.
+  std::string Rest() {
+    std::string s(reinterpret_cast<const char*>(data_ + used_), size_ - used_);
+    used_ = size_;
+    return s;
+  }
+
+ private:
+  const std::uint8_t* data_;
+  std::size_t size_;
+  std::size_t used_ = 0;
+};
 
 }  // namespace gkplan::fuzz

@@ -58,6 +58,20 @@ std::string Encode(const cv::Mat& image, const std::string& ext) {
   return std::string(bytes.begin(), bytes.end());
 }
 
+/// Appends the bytes of `v` (native byte order, as fuzz::ByteReader reads them).
+template <typename T>
+void Put(std::string& out, T v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+/// A dds::Header as fuzz_dds_sample reads it: sec, nanosec, frame_id.
+std::string DdsHeader(const std::string& frame) {
+  std::string out;
+  Put<std::int32_t>(out, 1700000000);
+  Put<std::uint32_t>(out, 5000);
+  Put<std::uint8_t>(out, static_cast<std::uint8_t>(frame.size()));
+  return out + frame;
+}
+
 /// The loader selector byte of fuzz_perception_frame followed by `bytes`.
 std::string Frame(char selector, const std::string& bytes) { return std::string(1, selector) + bytes; }
 
@@ -125,5 +139,55 @@ int main(int argc, char** argv) {
     head << line << "\n";
   }
   Write(frames / "plane-40.pcd", Frame(3, head.str()));
+
+  // fuzz_dds_sample: a selector byte (0 CandidateSet, 1 Image, 2 CameraInfo,
+  // 3 Observation) and the fields in the order the target reads them.
+  const fs::path samples = corpus / "dds_sample";
+  for (const std::string& name : {std::string("cabinet"), std::string("maybe-locked-cabinet")}) {
+    std::string set = Frame(0, DdsHeader("base"));
+    Put<std::uint64_t>(set, 3);
+    Put<std::uint8_t>(set, 1);  // names and prior from the problem
+    Put<std::uint8_t>(set, 0);
+    Write(samples / ("candidates-" + name + ".bin"), set + convert::ToProto(MakeScenario(name).problem).SerializeAsString());
+  }
+  const cv::Mat small = rgb_crop(cv::Rect(0, 0, 4, 4)).clone();
+  std::string colour = Frame(1, DdsHeader("camera"));
+  Put<std::uint8_t>(colour, 4);
+  Put<std::uint8_t>(colour, 4);
+  Put<std::uint8_t>(colour, 0);  // bgr8
+  Put<std::uint8_t>(colour, 0);
+  Put<std::uint16_t>(colour, 0x8000);  // step = width x bytes per pixel
+  Write(samples / "image-bgr8.bin", colour + std::string(reinterpret_cast<const char*>(small.data), 48));
+  const cv::Mat small_depth = depth_crop(cv::Rect(0, 0, 4, 4)).clone();
+  std::string depth16 = Frame(1, DdsHeader("camera"));
+  Put<std::uint8_t>(depth16, 4);
+  Put<std::uint8_t>(depth16, 4);
+  Put<std::uint8_t>(depth16, 5);  // 16UC1
+  Put<std::uint8_t>(depth16, 0);
+  Put<std::uint16_t>(depth16, 8);
+  Write(samples / "image-16UC1.bin", depth16 + std::string(reinterpret_cast<const char*>(small_depth.data), 32));
+  std::string info = Frame(2, DdsHeader("camera"));
+  Put<std::uint16_t>(info, 480);
+  Put<std::uint16_t>(info, 640);
+  Put<std::uint8_t>(info, 9);
+  info += "plumb_bob";
+  Put<std::uint8_t>(info, 5);
+  for (int k = 0; k < 5; ++k) Put<double>(info, 0.0);
+  for (const double v : {525.0, 0.0, 319.5, 0.0, 525.0, 239.5, 0.0, 0.0, 1.0}) Put<double>(info, v);
+  for (const double v : {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}) Put<double>(info, v);
+  for (const double v : {525.0, 0.0, 319.5, 0.0, 0.0, 525.0, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0}) Put<double>(info, v);
+  Write(samples / "camera-info.bin", info);
+  std::string obs = Frame(3, DdsHeader("base"));
+  Put<std::uint8_t>(obs, 2);
+  for (int k = 0; k < 2; ++k) {
+    const std::string id = "tag" + std::to_string(k);
+    Put<std::uint8_t>(obs, static_cast<std::uint8_t>(id.size()));
+    obs += id;
+    Put<std::int32_t>(obs, k);
+    for (const double v : {0.6, 0.1 * k, 0.4, 0.5, 0.5, 0.5, 0.5}) Put<double>(obs, v);
+    for (int d = 0; d < 6; ++d) Put<float>(obs, 1e-4f);
+    Put<std::uint8_t>(obs, 1);
+  }
+  Write(samples / "observation.bin", obs);
   return 0;
 }
