@@ -59,6 +59,18 @@ double Positive(double value, const std::string& where) {
   return value;
 }
 
+// An image size [px]: a whole number from 1 to 65536. Positive() alone let
+// 1e-320 through as 0 and 1e300 into an undefined int conversion (found by
+// tests/fuzz/fuzz_perception_frame).
+int Pixels(double value, const std::string& where) {
+  if (!std::isfinite(value) || value < 1.0 || value > 65536.0 || value != std::floor(value)) {
+    std::ostringstream os;
+    os << where << ": " << value << ", expected a whole number of pixels from 1 to 65536";
+    throw InvalidArgument(os.str());
+  }
+  return static_cast<int>(value);
+}
+
 Intrinsics FromJson(const std::string& text, const std::string& path) {
   google::protobuf::Struct root;
   const auto status = google::protobuf::util::JsonStringToMessage(text, &root);
@@ -82,8 +94,8 @@ Intrinsics FromJson(const std::string& text, const std::string& path) {
   K.cx = number("cx", "", std::nullopt);
   K.cy = number("cy", "", std::nullopt);
   K.depth_scale = Positive(number("depthScale", "depth_scale", 0.001), path + ": depthScale");
-  K.width = static_cast<int>(Positive(number("width", "", 640.0), path + ": width"));
-  K.height = static_cast<int>(Positive(number("height", "", 480.0), path + ": height"));
+  K.width = Pixels(number("width", "", 640.0), path + ": width");
+  K.height = Pixels(number("height", "", 480.0), path + ": height");
   return K;
 }
 

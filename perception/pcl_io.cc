@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
 
 #include "core/gkgraph/types.h"
 #include "perception/planes.h"
@@ -16,11 +19,23 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
   if (!in) throw InvalidArgument(path + ": cannot open file");
   // PCL's reader misbehaves on arbitrary bytes; a PCD header always names
   // its FIELDS before the DATA line, so check for that first.
+  // PCL 1.13's reader also crashes (SIGSEGV) on a header line it does not
+  // know, e.g. "FOO 1" between VERSION and FIELDS (found by
+  // tests/fuzz/fuzz_perception_frame), so every line must be one of its own.
+  static const std::set<std::string> kHeaderKeys = {"VERSION", "FIELDS", "SIZE",   "TYPE", "COUNT",
+                                                    "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
   std::string line;
   bool fields = false, data = false;
   for (int k = 0; k < 16 && std::getline(in, line); ++k) {
-    fields = fields || line.rfind("FIELDS", 0) == 0;
-    if (line.rfind("DATA", 0) == 0) {
+    std::istringstream words(line);
+    std::string key;
+    if (!(words >> key) || key[0] == '#') continue;
+    if (kHeaderKeys.count(key) == 0) {
+      throw InvalidArgument(path + ": line " + std::to_string(k + 1) + ": unknown PCD header field \"" + key.substr(0, 32) +
+                            "\" (expected VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA)");
+    }
+    fields = fields || key == "FIELDS";
+    if (key == "DATA") {
       data = true;
       break;
     }

@@ -35,7 +35,7 @@ void FuzzCandidateSet(fuzz::ByteReader& in) {
   set.header = TakeHeader(in);
   set.seq = in.Take<std::uint64_t>();
   const auto flags = in.Take<std::uint8_t>();
-  const auto names = in.Take<std::uint8_t>() % 8;
+  const unsigned names = in.Take<std::uint8_t>() % 8u;
   for (unsigned k = 0; k < names; ++k) set.candidate_names.push_back(in.TakeString(12));
   for (unsigned k = 0; k < names; ++k) set.prior.push_back(in.Take<double>());
   set.problem = in.Rest();
@@ -92,7 +92,7 @@ void FuzzCameraInfo(fuzz::ByteReader& in) {
   info.height = in.Take<std::uint16_t>();
   info.width = in.Take<std::uint16_t>();
   info.distortion_model = in.TakeString(24);
-  const auto nd = in.Take<std::uint8_t>() % 16;
+  const unsigned nd = in.Take<std::uint8_t>() % 16u;
   for (unsigned k = 0; k < nd; ++k) info.d.push_back(in.Take<double>());
   for (double& v : info.k) v = in.Take<double>();
   for (double& v : info.r) v = in.Take<double>();
@@ -109,7 +109,7 @@ void FuzzCameraInfo(fuzz::ByteReader& in) {
 void FuzzObservation(fuzz::ByteReader& in) {
   dds::Observation obs;
   obs.header = TakeHeader(in);
-  const auto n = in.Take<std::uint8_t>() % 8;
+  const unsigned n = in.Take<std::uint8_t>() % 8u;
   for (unsigned k = 0; k < n; ++k) {
     dds::MarkerObservation m;
     m.vertex_id = in.TakeString(8);
