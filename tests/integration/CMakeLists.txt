@@ -42,9 +42,11 @@ gtest_discover_tests(integration_test
 
 # Faults (docs/reliability.md): malformed-request storm, cancels, killed
 # clients, deadlines, SIGTERM under load.
+set(GKPLAN_STORM_REQUESTS 100000 CACHE STRING "Malformed requests of the fault test's storm")
 add_executable(integration_fault_test server_process.cc test_requests.cc fault_test.cc)
 target_link_libraries(integration_fault_test PRIVATE gkplan_client gkplan_convert GTest::gtest_main gkplan_warnings)
 target_compile_definitions(integration_fault_test PRIVATE
+  GKPLAN_STORM_REQUESTS=${GKPLAN_STORM_REQUESTS}
   GKPLAN_SERVER_BIN="$<TARGET_FILE:gkplan-server>" GKPLAN_CLI_BIN="$<TARGET_FILE:gkplan>" GKPLAN_RECORDED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/recorded")
 add_dependencies(integration_fault_test gkplan-server gkplan)
 gtest_discover_tests(integration_fault_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "integration;fault" TIMEOUT 600)

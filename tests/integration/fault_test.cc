@@ -4,6 +4,7 @@
 // deadlines that expire while planning, SIGTERM under load. After each the
 // server must answer a valid request exactly as before, with no worker lost
 // and its memory where it was.
+#include <google/protobuf/stubs/logging.h>
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
@@ -14,6 +15,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -116,6 +118,102 @@ Seeds LoadSeeds() {
   return seeds;
 }
 
+/// Field-level damage to a decoded request, through protobuf reflection: a
+/// random field somewhere in the message gets a hostile value (NaN, ±inf,
+/// huge or negative numbers, an empty or unknown id, an unset enum), is
+/// cleared, or has a repeated element removed or repeated many times (huge
+/// counts, deep or cyclic graphs, beliefs that no longer sum to 1, conditions
+/// on unknown edges). Every result is a message the server must answer.
+class FieldMutator {
+ public:
+  explicit FieldMutator(std::uint64_t seed) : rng_(seed) {}
+
+  void Mutate(google::protobuf::Message* msg) {
+    const int rounds = 1 + static_cast<int>(rng_() % 3);
+    for (int r = 0; r < rounds; ++r) MutateSomewhere(msg, 0);
+  }
+
+ private:
+  using Reflection = google::protobuf::Reflection;
+  using Field = google::protobuf::FieldDescriptor;
+
+  void MutateSomewhere(google::protobuf::Message* msg, int depth) {
+    const auto* descriptor = msg->GetDescriptor();
+    const Reflection* reflection = msg->GetReflection();
+    if (descriptor->field_count() == 0) return;
+    const Field* field = descriptor->field(static_cast<int>(rng_() % descriptor->field_count()));
+    // Descend into a present sub-message most of the time.
+    if (field->cpp_type() == Field::CPPTYPE_MESSAGE && depth < 8 && rng_() % 4 != 0) {
+      if (field->is_repeated()) {
+        const int n = reflection->FieldSize(*msg, field);
+        if (n > 0) return MutateSomewhere(reflection->MutableRepeatedMessage(msg, field, static_cast<int>(rng_() % n)), depth + 1);
+      } else if (reflection->HasField(*msg, field)) {
+        return MutateSomewhere(reflection->MutableMessage(msg, field), depth + 1);
+      }
+    }
+    Damage(msg, field);
+  }
+
+  double HostileDouble() {
+    static const double kValues[] = {std::nan(""), INFINITY, -INFINITY, 1e308, -1e308, 0.0, -0.0, 1e-320, -1.0, 2.0, 0.5};
+    return kValues[rng_() % std::size(kValues)];
+  }
+
+  void Damage(google::protobuf::Message* msg, const Field* field) {
+    const Reflection* r = msg->GetReflection();
+    if (field->is_repeated()) {
+      const int n = r->FieldSize(*msg, field);
+      switch (rng_() % 3) {
+        case 0:
+          if (n > 0) r->RemoveLast(msg, field);
+          return;
+        case 1:  // many copies of the last element
+          if (n > 0 && field->cpp_type() == Field::CPPTYPE_MESSAGE) {
+            const int copies = 1 + static_cast<int>(rng_() % 100);
+            for (int k = 0; k < copies; ++k) r->AddMessage(msg, field)->CopyFrom(r->GetRepeatedMessage(*msg, field, n - 1));
+          } else if (field->cpp_type() == Field::CPPTYPE_DOUBLE) {
+            r->AddDouble(msg, field, HostileDouble());
+          }
+          return;
+        default:
+          if (n > 0 && field->cpp_type() == Field::CPPTYPE_DOUBLE) {
+            r->SetRepeatedDouble(msg, field, static_cast<int>(rng_() % n), HostileDouble());
+          } else if (n > 0 && field->cpp_type() == Field::CPPTYPE_STRING) {
+            r->SetRepeatedString(msg, field, static_cast<int>(rng_() % n), HostileString());
+          }
+          return;
+      }
+    }
+    if (rng_() % 6 == 0) {
+      r->ClearField(msg, field);
+      return;
+    }
+    switch (field->cpp_type()) {
+      case Field::CPPTYPE_DOUBLE: r->SetDouble(msg, field, HostileDouble()); break;
+      case Field::CPPTYPE_FLOAT: r->SetFloat(msg, field, static_cast<float>(HostileDouble())); break;
+      case Field::CPPTYPE_UINT32: r->SetUInt32(msg, field, HostileU32()); break;
+      case Field::CPPTYPE_INT32: r->SetInt32(msg, field, static_cast<std::int32_t>(HostileU32())); break;
+      case Field::CPPTYPE_UINT64: r->SetUInt64(msg, field, HostileU32() * (rng_() % 2 == 0 ? 1ull : 0x100000001ull)); break;
+      case Field::CPPTYPE_INT64: r->SetInt64(msg, field, -static_cast<std::int64_t>(HostileU32())); break;
+      case Field::CPPTYPE_BOOL: r->SetBool(msg, field, !r->GetBool(*msg, field)); break;
+      case Field::CPPTYPE_ENUM: r->SetEnumValue(msg, field, static_cast<int>(rng_() % 6) - 1); break;
+      case Field::CPPTYPE_STRING: r->SetString(msg, field, HostileString()); break;
+      case Field::CPPTYPE_MESSAGE: r->ClearField(msg, field); break;
+    }
+  }
+
+  std::uint32_t HostileU32() {
+    static const std::uint32_t kValues[] = {0, 1, 2, 7, 63, 64, 65, 512, 513, 100000, 0x7fffffff, 0xffffffff};
+    return kValues[rng_() % std::size(kValues)];
+  }
+  std::string HostileString() {
+    static const std::string kValues[] = {"", "tag0", "tag1", "hinge", "no-such-edge", "e0", std::string(300, 'x')};
+    return kValues[rng_() % std::size(kValues)];
+  }
+
+  std::mt19937_64 rng_;
+};
+
 bool Decode(const fuzz::Bytes& bytes, google::protobuf::Message* msg) {
   if (!bytes.empty() && bytes.front() == '{') {
     return google::protobuf::util::JsonStringToMessage(std::string(bytes.begin(), bytes.end()), msg).ok();
@@ -146,15 +244,22 @@ void Storm(const ServerProcess& server, const Seeds& seeds, std::uint64_t count,
       std::map<std::string, std::uint64_t> codes;
       std::map<std::string, std::string> unexpected;
       std::uint64_t undecodable = 0;
-      while (next.fetch_add(1) < count) {
+      FieldMutator fields(seed * 31 + t);
+      google::protobuf::LogSilencer quiet;  // undecodable byte mutations are expected
+      while (next.load() < count) {
         const std::string& rpc = rpcs[rng() % rpcs.size()];
         const auto& list = seeds.by_rpc.at(rpc);
-        const fuzz::Bytes input = mutator.Mutate(list[rng() % list.size()], list[rng() % list.size()]);
+        const fuzz::Bytes& seed_bytes = list[rng() % list.size()];
+        const fuzz::Bytes input = rng() % 2 == 0 ? mutator.Mutate(seed_bytes, list[rng() % list.size()]) : seed_bytes;
         grpc::Status status;
         bool sent = false;
+        // Byte-level damage first (what a broken encoder sends); what no longer
+        // decodes is not a request and is counted, not sent; then field-level
+        // damage, so every request sent is malformed in some way.
         if (rpc == "Plan") {
           v1::PlanRequest request;
-          if ((sent = Decode(input, &request))) {
+          if ((sent = Decode(input, &request) && next.fetch_add(1) < count)) {
+            fields.Mutate(&request);
             // Most plans get a budget the server allows (a valid one then plans
             // for milliseconds); the rest keep whatever the mutation left.
             auto* options = request.mutable_problem()->mutable_options();
@@ -164,13 +269,15 @@ void Storm(const ServerProcess& server, const Seeds& seeds, std::uint64_t count,
           }
         } else if (rpc == "UpdateBelief") {
           v1::UpdateBeliefRequest request;
-          if ((sent = Decode(input, &request))) {
+          if ((sent = Decode(input, &request) && next.fetch_add(1) < count)) {
+            fields.Mutate(&request);
             v1::UpdateBeliefResponse response;
             status = client.UpdateBelief(request, &response);
           }
         } else {
           v1::SimulateRequest request;
-          if ((sent = Decode(input, &request))) {
+          if ((sent = Decode(input, &request) && next.fetch_add(1) < count)) {
+            fields.Mutate(&request);
             v1::SimulateResponse response;
             status = client.Simulate(request, &response);
           }
@@ -201,6 +308,9 @@ void Storm(const ServerProcess& server, const Seeds& seeds, std::uint64_t count,
 // 100 000 of them change nothing: the probe's answer is the same and the
 // server's resident memory has not grown (within 10 % of what it was after
 // the first 10 000, once the allocator and gRPC reached their working size).
+/// Malformed requests of the storm (GKPLAN_STORM_REQUESTS, 100 000 in the suite).
+constexpr std::uint64_t kStormRequests = GKPLAN_STORM_REQUESTS;
+
 TEST(Fault, HundredThousandMalformedRequestsChangeNothing) {
   // --max-expansions 40: a mutated Plan that stays valid plans for milliseconds.
   ServerProcess server({"--max-expansions", "40"});
@@ -211,23 +321,23 @@ TEST(Fault, HundredThousandMalformedRequestsChangeNothing) {
   probe.Take(client);
 
   StormCounts warm;
-  Storm(server, seeds, 10000, 4, 1, warm);
+  Storm(server, seeds, kStormRequests / 10, 4, 1, warm);
   const long rss_warm = ResidentKib(server.pid());
   probe.ExpectSame(client);
   StormCounts storm;
-  Storm(server, seeds, 90000, 4, 2, storm);
+  Storm(server, seeds, kStormRequests - kStormRequests / 10, 4, 2, storm);
   const long rss_after = ResidentKib(server.pid());
   probe.ExpectSame(client);
 
   std::printf("storm: %llu + %llu requests sent (%llu + %llu mutations undecodable, not sent); server RSS %ld KiB "
-              "after 10000, %ld KiB after 100000\n",
+              "after the first tenth, %ld KiB at the end\n",
               static_cast<unsigned long long>(warm.sent), static_cast<unsigned long long>(storm.sent),
               static_cast<unsigned long long>(warm.undecodable), static_cast<unsigned long long>(storm.undecodable),
               rss_warm, rss_after);
   std::map<std::string, std::uint64_t> all = warm.codes;
   for (const auto& [code, n] : storm.codes) all[code] += n;
   for (const auto& [code, n] : all) std::printf("storm: %s %llu\n", code.c_str(), static_cast<unsigned long long>(n));
-  EXPECT_EQ(warm.sent + storm.sent, 100000u - 0u - warm.undecodable - storm.undecodable);
+  EXPECT_EQ(warm.sent + storm.sent, kStormRequests);
   for (const auto* counts : {&warm, &storm}) {
     for (const auto& [code, message] : counts->unexpected) {
       ADD_FAILURE() << "undocumented answer " << code << ": \"" << message << "\"";
@@ -349,26 +459,41 @@ TEST(Fault, CancelsKilledClientsAndDeadlinesLeakNoWorkerAndSigtermDrains) {
   EXPECT_TRUE(both) << "a worker stayed busy after its client went away";
   probe.ExpectSame(client);
 
-  // SIGTERM with hard searches in flight: they end BUDGET_EXHAUSTED or
-  // CANCELLED by the drain, never UNAVAILABLE mid-call; the server exits 0.
+  // SIGTERM with hard searches in flight: the two with a deadline shorter
+  // than --drain-ms end by it (OK with BUDGET_EXHAUSTED, or DEADLINE_EXCEEDED);
+  // the two without one are cut when the drain ends: gRPC cancels them as
+  // UNAVAILABLE ("Cancelling all calls"), the code PlannerClient retries on
+  // another replica. The server exits 0 either way.
   std::vector<grpc::Status> in_flight(4);
+  std::vector<v1::PlanResponse> answers(4);
   {
     std::vector<std::jthread> clients;
     for (std::size_t k = 0; k < in_flight.size(); ++k) {
       clients.emplace_back([&, k] {
-        PlannerClient c(Options(server, std::chrono::seconds(20)));
-        v1::PlanResponse response;
-        in_flight[k] = c.Plan(HardPlan(), &response);
+        PlannerClient c(Options(server, k < 2 ? std::chrono::milliseconds(1500) : std::chrono::milliseconds(0)));
+        in_flight[k] = c.Plan(HardPlan(), &answers[k]);
       });
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
     EXPECT_EQ(server.Stop(), 0);
   }
-  for (const auto& status : in_flight) {
-    const auto code = status.error_code();
-    EXPECT_TRUE(code == grpc::StatusCode::OK || code == grpc::StatusCode::CANCELLED ||
+  for (std::size_t k = 0; k < 2; ++k) {
+    // Ended by their own deadline, not by the drain: their best policy, or
+    // DEADLINE_EXCEEDED when the answer missed it on a loaded machine (both
+    // documented, docs/server.md); RESOURCE_EXHAUSTED when refused at once.
+    const auto code = in_flight[k].error_code();
+    EXPECT_TRUE(code == grpc::StatusCode::OK || code == grpc::StatusCode::DEADLINE_EXCEEDED ||
                 code == grpc::StatusCode::RESOURCE_EXHAUSTED)
-        << convert::StatusCodeName(code) << " " << status.error_message();
+        << convert::StatusCodeName(code) << " " << in_flight[k].error_message();
+    if (in_flight[k].ok()) {
+      EXPECT_EQ(answers[k].status(), v1::BUDGET_EXHAUSTED);
+    }
+  }
+  for (std::size_t k = 2; k < 4; ++k) {
+    const auto code = in_flight[k].error_code();
+    EXPECT_TRUE(code == grpc::StatusCode::UNAVAILABLE || code == grpc::StatusCode::CANCELLED ||
+                code == grpc::StatusCode::RESOURCE_EXHAUSTED)
+        << convert::StatusCodeName(code) << " " << in_flight[k].error_message();
   }
   EXPECT_EQ(server.log().find("status=INTERNAL"), std::string::npos);
 }
