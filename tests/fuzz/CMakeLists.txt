@@ -5,7 +5,13 @@
 # corpus and the regression inputs and then a fixed number of deterministic
 # mutations. Either way `ctest -L fuzz` runs every target for a fixed number
 # of executions: GKPLAN_FUZZ_RUNS.
-set(GKPLAN_FUZZ_RUNS 20000 CACHE STRING "Executions of each fuzz target in its ctest")
+# libFuzzer runs 20 000 coverage-guided executions per target; the standalone
+# replay (not coverage guided, in every ordinary build) 5 000 mutations.
+if(GKPLAN_FUZZ)
+  set(GKPLAN_FUZZ_RUNS 20000 CACHE STRING "Executions of each fuzz target in its ctest")
+else()
+  set(GKPLAN_FUZZ_RUNS 5000 CACHE STRING "Executions of each fuzz target in its ctest")
+endif()
 set(GKPLAN_FUZZ_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_custom_target(gkplan_fuzz_targets)
