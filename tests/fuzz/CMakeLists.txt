@@ -35,6 +35,8 @@ function(gkplan_add_fuzz_target name)
   if(EXISTS ${GKPLAN_FUZZ_DIR}/regressions/${name})
     list(APPEND inputs ${GKPLAN_FUZZ_DIR}/regressions/${name})
   endif()
+  list(JOIN inputs "' '" inputs)
+  set(inputs "'${inputs}'")
   set(work ${CMAKE_CURRENT_BINARY_DIR}/work/${name})
   if(GKPLAN_FUZZ)
     # libFuzzer adds what it finds to the first directory: a scratch one, so the
