@@ -25,11 +25,13 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
   static const std::set<std::string> kHeaderKeys = {"VERSION", "FIELDS", "SIZE",   "TYPE", "COUNT",
                                                     "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
   std::string line;
-  bool fields = false, data = false;
+  bool fields = false, data = false, known = false;
   for (int k = 0; k < 16 && std::getline(in, line); ++k) {
     std::istringstream words(line);
     std::string key;
     if (!(words >> key) || key[0] == '#') continue;
+    if (kHeaderKeys.count(key) == 0 && !known) break;  // not a PCD header at all: the message below
+    known = true;
     if (kHeaderKeys.count(key) == 0) {
       throw InvalidArgument(path + ": line " + std::to_string(k + 1) + ": unknown PCD header field \"" + key.substr(0, 32) +
                             "\" (expected VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA)");
