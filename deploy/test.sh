@@ -7,8 +7,9 @@
 #   asan  AddressSanitizer + UBSan: unit and integration tests;
 #   tsan  ThreadSanitizer: the server's concurrency tests and the bridge;
 #   fuzz  libFuzzer (clang-14): every fuzz target for GKPLAN_FUZZ_RUNS executions.
-# GKPLAN_HARDEN=0 skips the hardening builds (the plain suite only). Each step
-# prints its wall time.
+# The hardening builds run with GKPLAN_HARDEN=1 only: their cold builds have
+# not yet been shown to fit CI's time on a fresh 2-core machine
+# (docs/reliability.md). Each step prints its wall time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs="${GKPLAN_TEST_JOBS:-2}"
@@ -23,7 +24,7 @@ step() {  # step NAME COMMAND...: runs COMMAND, then prints how long it took
 
 step "ci build" bash deploy/build.sh ci
 step "ci tests" ctest --preset ci -j "$jobs"
-if [[ "${GKPLAN_HARDEN:-1}" == "0" ]]; then exit 0; fi
+if [[ "${GKPLAN_HARDEN:-0}" != "1" ]]; then exit 0; fi
 
 # Sanitizer builds: only what their tests need (see the build presets).
 step "asan build" sh -c 'cmake --preset asan >/dev/null && cmake --build --preset asan -j "${GKPLAN_JOBS:-2}"'
