@@ -38,3 +38,14 @@ add_library(gkplan_client_episode STATIC episode_commands.cc)
 target_link_libraries(gkplan_client_episode PUBLIC gkplan_client PRIVATE gkplan_dds gkplan_executive gkplan_warnings)
 target_compile_definitions(gkplan_client_episode PRIVATE GKPLAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(gkplan PRIVATE gkplan_client_episode)
+
+# `gkplan study`: the efficiency study (robot_bridge/study, docs/study.md);
+# it needs the simulated world and perception.
+if(GKPLAN_BUILD_PERCEPTION)
+  add_library(gkplan_client_study STATIC study_commands.cc)
+  target_link_libraries(gkplan_client_study PUBLIC gkplan_client
+                        PRIVATE gkplan_study gkplan_executive_remote gkplan_warnings)
+  target_compile_definitions(gkplan_client_study PRIVATE GKPLAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  target_link_libraries(gkplan PRIVATE gkplan_client_study)
+  target_compile_definitions(gkplan PRIVATE GKPLAN_HAVE_STUDY)
+endif()

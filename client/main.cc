@@ -7,6 +7,9 @@
 #include "core/util/allocator.h"
 #include "client/remote.h"
 #include "client/render.h"
+#ifdef GKPLAN_HAVE_STUDY
+#include "client/study.h"
+#endif
 #include "client/topics.h"
 
 int main(int argc, char** argv) {
@@ -25,5 +28,8 @@ int main(int argc, char** argv) {
   gkplan::client::RegisterBenchServerCommand(app, ctx);
   gkplan::client::RegisterTopicsCommands(app, ctx);  // topics list, topics echo (DDS)
   gkplan::client::RegisterEpisodeCommand(app, ctx);  // episode: the whole system on this machine
+#ifdef GKPLAN_HAVE_STUDY
+  gkplan::client::RegisterStudyCommand(app, ctx);  // study: the efficiency study (docs/study.md)
+#endif
   return gkplan::client::RunCli(app, ctx, argc, argv);
 }

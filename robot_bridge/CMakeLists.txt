@@ -95,3 +95,8 @@ if(TARGET gkplan_client)
   add_executable(gkplan-bridge bridge/main.cc)
   target_link_libraries(gkplan-bridge PRIVATE gkplan_bridge CLI11::CLI11 gkplan_warnings)
 endif()
+
+# gkplan_study: the efficiency study (robot_bridge/study, docs/study.md).
+if(TARGET gkplan_executive_sim)
+  add_subdirectory(study)
+endif()

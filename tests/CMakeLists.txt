@@ -16,6 +16,8 @@ if(GKPLAN_BUILD_PERCEPTION)
   # unit/simexec: the executive on the simulated world, observed through perception.
   # unit/percnode: `gkplan-perception node` on DDS.
   list(APPEND GKPLAN_TEST_SUBDIRS unit/perception unit/simexec unit/percnode)
+  # unit/study: the efficiency study (robot_bridge/study).
+  list(APPEND GKPLAN_TEST_SUBDIRS unit/study)
 endif()
 foreach(dir IN LISTS GKPLAN_TEST_SUBDIRS)
   add_subdirectory(${dir})

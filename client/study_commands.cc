@@ -1,0 +1,267 @@
+// SPDX-License-Identifier: Apache-2.0
+// `gkplan study`: the efficiency study of the paper's §V-C (docs/study.md).
+// Whole episodes on the simulated world, every strategy on the same trials,
+// in this process (the planner in-process or behind --server); --stack runs
+// gkplan's episodes as `gkplan episode` runs them, the real processes over DDS.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "client/study.h"
+
+#include "client/cli.h"
+#include "core/util/format.h"
+#include "gkplan/v1/episode.pb.h"
+#include "proto/convert/world.h"
+#include "robot_bridge/executive/episode_json.h"
+#include "robot_bridge/executive/remote_planner.h"
+#include "robot_bridge/study/study.h"
+
+#ifndef GKPLAN_SOURCE_DIR
+#define GKPLAN_SOURCE_DIR ""
+#endif
+
+extern char** environ;
+
+namespace gkplan::client {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+struct StudyArgs {
+  std::vector<std::string> objects;
+  int trials = 25;
+  std::uint64_t seed = 1;
+  std::vector<std::string> strategies;
+  std::string out = "study";
+  std::uint64_t max_expansions = 20000;
+  std::uint64_t vi_max_expansions = 200000;
+  std::string robot_urdf;
+  bool no_arm = false;
+  bool stack = false;
+  bool quiet = false;
+};
+
+fs::path SelfExe() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path() : self;
+}
+
+/// deploy/robots/pr2_arm.urdf next to the binary (build/bin -> the
+/// repository), in the source tree this was built from, or under the
+/// current directory; empty when none exists.
+std::string FindArmUrdf() {
+  const fs::path self = SelfExe();
+  const std::vector<fs::path> roots = {self.parent_path() / ".." / "..", fs::path(GKPLAN_SOURCE_DIR),
+                                       fs::current_path()};
+  for (const fs::path& root : roots) {
+    if (root.empty()) continue;
+    std::error_code ec;
+    const fs::path p = fs::weakly_canonical(root / "deploy/robots/pr2_arm.urdf", ec);
+    if (!ec && fs::exists(p)) return p.string();
+  }
+  return {};
+}
+
+std::string Duration(double s) {
+  if (!(s >= 0.0)) return "?";
+  const int t = static_cast<int>(s + 0.5);
+  return t >= 60 ? Format("{}m{:02}s", t / 60, t % 60) : Format("{}s", t);
+}
+
+/// "[#######.......]  12/50 episodes, 11 succeeded, 1m20s left" on stderr.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool quiet) : quiet_(quiet), start_(Clock::now()) {}
+  void Update(int done, int total, int successes) {
+    if (quiet_) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const double left = done > 0 ? elapsed / done * (total - done) : -1.0;
+    constexpr int kWidth = 30;
+    const int filled = total > 0 ? kWidth * done / total : kWidth;
+    std::fprintf(stderr, "\r[%s%s] %d/%d episodes, %d succeeded, %s left   ", std::string(filled, '#').c_str(),
+                 std::string(kWidth - filled, '.').c_str(), done, total, successes, Duration(left).c_str());
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool quiet_;
+  Clock::time_point start_;
+};
+
+/// gkplan's episode of `trial` through `gkplan episode --world` (every
+/// process over DDS); its episode.json read back.
+executive::EpisodeResult RunStackEpisode(const study::Trial& trial, const std::string& dir, const CliContext& ctx,
+                                         const std::string& robot_urdf) {
+  const std::string report = Format("{}/stack/{}-{}", dir, trial.object, trial.trial);
+  std::error_code ec;
+  fs::create_directories(report, ec);
+  if (ec) throw CliError(kExitBadInput, Format("--out: {}: cannot create: {}", report, ec.message()));
+  const std::string world_file = report + "/trial-world.json";
+  WriteOutput(world_file, convert::ToJson(convert::WorldToProto(trial.world)));
+  std::vector<std::string> argv = {SelfExe().string(), "episode", "--world", world_file, "--report", report};
+  for (const std::string& s : ctx.backend.servers) argv.insert(argv.end(), {"--server", s});
+  if (robot_urdf.empty()) {
+    argv.push_back("--no-arm");
+  } else {
+    argv.insert(argv.end(), {"--robot-urdf", robot_urdf});
+  }
+  std::vector<char*> args;
+  for (std::string& a : argv) args.push_back(a.data());
+  args.push_back(nullptr);
+  const std::string log = report + "/episode.log";
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  executive::EpisodeResult r;
+  if (rc != 0) {
+    r.stop = executive::StopReason::kWorldError;
+    r.reason = Format("gkplan episode could not be started: {}", std::strerror(rc));
+    return r;
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  const std::string json = report + "/episode.json";
+  if (!fs::exists(json)) {
+    r.stop = executive::StopReason::kWorldError;
+    r.reason = Format("gkplan episode exited with status {} and wrote no episode.json (see {})",
+                      WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), log);
+    return r;
+  }
+  v1::Episode episode;
+  convert::ParseJson(ReadInput(json), &episode, json);
+  return executive::EpisodeFromProto(episode, json);
+}
+
+void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
+  study::StudyOptions options;
+  options.objects = a.objects;
+  options.trials = a.trials;
+  options.seed = a.seed;
+  options.max_expansions = a.max_expansions;
+  options.vi_max_expansions = a.vi_max_expansions;
+  if (!a.strategies.empty()) {
+    options.strategies.clear();
+    for (const std::string& s : a.strategies) options.strategies.push_back(study::ParseStrategy(s, "--strategies"));
+  }
+  for (const std::string& o : a.objects) study::ScenarioOf(o, "--object");
+  if (a.trials < 1) throw CliError(kExitBadInput, Format("--trials: {}: expected >= 1", a.trials));
+  if (!a.no_arm) {
+    options.robot_urdf = a.robot_urdf.empty() ? FindArmUrdf() : a.robot_urdf;
+    if (options.robot_urdf.empty()) {
+      throw CliError(kExitBadInput, "--robot-urdf: deploy/robots/pr2_arm.urdf not found next to the binary or in the "
+                                    "source tree: give the file, or --no-arm");
+    }
+    if (!fs::exists(options.robot_urdf)) {
+      throw CliError(kExitBadInput, Format("--robot-urdf: {}: no such file", options.robot_urdf));
+    }
+  }
+  if (a.stack && (options.strategies.size() != 1 || options.strategies[0] != study::Strategy::kGkplan)) {
+    if (!a.strategies.empty()) {
+      throw CliError(kExitBadInput, "--stack: runs gkplan only (the bridge plans with LAO*): give --strategies gkplan "
+                                    "or none");
+    }
+    options.strategies = {study::Strategy::kGkplan};
+  }
+  std::unique_ptr<executive::Planner> remote;
+  if (!ctx.backend.servers.empty() && !a.stack) {
+    executive::RemotePlannerOptions ro;
+    ro.client.servers = ctx.backend.servers;
+    ro.client.tls_ca = ctx.backend.tls_ca;
+    ro.client.tls_cert = ctx.backend.tls_cert;
+    ro.client.tls_key = ctx.backend.tls_key;
+    if (!ctx.backend.token_file.empty()) {
+      std::string token = ReadInput(ctx.backend.token_file);
+      while (!token.empty() && (token.back() == '\n' || token.back() == '\r' || token.back() == ' ')) token.pop_back();
+      ro.client.token = token;
+    }
+    ro.client.timeout = std::chrono::milliseconds(static_cast<long long>(ctx.backend.timeout_s * 1000.0));
+    ro.client.cancel = &ctx.cancel;
+    remote = executive::MakeRemotePlanner(ro);
+    options.planner = remote.get();
+  }
+
+  ProgressBar bar(a.quiet);
+  study::StudyResult result;
+  const Clock::time_point start = Clock::now();
+  if (!a.stack) {
+    options.progress = [&](int done, int total, int successes) { bar.Update(done, total, successes); };
+    result = study::RunStudy(options);
+  } else {
+    const int total = static_cast<int>(a.objects.size()) * a.trials;
+    int done = 0, successes = 0;
+    for (const std::string& object : a.objects) {
+      for (int k = 0; k < a.trials && !ctx.cancel.load(); ++k) {
+        study::Trial trial = study::MakeTrial(object, a.seed, k);
+        executive::EpisodeResult r = RunStackEpisode(trial, a.out, ctx, options.robot_urdf);
+        result.episodes.push_back(study::MakeEpisodeRow(trial, study::Strategy::kGkplan, r));
+        for (study::PlanRow& p : study::MakePlanRows(trial, study::Strategy::kGkplan, r)) result.plans.push_back(p);
+        result.trials.push_back(std::move(trial));
+        successes += result.episodes.back().success ? 1 : 0;
+        bar.Update(++done, total, successes);
+      }
+    }
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  try {
+    study::WriteStudy(result, a.out);
+  } catch (const std::runtime_error& e) {
+    throw CliError(kExitBadInput, Format("--out: {}", e.what()));
+  }
+  std::cout << study::SummaryMarkdown(study::Summarise(result));
+  std::cout << Format("{} episodes in {}; wrote {}/episodes.csv, plans.csv, trials.csv, summary.md, fig6.png, "
+                      "actions.png, success.png\n",
+                      result.episodes.size(), Duration(seconds), a.out);
+}
+
+}  // namespace
+
+void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
+  auto args = std::make_shared<StudyArgs>();
+  CLI::App* command = app.add_subcommand(
+      "study", "The efficiency study: whole episodes on the simulated world, every strategy on the same trials "
+               "(docs/study.md)");
+  command->add_option("--object", args->objects, "cabinet, drawer, latched-door, fridge, maybe-locked (repeat or "
+                                                 "comma-separate)")
+      ->required()
+      ->delimiter(',');
+  command->add_option("--trials", args->trials, "trials per object")->capture_default_str();
+  command->add_option("--seed", args->seed, "draws every trial's truth, markers and camera noise")
+      ->capture_default_str();
+  command->add_option("--strategies", args->strategies,
+                      "gkplan, value-iteration, most-likely, identify-first, oracle (default: all)")
+      ->delimiter(',');
+  command->add_option("--out", args->out, "directory for the CSV files and the figures")->capture_default_str();
+  command->add_option("--max-expansions", args->max_expansions, "belief-state expansions per plan (LAO*)")
+      ->capture_default_str();
+  command->add_option("--vi-max-expansions", args->vi_max_expansions, "expansions per plan of value iteration")
+      ->capture_default_str();
+  command->add_option("--robot-urdf", args->robot_urdf, "the arm (default: deploy/robots/pr2_arm.urdf)");
+  command->add_flag("--no-arm", args->no_arm, "no reachability check (every pose reachable)");
+  command->add_flag("--stack", args->stack,
+                    "gkplan only, each episode as `gkplan episode` runs it: server, simworld, perception and bridge "
+                    "over DDS");
+  command->add_flag("--quiet", args->quiet, "no progress bar");
+  // --server: plan on running gkplan-server instances instead of in-process.
+  AddBackendOptions(command, ctx);
+  command->callback([args, &ctx] { RunStudyCommand(*args, ctx); });
+}
+
+}  // namespace gkplan::client

@@ -1,0 +1,354 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "robot_bridge/study/study.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/scenarios/scenarios.h"
+#include "core/util/format.h"
+#include "robot_bridge/executive/render.h"
+#include "robot_bridge/reach/arm_reachability.h"
+#include "robot_bridge/reach/pr2.h"
+#include "robot_bridge/simworld/world.h"
+
+namespace gkplan::study {
+namespace {
+
+struct ObjectEntry {
+  const char* object;
+  const char* scenario;
+  CandidateSource source;
+};
+
+constexpr std::array<ObjectEntry, 5> kObjects{{
+    {"cabinet", "cabinet", CandidateSource::kPerceived},
+    {"drawer", "drawer", CandidateSource::kPerceived},
+    {"latched-door", "latched-door", CandidateSource::kScenario},
+    {"fridge", "fridge", CandidateSource::kPerceived},
+    {"maybe-locked", "maybe-locked-cabinet", CandidateSource::kScenario},
+}};
+
+const ObjectEntry& Entry(const std::string& object, const std::string& path) {
+  std::string known;
+  for (const ObjectEntry& e : kObjects) {
+    if (object == e.object) return e;
+    known += (known.empty() ? "" : ", ") + std::string(e.object);
+  }
+  throw InvalidArgument(Format("{}: unknown object '{}' (expected one of {})", path, object, known));
+}
+
+/// q-quantile of `v` with linear interpolation between order statistics.
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+double Mean(const std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  double s = 0.0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::string Number(double x, int precision) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(precision) << x;
+  return out.str();
+}
+
+void WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  if (!out) throw std::runtime_error(Format("{}: cannot write", path));
+}
+
+}  // namespace
+
+std::vector<std::string> StudyObjects() {
+  std::vector<std::string> out;
+  for (const ObjectEntry& e : kObjects) out.emplace_back(e.object);
+  return out;
+}
+
+std::string ScenarioOf(const std::string& object, const std::string& path) { return Entry(object, path).scenario; }
+
+CandidateSource SourceOf(const std::string& object) { return Entry(object, "object").source; }
+
+std::uint64_t TrialSeed(std::uint64_t seed, int trial) {
+  // SplitMix64 of the seed and the trial: neighbouring seeds share no trials.
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(trial) + 1;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return (z ^ (z >> 31)) % 1000000007ULL;
+}
+
+std::string TrueCandidateByAxis(const WorldSpec& world, const Problem& problem,
+                                const executive::TruthTolerance& tolerance) {
+  const std::optional<executive::AxisLine> truth = executive::FirstAxis(world.truth, world.vertices);
+  for (const Mechanism& candidate : problem.candidates) {
+    const std::optional<executive::AxisLine> axis = executive::FirstAxis(candidate, problem.vertices);
+    if (!truth || !axis) {
+      if (!truth && !axis) return candidate.name;
+      continue;
+    }
+    if (truth->revolute != axis->revolute) continue;
+    const Eigen::Vector3d a = truth->axis_W.normalized();
+    if (std::abs(a.dot(axis->axis_W.normalized())) < std::cos(tolerance.axis_angle)) continue;
+    if (truth->revolute && (axis->point_W - truth->point_W).cross(a).norm() > tolerance.point_distance) continue;
+    return candidate.name;
+  }
+  return {};
+}
+
+Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial) {
+  const ObjectEntry& e = Entry(object, "object");
+  Trial t;
+  t.object = object;
+  t.trial = trial;
+  t.seed = TrialSeed(seed, trial);
+  const Scenario s = MakeScenario(e.scenario, t.seed);
+  t.world = MakeWorld(s);
+  t.world.camera.noise_seed = t.seed;
+  t.source = e.source;
+  t.openable = executive::FirstAxis(t.world.truth, t.world.vertices).has_value();
+  if (e.source == CandidateSource::kPerceived) {
+    const simworld::SimWorld world(t.world);
+    executive::PerceivedProblem perceived = executive::PerceiveProblem(world);
+    t.problem = std::move(perceived.problem);
+    t.observe = std::move(perceived.observe);
+    t.warnings = std::move(perceived.warnings);
+    t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
+    if (t.true_candidate.empty()) t.true_candidate = TrueCandidateByAxis(t.world, t.problem);
+  } else {
+    t.problem = s.problem;
+    t.observe = executive::WorldVertexNames(t.world);
+    t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
+  }
+  return t;
+}
+
+bool StudySuccess(const Trial& trial, const executive::EpisodeResult& result) {
+  if (trial.openable) return result.success;
+  return result.stop == executive::StopReason::kCannotOpen;
+}
+
+executive::EpisodeResult RunTrialEpisode(const Trial& trial, Strategy strategy, const StudyOptions& options,
+                                         executive::Planner* planner) {
+  if (trial.problem.candidates.empty()) {
+    executive::EpisodeResult r;
+    r.stop = executive::StopReason::kWorldError;
+    r.reason = "no candidates perceived";
+    for (const std::string& w : trial.warnings) r.reason += ": " + w;
+    return r;
+  }
+  Problem problem = trial.problem;
+  executive::SimWorldAdapterOptions observe = trial.observe;
+  StrategyOptions so;
+  so.max_expansions = strategy == Strategy::kValueIteration ? options.vi_max_expansions : options.max_expansions;
+  so.position_sigma = options.executive.position_sigma;
+  so.orientation_sigma = options.executive.orientation_sigma;
+  if (strategy == Strategy::kOracle) {
+    const auto it = std::find_if(problem.candidates.begin(), problem.candidates.end(),
+                                 [&](const Mechanism& m) { return m.name == trial.true_candidate; });
+    if (trial.true_candidate.empty() || it == problem.candidates.end()) {
+      // No candidate is the truth: the oracle plans with the world's own
+      // mechanism over the world's own vertices.
+      problem = TruthProblem(trial.world);
+      problem.actions.sphere_samples = trial.problem.actions.sphere_samples;
+      problem.actions.step = trial.problem.actions.step;
+      observe = executive::WorldVertexNames(trial.world);
+      so.oracle_candidate = 0;
+    } else {
+      so.oracle_candidate = static_cast<int>(it - problem.candidates.begin());
+    }
+  }
+
+  simworld::SimWorld world(trial.world);
+  executive::SimWorldAdapter adapter(world, observe);
+  executive::InProcessPlanner in_process;
+  executive::Planner& inner = planner != nullptr ? *planner : in_process;
+  const std::unique_ptr<executive::Planner> strategy_planner = MakeStrategyPlanner(strategy, inner, so);
+
+  executive::ExecutiveOptions exec = options.executive;
+  exec.request_id = Format("{}-{}-{}", trial.object, trial.trial, ToString(strategy));
+  std::optional<reach::ArmReachability> arm;
+  std::optional<reach::OffsetReachability> hand;
+  if (!options.robot_urdf.empty()) {
+    reach::IkOptions ik;
+    // The simulated hand holds the grasp point with a spring and lets the
+    // handle turn in it (docs/executive.md, "Reachability").
+    ik.orientation = reach::OrientationMode::kPositionOnly;
+    arm.emplace(reach::ArmModel::Load(options.robot_urdf, reach::kPr2ArmBaseLink, reach::kPr2ArmTipLink,
+                                      reach::CalcTorsoPose(reach::DefaultPr2Stance())),
+                ik);
+    hand.emplace(*arm, executive::HandInGraspFrame(adapter.options()));
+    exec.reachability = &*hand;
+  }
+  executive::EpisodeResult r = executive::RunEpisode(problem, adapter, *strategy_planner, exec);
+  r.true_candidate = trial.true_candidate.empty() && strategy == Strategy::kOracle ? problem.candidates[0].name
+                                                                                    : trial.true_candidate;
+  return r;
+}
+
+EpisodeRow MakeEpisodeRow(const Trial& trial, Strategy strategy, const executive::EpisodeResult& result) {
+  EpisodeRow row;
+  row.object = trial.object;
+  row.trial = trial.trial;
+  row.strategy = ToString(strategy);
+  row.success = StudySuccess(trial, result);
+  row.reason = result.reason;
+  row.actions = result.actions;
+  row.replans = result.replans;
+  for (const auto& [name, p] : result.final_belief) {
+    if (!result.true_candidate.empty() && name == result.true_candidate) row.final_belief_truth = p;
+  }
+  return row;
+}
+
+std::vector<PlanRow> MakePlanRows(const Trial& trial, Strategy strategy, const executive::EpisodeResult& result) {
+  std::vector<PlanRow> rows;
+  for (std::size_t k = 0; k < result.plans.size(); ++k) {
+    const executive::PlanRecord& p = result.plans[k];
+    rows.push_back({trial.object, trial.trial, ToString(strategy), static_cast<int>(k), p.planning_ms, p.expansions,
+                    p.sim_calls, p.solution_size});
+  }
+  return rows;
+}
+
+StudyResult RunStudy(const StudyOptions& options) {
+  if (options.objects.empty()) throw InvalidArgument("objects: empty (expected at least one object)");
+  for (std::size_t i = 0; i < options.objects.size(); ++i) Entry(options.objects[i], Format("objects[{}]", i));
+  if (options.trials < 1) throw InvalidArgument(Format("trials: {} (expected >= 1)", options.trials));
+  if (options.strategies.empty()) throw InvalidArgument("strategies: empty (expected at least one strategy)");
+  StudyResult out;
+  const int total = static_cast<int>(options.objects.size() * options.strategies.size()) * options.trials;
+  int done = 0;
+  int successes = 0;
+  for (const std::string& object : options.objects) {
+    for (int k = 0; k < options.trials; ++k) {
+      Trial trial = MakeTrial(object, options.seed, k);
+      for (Strategy s : options.strategies) {
+        const executive::EpisodeResult r = RunTrialEpisode(trial, s, options, options.planner);
+        out.episodes.push_back(MakeEpisodeRow(trial, s, r));
+        for (PlanRow& p : MakePlanRows(trial, s, r)) out.plans.push_back(std::move(p));
+        ++done;
+        successes += out.episodes.back().success ? 1 : 0;
+        if (options.progress) options.progress(done, total, successes);
+      }
+      out.trials.push_back(std::move(trial));
+    }
+  }
+  return out;
+}
+
+std::string EpisodesCsv(const std::vector<EpisodeRow>& rows) {
+  std::string out = std::string(kEpisodesHeader) + "\n";
+  for (const EpisodeRow& r : rows) {
+    out += Format("{},{},{},{},{},{},{},{}\n", CsvField(r.object), r.trial, CsvField(r.strategy),
+                  r.success ? "true" : "false", CsvField(r.reason), r.actions, r.replans,
+                  r.final_belief_truth ? Number(*r.final_belief_truth, 6) : std::string());
+  }
+  return out;
+}
+
+std::string PlansCsv(const std::vector<PlanRow>& rows) {
+  std::string out = std::string(kPlansHeader) + "\n";
+  for (const PlanRow& r : rows) {
+    out += Format("{},{},{},{},{},{},{},{}\n", CsvField(r.object), r.trial, CsvField(r.strategy), r.replan,
+                  Number(r.planning_ms, 3), r.expansions, r.sim_calls, r.solution_size);
+  }
+  return out;
+}
+
+std::vector<Summary> Summarise(const StudyResult& result) {
+  std::vector<Summary> out;
+  auto find = [&](const std::string& object, const std::string& strategy) -> Summary& {
+    for (Summary& s : out) {
+      if (s.object == object && s.strategy == strategy) return s;
+    }
+    out.push_back({object, strategy});
+    return out.back();
+  };
+  std::map<std::pair<std::string, std::string>, std::vector<double>> actions, replans, ms, expansions;
+  std::map<std::pair<std::string, std::string>, int> ok;
+  for (const EpisodeRow& e : result.episodes) {
+    Summary& s = find(e.object, e.strategy);
+    ++s.episodes;
+    const auto key = std::make_pair(e.object, e.strategy);
+    if (e.success) {
+      ++ok[key];
+      actions[key].push_back(e.actions);
+    }
+    replans[key].push_back(e.replans);
+  }
+  for (const PlanRow& p : result.plans) {
+    const auto key = std::make_pair(p.object, p.strategy);
+    ms[key].push_back(p.planning_ms);
+    expansions[key].push_back(static_cast<double>(p.expansions));
+  }
+  for (Summary& s : out) {
+    const auto key = std::make_pair(s.object, s.strategy);
+    s.success_rate = s.episodes > 0 ? static_cast<double>(ok[key]) / s.episodes : 0.0;
+    s.mean_actions = Mean(actions[key]);
+    s.p90_actions = Quantile(actions[key], 0.9);
+    s.mean_replans = Mean(replans[key]);
+    s.mean_planning_ms = Mean(ms[key]);
+    s.p90_planning_ms = Quantile(ms[key], 0.9);
+    s.mean_expansions = Mean(expansions[key]);
+  }
+  return out;
+}
+
+std::string SummaryMarkdown(const std::vector<Summary>& summary) {
+  std::string out =
+      "| object | strategy | episodes | success | actions (mean) | actions (p90) | replans (mean) | planning ms per "
+      "plan (mean) | planning ms (p90) | expansions per plan (mean) |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const Summary& s : summary) {
+    out += Format("| {} | {} | {} | {}% | {} | {} | {} | {} | {} | {} |\n", s.object, s.strategy, s.episodes,
+                  Number(100.0 * s.success_rate, 0), Number(s.mean_actions, 2), Number(s.p90_actions, 1),
+                  Number(s.mean_replans, 2), Number(s.mean_planning_ms, 2), Number(s.p90_planning_ms, 2),
+                  Number(s.mean_expansions, 0));
+  }
+  return out;
+}
+
+void WriteStudy(const StudyResult& result, const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(Format("{}: cannot create: {}", dir, ec.message()));
+  WriteFile(dir + "/episodes.csv", EpisodesCsv(result.episodes));
+  WriteFile(dir + "/plans.csv", PlansCsv(result.plans));
+  std::string trials = "object,trial,seed,truth,candidates,true_candidate\n";
+  for (const Trial& t : result.trials) {
+    trials += Format("{},{},{},{},{},{}\n", t.object, t.trial, t.seed, CsvField(t.world.truth.name),
+                     t.source == CandidateSource::kPerceived ? "perceived" : "scenario", CsvField(t.true_candidate));
+  }
+  WriteFile(dir + "/trials.csv", trials);
+  WriteFile(dir + "/summary.md", SummaryMarkdown(Summarise(result)));
+  executive::WriteSvgAndPng(RenderFig6Svg(result), dir + "/fig6.svg", dir + "/fig6.png");
+  executive::WriteSvgAndPng(RenderActionsSvg(result), dir + "/actions.svg", dir + "/actions.png");
+  executive::WriteSvgAndPng(RenderSuccessSvg(result), dir + "/success.svg", dir + "/success.png");
+}
+
+}  // namespace gkplan::study

@@ -1,0 +1,177 @@
+// SPDX-License-Identifier: Apache-2.0
+// The efficiency study of the paper's §V-C (docs/study.md): whole episodes of
+// Algorithm 3 on the simulated world (the Bullet truth, the synthetic camera,
+// the real perception), one true mechanism per trial drawn from the seed, each
+// strategy of strategies.h on the same trials; the records of every plan and
+// episode, their CSV files, the per-strategy summary and the figures.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/scenarios/world.h"
+#include "robot_bridge/executive/executive.h"
+#include "robot_bridge/executive/sim_world.h"
+#include "robot_bridge/study/strategies.h"
+
+namespace gkplan::study {
+
+/// The objects the study knows: cabinet, drawer, latched-door, fridge,
+/// maybe-locked (the bundled scenario maybe-locked-cabinet).
+std::vector<std::string> StudyObjects();
+
+/// The bundled scenario of a study object.
+/// @throws InvalidArgument naming `path`, the value and the known objects.
+std::string ScenarioOf(const std::string& object, const std::string& path);
+
+/// Where an object's candidates come from. Perception proposes the axes of
+/// the rectangles it fits, never a latch or a lock, so the latched door and
+/// the maybe-locked cabinet plan with the scenario's own candidate set.
+enum class CandidateSource { kPerceived, kScenario };
+CandidateSource SourceOf(const std::string& object);
+
+/// The seed of trial `trial` of a study run with `seed` (a SplitMix64 mix of
+/// both): it draws the scenario (hinge side, markers) and the camera noise.
+std::uint64_t TrialSeed(std::uint64_t seed, int trial);
+
+/// One trial: the world and the problem every strategy starts from.
+struct Trial {
+  std::string object;
+  int trial = 0;
+  std::uint64_t seed = 0;
+  WorldSpec world;
+  CandidateSource source = CandidateSource::kPerceived;
+  Problem problem;  ///< perceived from frame 0, or the scenario's
+  /// How the executive observes the world for `problem` (vertex names, X_EG).
+  executive::SimWorldAdapterOptions observe;
+  /// The candidate of `problem` that is the world's truth; empty when none
+  /// is (the oracle then plans with the world's own truth, TruthProblem).
+  std::string true_candidate;
+  bool openable = true;  ///< false when the truth is locked: success is then CANNOT_OPEN
+  std::vector<std::string> warnings;  ///< perception's, when it found no candidate
+};
+
+/// The trial `trial` of `object` with `seed`: the scenario of TrialSeed, its
+/// world (MakeWorld) with camera noise seeded the same, and the problem.
+/// @throws InvalidArgument for an unknown object.
+Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial);
+
+/// The candidate of `problem` whose first articulated joint
+/// (executive::FirstAxis) is the truth's: both none (locked), or the same
+/// kind, axes within `tolerance.axis_angle` (either sense) and, for revolute
+/// joints, within `tolerance.point_distance` of the true axis line. For
+/// perceived candidates, whose vertices and edges are not the world's.
+std::string TrueCandidateByAxis(const WorldSpec& world, const Problem& problem,
+                                const executive::TruthTolerance& tolerance = {});
+
+struct PlanRow {
+  std::string object;
+  int trial = 0;
+  std::string strategy;
+  int replan = 0;  ///< 0 = the episode's first plan
+  double planning_ms = 0.0;
+  std::uint64_t expansions = 0;
+  std::uint64_t sim_calls = 0;
+  std::uint32_t solution_size = 0;
+};
+
+struct EpisodeRow {
+  std::string object;
+  int trial = 0;
+  std::string strategy;
+  bool success = false;
+  std::string reason;
+  int actions = 0;
+  int replans = 0;
+  /// The final belief in the true candidate; empty when no candidate is.
+  std::optional<double> final_belief_truth;
+};
+
+struct StudyOptions {
+  std::vector<std::string> objects;
+  int trials = 25;
+  std::uint64_t seed = 1;
+  std::vector<Strategy> strategies = AllStrategies();
+  /// Expansions per plan of gkplan, most-likely, identify-first and oracle.
+  std::uint64_t max_expansions = 20000;
+  /// Expansions per plan of value iteration, which enumerates every
+  /// reachable belief state.
+  std::uint64_t vi_max_expansions = 200000;
+  /// The PR2 arm checks every commanded pose (docs/executive.md); empty =
+  /// every pose reachable.
+  std::string robot_urdf;
+  executive::ExecutiveOptions executive;
+  /// Where plans and belief updates go; nullptr = in this process.
+  executive::Planner* planner = nullptr;
+  /// Called after every episode with the episodes done, the total and the
+  /// successes so far (for a progress bar).
+  std::function<void(int done, int total, int successes)> progress;
+};
+
+struct StudyResult {
+  std::vector<EpisodeRow> episodes;
+  std::vector<PlanRow> plans;
+  std::vector<Trial> trials;
+};
+
+/// Runs every trial of every object with every strategy.
+/// @throws InvalidArgument for an unknown object, trials < 1 or no strategy.
+StudyResult RunStudy(const StudyOptions& options);
+
+/// One episode of `strategy` on `trial`, on a fresh simulated world.
+/// `planner` = nullptr: in this process.
+executive::EpisodeResult RunTrialEpisode(const Trial& trial, Strategy strategy, const StudyOptions& options,
+                                         executive::Planner* planner);
+
+/// Success as the study counts it: the goal reached, or, for a locked truth,
+/// the episode stopped with CANNOT_OPEN.
+bool StudySuccess(const Trial& trial, const executive::EpisodeResult& result);
+
+/// The rows of one episode.
+EpisodeRow MakeEpisodeRow(const Trial& trial, Strategy strategy, const executive::EpisodeResult& result);
+std::vector<PlanRow> MakePlanRows(const Trial& trial, Strategy strategy, const executive::EpisodeResult& result);
+
+inline constexpr char kEpisodesHeader[] = "object,trial,strategy,success,reason,actions,replans,final_belief_truth";
+inline constexpr char kPlansHeader[] = "object,trial,strategy,replan,planning_ms,expansions,sim_calls,solution_size";
+
+/// episodes.csv and plans.csv (RFC 4180: a field with a comma or a quote is
+/// quoted, its quotes doubled), the headers above.
+std::string EpisodesCsv(const std::vector<EpisodeRow>& rows);
+std::string PlansCsv(const std::vector<PlanRow>& rows);
+
+/// Per object and strategy, the numbers of docs/study.md's tables.
+struct Summary {
+  std::string object;
+  std::string strategy;
+  int episodes = 0;
+  double success_rate = 0.0;    ///< in [0, 1]
+  double mean_actions = 0.0;    ///< over the successful episodes
+  double p90_actions = 0.0;     ///< over the successful episodes (linear interpolation)
+  double mean_replans = 0.0;    ///< over every episode
+  double mean_planning_ms = 0.0;  ///< per plan
+  double p90_planning_ms = 0.0;   ///< per plan
+  double mean_expansions = 0.0;   ///< per plan
+};
+std::vector<Summary> Summarise(const StudyResult& result);
+
+/// The summary as a Markdown table, one row per object and strategy.
+std::string SummaryMarkdown(const std::vector<Summary>& summary);
+
+/// The figures, SVG. fig6: mean planning time and expansions per plan (±1
+/// standard deviation) against the replan number, one series per object for
+/// gkplan (and value iteration, dashed, when it ran); actions: mean actions
+/// to success per strategy and object (±1 s.d.); success: the success rate
+/// per strategy and object.
+std::string RenderFig6Svg(const StudyResult& result);
+std::string RenderActionsSvg(const StudyResult& result);
+std::string RenderSuccessSvg(const StudyResult& result);
+
+/// Writes DIR/episodes.csv, DIR/plans.csv, DIR/trials.csv, DIR/summary.md
+/// and the figures DIR/{fig6,actions,success}.{svg,png}.
+/// @throws std::runtime_error naming the file that cannot be written.
+void WriteStudy(const StudyResult& result, const std::string& dir);
+
+}  // namespace gkplan::study

@@ -1,0 +1,188 @@
+// SPDX-License-Identifier: Apache-2.0
+// A short efficiency study (robot_bridge/study/study.h): 3 trials per object,
+// every strategy, whole episodes on the simulated world (Bullet truth, the
+// synthetic camera, the real perception pipeline and marker detector), the
+// in-process planner, every commanded pose checked by the PR2 arm's IK. The
+// latched door is left out: its plans take about 0.7 s each today.
+#include "robot_bridge/study/study.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "core/util/format.h"
+
+namespace gkplan::study {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr int kTrials = 3;
+constexpr std::uint64_t kSeed = 1;
+
+std::string FirstLine(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream s(line);
+  std::string field;
+  while (std::getline(s, field, ',')) out.push_back(field);
+  return out;
+}
+
+class ShortStudyTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    StudyOptions o;
+    o.objects = {"cabinet", "drawer", "maybe-locked"};
+    o.trials = kTrials;
+    o.seed = kSeed;
+    o.robot_urdf = GKPLAN_PR2_ARM_URDF;
+    result_ = new StudyResult(RunStudy(o));
+    dir_ = new std::string((std::filesystem::temp_directory_path() / Format("gkplan-study-{}", ::getpid())).string());
+    WriteStudy(*result_, *dir_);
+  }
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    std::filesystem::remove_all(*dir_, ec);
+    delete result_;
+    delete dir_;
+  }
+  static const StudyResult& result() { return *result_; }
+  static const std::string& dir() { return *dir_; }
+
+ private:
+  static StudyResult* result_;
+  static std::string* dir_;
+};
+StudyResult* ShortStudyTest::result_ = nullptr;
+std::string* ShortStudyTest::dir_ = nullptr;
+
+TEST_F(ShortStudyTest, EveryStrategyRecordsEveryEpisodeAndItsPlans) {
+  EXPECT_EQ(result().episodes.size(), 3u * kTrials * AllStrategies().size());
+  std::map<std::string, int> episodes, plans;
+  for (const EpisodeRow& e : result().episodes) ++episodes[e.strategy];
+  for (const PlanRow& p : result().plans) ++plans[p.strategy];
+  for (Strategy s : AllStrategies()) {
+    EXPECT_EQ(episodes[ToString(s)], 3 * kTrials) << ToString(s);
+    EXPECT_GE(plans[ToString(s)], 3 * kTrials) << ToString(s) << ": every episode plans at least once";
+  }
+  // Replan numbers count up from 0 within each episode, as many as its replans.
+  std::map<std::tuple<std::string, int, std::string>, int> per_episode;
+  for (const PlanRow& p : result().plans) {
+    int& next = per_episode[{p.object, p.trial, p.strategy}];
+    EXPECT_EQ(p.replan, next);
+    ++next;
+  }
+  for (const EpisodeRow& e : result().episodes) {
+    EXPECT_EQ(per_episode[{e.object, e.trial, e.strategy}], e.replans + 1) << e.object << " " << e.trial << " "
+                                                                          << e.strategy;
+  }
+}
+
+TEST_F(ShortStudyTest, TheCsvFilesHaveTheDocumentedColumns) {
+  EXPECT_EQ(FirstLine(dir() + "/episodes.csv"),
+            "object,trial,strategy,success,reason,actions,replans,final_belief_truth");
+  EXPECT_EQ(FirstLine(dir() + "/plans.csv"),
+            "object,trial,strategy,replan,planning_ms,expansions,sim_calls,solution_size");
+  std::ifstream in(dir() + "/plans.csv");
+  std::string line;
+  std::getline(in, line);
+  int rows = 0;
+  while (std::getline(in, line)) {
+    EXPECT_EQ(Split(line).size(), 8u) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, static_cast<int>(result().plans.size()));
+  for (const char* png : {"fig6.png", "actions.png", "success.png"}) {
+    EXPECT_GT(std::filesystem::file_size(dir() + "/" + png), 1000u) << png;
+  }
+}
+
+TEST_F(ShortStudyTest, GkplanSucceedsInEveryTrial) {
+  for (const EpisodeRow& e : result().episodes) {
+    if (e.strategy == "gkplan") EXPECT_TRUE(e.success) << e.object << " trial " << e.trial << ": " << e.reason;
+  }
+  for (const Summary& s : Summarise(result())) {
+    if (s.strategy == "gkplan") EXPECT_EQ(s.success_rate, 1.0) << s.object;
+  }
+}
+
+TEST_F(ShortStudyTest, TheOracleNeedsNoMoreActionsThanGkplan) {
+  double oracle = 0.0, gkplan = 0.0;
+  int n_oracle = 0, n_gkplan = 0;
+  for (const EpisodeRow& e : result().episodes) {
+    if (!e.success) continue;
+    if (e.strategy == "oracle") oracle += e.actions, ++n_oracle;
+    if (e.strategy == "gkplan") gkplan += e.actions, ++n_gkplan;
+  }
+  ASSERT_GT(n_oracle, 0);
+  ASSERT_GT(n_gkplan, 0);
+  EXPECT_LE(oracle / n_oracle, gkplan / n_gkplan);
+}
+
+TEST_F(ShortStudyTest, TheSameSeedGivesTheSameTrials) {
+  const Trial a = MakeTrial("cabinet", kSeed, 1);
+  const Trial b = MakeTrial("cabinet", kSeed, 1);
+  EXPECT_EQ(a.seed, b.seed);
+  EXPECT_EQ(a.world.truth.name, b.world.truth.name);
+  EXPECT_EQ(a.true_candidate, b.true_candidate);
+  EXPECT_NE(TrialSeed(kSeed, 0), TrialSeed(kSeed, 1));
+  EXPECT_NE(TrialSeed(1, 0), TrialSeed(2, 0));
+  // The trial the study ran has the truth MakeTrial draws.
+  for (const Trial& t : result().trials) {
+    if (t.object == "cabinet" && t.trial == 1) EXPECT_EQ(t.world.truth.name, a.world.truth.name);
+  }
+}
+
+TEST(StudyTest, AnUnknownObjectIsRejectedWithTheKnownOnes) {
+  StudyOptions o;
+  o.objects = {"wardrobe"};
+  try {
+    RunStudy(o);
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("objects[0]: unknown object 'wardrobe'"));
+    EXPECT_THAT(e.what(), HasSubstr("cabinet, drawer, latched-door, fridge, maybe-locked"));
+  }
+}
+
+TEST(StudyTest, AReasonWithACommaIsQuotedInTheCsv) {
+  EpisodeRow r;
+  r.object = "cabinet";
+  r.strategy = "gkplan";
+  r.reason = "cannot open: stuck (candidates left: a, b)";
+  r.final_belief_truth = 0.5;
+  const std::string csv = EpisodesCsv({r});
+  EXPECT_THAT(csv, HasSubstr(",\"cannot open: stuck (candidates left: a, b)\",0,0,0.500000\n"));
+}
+
+TEST(StudyTest, SummaryCountsSuccessesAndTheNinetiethPercentileOfActions) {
+  StudyResult r;
+  for (int k = 0; k < 10; ++k) {
+    EpisodeRow e;
+    e.object = "drawer";
+    e.strategy = "gkplan";
+    e.success = k < 9;
+    e.actions = k + 1;
+    r.episodes.push_back(e);
+  }
+  const std::vector<Summary> s = Summarise(r);
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_DOUBLE_EQ(s[0].success_rate, 0.9);
+  EXPECT_DOUBLE_EQ(s[0].mean_actions, 5.0);        // 1..9
+  EXPECT_NEAR(s[0].p90_actions, 8.2, 1e-12);       // 1..9 at q = 0.9
+}
+
+}  // namespace
+}  // namespace gkplan::study
