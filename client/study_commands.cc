@@ -78,7 +78,7 @@ std::string FindArmUrdf() {
 std::string Duration(double s) {
   if (!(s >= 0.0)) return "?";
   const int t = static_cast<int>(s + 0.5);
-  return t >= 60 ? Format("{}m{:02}s", t / 60, t % 60) : Format("{}s", t);
+  return t >= 60 ? Format("{}m{}{}s", t / 60, t % 60 < 10 ? "0" : "", t % 60) : Format("{}s", t);
 }
 
 /// "[#######.......]  12/50 episodes, 11 succeeded, 1m20s left" on stderr.

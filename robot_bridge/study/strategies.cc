@@ -77,13 +77,40 @@ class OneCandidatePlanner final : public executive::Planner {
   OneCandidatePlanner(executive::Planner& inner, int fixed, std::uint64_t max_expansions)
       : inner_(inner), fixed_(fixed), max_expansions_(max_expansions) {}
   grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
-    const int k = fixed_ >= 0 ? fixed_ : MostLikely(BeliefOf(request.problem()));
-    if (k >= request.problem().candidates_size()) {
-      return {grpc::StatusCode::INVALID_ARGUMENT,
-              Format("oracle_candidate: {} (expected an index below {}, the number of candidates)", k,
-                     request.problem().candidates_size())};
+    if (fixed_ >= 0) {
+      if (fixed_ >= request.problem().candidates_size()) {
+        return {grpc::StatusCode::INVALID_ARGUMENT,
+                Format("oracle_candidate: {} (expected an index below {}, the number of candidates)", fixed_,
+                       request.problem().candidates_size())};
+      }
+      return inner_.Plan(WithBudget(Believing(request, fixed_), max_expansions_), response);
     }
-    return inner_.Plan(WithBudget(Believing(request, k), max_expansions_), response);
+    // The most likely candidate first; when the goal cannot be reached under
+    // it (a hinge through the handle, a lock), the next most likely, as a
+    // user would, rather than giving up on a tie of the uniform prior.
+    const std::vector<double> b = BeliefOf(request.problem());
+    std::vector<int> order;
+    for (int i = 0; i < static_cast<int>(b.size()); ++i) {
+      if (b[i] > 0.0) order.push_back(i);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return b[x] > b[y]; });
+    double ms = 0.0;
+    std::uint64_t expansions = 0, sim_calls = 0;
+    grpc::Status status = grpc::Status::OK;
+    for (int k : order) {
+      status = inner_.Plan(WithBudget(Believing(request, k), max_expansions_), response);
+      if (!status.ok()) return status;
+      ms += response->stats().planning_ms();
+      expansions += response->stats().expansions();
+      sim_calls += response->stats().sim_calls();
+      bool stuck = response->status() == v1::INFEASIBLE;
+      for (const v1::PolicyNode& n : response->policy().nodes()) stuck = stuck || (n.id() == 0 && n.dead_end());
+      if (!stuck) break;
+    }
+    response->mutable_stats()->set_planning_ms(ms);
+    response->mutable_stats()->set_expansions(expansions);
+    response->mutable_stats()->set_sim_calls(sim_calls);
+    return status;
   }
   grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& request, v1::UpdateBeliefResponse* response) override {
     return inner_.UpdateBelief(request, response);

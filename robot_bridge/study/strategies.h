@@ -10,7 +10,8 @@
 //                    reachable belief state: the same policies, what LAO*'s
 //                    pruning saves.
 //   most-likely      plan as if the currently most likely candidate were
-//                    true; the executive replans when surprised.
+//                    true (the next most likely when the goal cannot be
+//                    reached under it); the executive replans when surprised.
 //   identify-first   actions that minimise the expected entropy of the belief
 //                    until one candidate has `identify_threshold`, then plan
 //                    for that one.

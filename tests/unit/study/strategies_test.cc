@@ -118,6 +118,32 @@ TEST(StrategiesTest, MostLikelyPlansWithAllBeliefOnTheMostLikelyCandidate) {
   }
 }
 
+// With the uniform prior the most likely candidate is a tie broken by index;
+// when the goal cannot be reached under it, the next one is planned for.
+TEST(StrategiesTest, MostLikelyPlansForTheNextCandidateWhenTheGoalIsOutOfReachUnderTheFirst) {
+  const Scenario s = MakeScenario("cabinet", 1);
+  Recording inner;
+  // Some candidate (the hinge along the handle's side) cannot open the door.
+  int stuck = -1;
+  for (int k = 0; k < 5 && stuck < 0; ++k) {
+    StrategyOptions o = Options();
+    o.oracle_candidate = k;
+    v1::PlanResponse r;
+    ASSERT_TRUE(MakeStrategyPlanner(Strategy::kOracle, inner, o)->Plan(RequestOf(s.problem), &r).ok());
+    if (r.status() == v1::INFEASIBLE) stuck = k;
+  }
+  ASSERT_GE(stuck, 0) << "no candidate of the cabinet is a dead end";
+  Problem p = s.problem;
+  p.belief.assign(5, 0.1);
+  p.belief[stuck] = 0.6;
+  v1::PlanResponse r;
+  inner.plans = 0;
+  ASSERT_TRUE(MakeStrategyPlanner(Strategy::kMostLikely, inner, Options())->Plan(RequestOf(p), &r).ok());
+  EXPECT_EQ(inner.plans, 2);
+  EXPECT_NE(r.status(), v1::INFEASIBLE);
+  EXPECT_EQ(inner.last.problem().belief(stuck), 0.0);
+}
+
 TEST(StrategiesTest, TheOraclePlansForTheCandidateItWasTold) {
   const Scenario s = MakeScenario("drawer", 2);
   Recording inner;

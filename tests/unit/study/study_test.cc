@@ -85,8 +85,8 @@ TEST_F(ShortStudyTest, EveryStrategyRecordsEveryEpisodeAndItsPlans) {
     ++next;
   }
   for (const EpisodeRow& e : result().episodes) {
-    EXPECT_EQ(per_episode[{e.object, e.trial, e.strategy}], e.replans + 1) << e.object << " " << e.trial << " "
-                                                                          << e.strategy;
+    const int made = per_episode[{e.object, e.trial, e.strategy}];
+    EXPECT_EQ(made, e.replans + 1) << e.object << " " << e.trial << " " << e.strategy;
   }
 }
 
@@ -111,10 +111,14 @@ TEST_F(ShortStudyTest, TheCsvFilesHaveTheDocumentedColumns) {
 
 TEST_F(ShortStudyTest, GkplanSucceedsInEveryTrial) {
   for (const EpisodeRow& e : result().episodes) {
-    if (e.strategy == "gkplan") EXPECT_TRUE(e.success) << e.object << " trial " << e.trial << ": " << e.reason;
+    if (e.strategy == "gkplan") {
+      EXPECT_TRUE(e.success) << e.object << " trial " << e.trial << ": " << e.reason;
+    }
   }
   for (const Summary& s : Summarise(result())) {
-    if (s.strategy == "gkplan") EXPECT_EQ(s.success_rate, 1.0) << s.object;
+    if (s.strategy == "gkplan") {
+      EXPECT_EQ(s.success_rate, 1.0) << s.object;
+    }
   }
 }
 
@@ -141,7 +145,9 @@ TEST_F(ShortStudyTest, TheSameSeedGivesTheSameTrials) {
   EXPECT_NE(TrialSeed(1, 0), TrialSeed(2, 0));
   // The trial the study ran has the truth MakeTrial draws.
   for (const Trial& t : result().trials) {
-    if (t.object == "cabinet" && t.trial == 1) EXPECT_EQ(t.world.truth.name, a.world.truth.name);
+    if (t.object == "cabinet" && t.trial == 1) {
+      EXPECT_EQ(t.world.truth.name, a.world.truth.name);
+    }
   }
 }
 
