@@ -10,4 +10,7 @@ gtest_discover_tests(study_strategies_test DISCOVERY_TIMEOUT 60)
 add_executable(study_test study_test.cc)
 target_link_libraries(study_test PRIVATE gkplan_study GTest::gmock GTest::gtest GTest::gtest_main gkplan_warnings)
 target_compile_definitions(study_test PRIVATE GKPLAN_PR2_ARM_URDF="${CMAKE_SOURCE_DIR}/deploy/robots/pr2_arm.urdf")
-gtest_discover_tests(study_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+# One ctest test for the whole binary: the short study runs once, in
+# SetUpTestSuite, and its checks share it (discovered tests would each run it).
+add_test(NAME study_test COMMAND study_test)
+set_tests_properties(study_test PROPERTIES TIMEOUT 900)
