@@ -51,6 +51,7 @@ struct StudyArgs {
   bool no_arm = false;
   bool stack = false;
   bool quiet = false;
+  std::vector<std::string> from;
 };
 
 fs::path SelfExe() {
@@ -150,7 +151,41 @@ executive::EpisodeResult RunStackEpisode(const study::Trial& trial, const std::s
   return executive::EpisodeFromProto(episode, json);
 }
 
+/// --from: the records of earlier runs, together, drawn again into --out.
+void RenderFrom(const StudyArgs& a) {
+  study::StudyResult result;
+  std::string trials;
+  for (const std::string& dir : a.from) {
+    const std::string episodes = dir + "/episodes.csv";
+    const std::string plans = dir + "/plans.csv";
+    try {
+      for (auto& r : study::ParseEpisodesCsv(ReadInput(episodes), episodes)) result.episodes.push_back(r);
+      for (auto& r : study::ParsePlansCsv(ReadInput(plans), plans)) result.plans.push_back(r);
+    } catch (const InvalidArgument& e) {
+      throw CliError(kExitBadInput, Format("--from: {}", e.what()));
+    } catch (const CliError& e) {
+      throw CliError(kExitBadInput, Format("--from: {}", e.what()));
+    }
+    if (fs::exists(dir + "/trials.csv")) {
+      const std::string text = ReadInput(dir + "/trials.csv");
+      trials += trials.empty() ? text : text.substr(std::min(text.size(), text.find('\n') + 1));
+    }
+  }
+  try {
+    study::WriteStudy(result, a.out);
+  } catch (const std::runtime_error& e) {
+    throw CliError(kExitBadInput, Format("--out: {}", e.what()));
+  }
+  if (!trials.empty()) WriteOutput(a.out + "/trials.csv", trials);
+  std::cout << study::SummaryMarkdown(study::Summarise(result));
+}
+
 void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
+  if (!a.from.empty()) {
+    RenderFrom(a);
+    return;
+  }
+  if (a.objects.empty()) throw CliError(kExitBadInput, "--object: required (or --from DIR to draw earlier runs)");
   study::StudyOptions options;
   options.objects = a.objects;
   options.trials = a.trials;
@@ -240,7 +275,6 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
                "(docs/study.md)");
   command->add_option("--object", args->objects, "cabinet, drawer, latched-door, fridge, maybe-locked (repeat or "
                                                  "comma-separate)")
-      ->required()
       ->delimiter(',');
   command->add_option("--trials", args->trials, "trials per object")->capture_default_str();
   command->add_option("--seed", args->seed, "draws every trial's truth, markers and camera noise")
@@ -259,6 +293,9 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
                     "gkplan only, each episode as `gkplan episode` runs it: server, simworld, perception and bridge "
                     "over DDS");
   command->add_flag("--quiet", args->quiet, "no progress bar");
+  command->add_option("--from", args->from,
+                      "run nothing: read DIR/episodes.csv and DIR/plans.csv of earlier runs (repeatable) and write "
+                      "their summary and figures, together, into --out");
   // --server: plan on running gkplan-server instances instead of in-process.
   AddBackendOptions(command, ctx);
   command->callback([args, &ctx] { RunStudyCommand(*args, ctx); });

@@ -333,6 +333,107 @@ std::string SummaryMarkdown(const std::vector<Summary>& summary) {
   return out;
 }
 
+namespace {
+
+/// The fields of one RFC 4180 line (quoted fields may hold commas and "").
+std::vector<std::string> CsvFields(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        out.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+/// The data rows of `csv` (after the header, which must be `header`), each
+/// with exactly `fields` fields.
+std::vector<std::vector<std::string>> CsvRows(const std::string& csv, const std::string& path, const char* header,
+                                              std::size_t fields) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  if (line != header) throw InvalidArgument(Format("{}: line 1: header '{}' (expected '{}')", path, line, header));
+  std::vector<std::vector<std::string>> rows;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (line.empty()) continue;
+    std::vector<std::string> f = CsvFields(line);
+    if (f.size() != fields) {
+      throw InvalidArgument(Format("{}: line {}: {} fields (expected {})", path, n, f.size(), fields));
+    }
+    rows.push_back(std::move(f));
+  }
+  return rows;
+}
+
+double ParseNumber(const std::string& text, const std::string& path, std::size_t row, const char* column) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used == text.size()) return v;
+  } catch (const std::exception&) {
+  }
+  throw InvalidArgument(Format("{}: row {}: {}: '{}' (expected a number)", path, row + 1, column, text));
+}
+
+}  // namespace
+
+std::vector<EpisodeRow> ParseEpisodesCsv(const std::string& csv, const std::string& path) {
+  std::vector<EpisodeRow> out;
+  const auto rows = CsvRows(csv, path, kEpisodesHeader, 8);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& f = rows[i];
+    EpisodeRow r;
+    r.object = f[0];
+    r.trial = static_cast<int>(ParseNumber(f[1], path, i, "trial"));
+    r.strategy = f[2];
+    if (f[3] != "true" && f[3] != "false") {
+      throw InvalidArgument(Format("{}: row {}: success: '{}' (expected true or false)", path, i + 1, f[3]));
+    }
+    r.success = f[3] == "true";
+    r.reason = f[4];
+    r.actions = static_cast<int>(ParseNumber(f[5], path, i, "actions"));
+    r.replans = static_cast<int>(ParseNumber(f[6], path, i, "replans"));
+    if (!f[7].empty()) r.final_belief_truth = ParseNumber(f[7], path, i, "final_belief_truth");
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& path) {
+  std::vector<PlanRow> out;
+  const auto rows = CsvRows(csv, path, kPlansHeader, 8);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& f = rows[i];
+    PlanRow r;
+    r.object = f[0];
+    r.trial = static_cast<int>(ParseNumber(f[1], path, i, "trial"));
+    r.strategy = f[2];
+    r.replan = static_cast<int>(ParseNumber(f[3], path, i, "replan"));
+    r.planning_ms = ParseNumber(f[4], path, i, "planning_ms");
+    r.expansions = static_cast<std::uint64_t>(ParseNumber(f[5], path, i, "expansions"));
+    r.sim_calls = static_cast<std::uint64_t>(ParseNumber(f[6], path, i, "sim_calls"));
+    r.solution_size = static_cast<std::uint32_t>(ParseNumber(f[7], path, i, "solution_size"));
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
 void WriteStudy(const StudyResult& result, const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -344,7 +445,7 @@ void WriteStudy(const StudyResult& result, const std::string& dir) {
     trials += Format("{},{},{},{},{},{}\n", t.object, t.trial, t.seed, CsvField(t.world.truth.name),
                      t.source == CandidateSource::kPerceived ? "perceived" : "scenario", CsvField(t.true_candidate));
   }
-  WriteFile(dir + "/trials.csv", trials);
+  if (!result.trials.empty()) WriteFile(dir + "/trials.csv", trials);
   WriteFile(dir + "/summary.md", SummaryMarkdown(Summarise(result)));
   executive::WriteSvgAndPng(RenderFig6Svg(result), dir + "/fig6.svg", dir + "/fig6.png");
   executive::WriteSvgAndPng(RenderActionsSvg(result), dir + "/actions.svg", dir + "/actions.png");

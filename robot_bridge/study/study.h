@@ -169,8 +169,15 @@ std::string RenderFig6Svg(const StudyResult& result);
 std::string RenderActionsSvg(const StudyResult& result);
 std::string RenderSuccessSvg(const StudyResult& result);
 
-/// Writes DIR/episodes.csv, DIR/plans.csv, DIR/trials.csv, DIR/summary.md
-/// and the figures DIR/{fig6,actions,success}.{svg,png}.
+/// The rows of `csv` as written by EpisodesCsv / PlansCsv; `path` names the
+/// file in errors.
+/// @throws InvalidArgument naming the file and line when the header is not
+///   the documented one or a row has the wrong number of fields or a bad number.
+std::vector<EpisodeRow> ParseEpisodesCsv(const std::string& csv, const std::string& path);
+std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& path);
+
+/// Writes DIR/episodes.csv, DIR/plans.csv, DIR/trials.csv (when `result`
+/// has trials), DIR/summary.md and the figures DIR/{fig6,actions,success}.{svg,png}.
 /// @throws std::runtime_error naming the file that cannot be written.
 void WriteStudy(const StudyResult& result, const std::string& dir);
 

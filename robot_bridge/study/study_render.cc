@@ -62,12 +62,21 @@ std::string Label(double v) {
   return out.str();
 }
 
-/// A plotting area: data (x, y) to pixels, y from 0 up.
+/// A plotting area: data (x, y) to pixels, y from 0 up to y_max, or on a
+/// log scale from y_min (> 0) to y_max.
 struct Panel {
   double left, top, width, height;
   double x_min, x_max, y_max;
+  bool log = false;
+  double y_min = 1.0;
   double X(double x) const { return left + (x_max > x_min ? (x - x_min) / (x_max - x_min) : 0.5) * width; }
-  double Y(double y) const { return top + height - (y_max > 0.0 ? y / y_max : 0.0) * height; }
+  double Y(double y) const {
+    if (log) {
+      const double f = (std::log10(std::max(y, y_min)) - std::log10(y_min)) / (std::log10(y_max) - std::log10(y_min));
+      return top + height - f * height;
+    }
+    return top + height - (y_max > 0.0 ? y / y_max : 0.0) * height;
+  }
 };
 
 /// Axes, the y grid and labels, the title.
@@ -75,8 +84,14 @@ void DrawAxes(std::ostringstream& out, const Panel& p, const std::string& title,
               const std::string& y_label) {
   out << "<text x=\"" << p.left + p.width / 2 << "\" y=\"" << p.top - 12
       << "\" text-anchor=\"middle\" font-size=\"14\">" << Escape(title) << "</text>\n";
-  const double step = TickStep(p.y_max);
-  for (double y = 0.0; y <= p.y_max + 1e-9; y += step) {
+  std::vector<double> ticks;
+  if (p.log) {
+    for (double y = p.y_min; y <= p.y_max * 1.0001; y *= 10.0) ticks.push_back(y);
+  } else {
+    const double step = TickStep(p.y_max);
+    for (double y = 0.0; y <= p.y_max + 1e-9; y += step) ticks.push_back(y);
+  }
+  for (double y : ticks) {
     out << "<line x1=\"" << p.left << "\" y1=\"" << p.Y(y) << "\" x2=\"" << p.left + p.width << "\" y2=\"" << p.Y(y)
         << "\" stroke=\"#ddd\"/>\n"
         << "<text x=\"" << p.left - 6 << "\" y=\"" << p.Y(y) + 4 << "\" text-anchor=\"end\">" << Label(y)
@@ -199,18 +214,30 @@ std::string RenderFig6Svg(const StudyResult& r) {
     }
   }
   int max_replan = 0;
-  double top_ms = 0.0, top_exp = 0.0;
+  // Log scales: value iteration's plans are orders of magnitude above LAO*'s.
+  double top_ms = 1.0, top_exp = 1.0, low_ms = 1e9, low_exp = 1e9;
   for (const Series& s : series) {
     max_replan = std::max(max_replan, s.ms.rbegin()->first);
-    for (const auto& [k, v] : s.ms) top_ms = std::max(top_ms, StatOf(v).mean + StatOf(v).sd);
-    for (const auto& [k, v] : s.expansions) top_exp = std::max(top_exp, StatOf(v).mean + StatOf(v).sd);
+    for (const auto& [k, v] : s.ms) {
+      top_ms = std::max(top_ms, StatOf(v).mean + StatOf(v).sd);
+      low_ms = std::min(low_ms, StatOf(v).mean);
+    }
+    for (const auto& [k, v] : s.expansions) {
+      top_exp = std::max(top_exp, StatOf(v).mean + StatOf(v).sd);
+      low_exp = std::min(low_exp, StatOf(v).mean);
+    }
   }
+  auto decade_below = [](double v) { return std::pow(10.0, std::floor(std::log10(std::max(v, 1e-3)))); };
+  auto decade_above = [](double v) { return std::pow(10.0, std::ceil(std::log10(std::max(v, 1e-3)) + 1e-9)); };
   std::ostringstream out = Svg(980.0, 440.0);
   const double x_max = std::max(1, max_replan) + 0.5;
-  const std::array<Panel, 2> panels{Panel{80.0, 50.0, 330.0, 300.0, -0.5, x_max, top_ms > 0 ? top_ms * 1.1 : 1.0},
-                                    Panel{530.0, 50.0, 330.0, 300.0, -0.5, x_max, top_exp > 0 ? top_exp * 1.1 : 1.0}};
-  DrawAxes(out, panels[0], "planning time per plan (mean ± 1 s.d.)", "replan number", "planning time [ms]");
-  DrawAxes(out, panels[1], "expansions per plan (mean ± 1 s.d.)", "replan number", "belief states expanded");
+  std::array<Panel, 2> panels{Panel{80.0, 50.0, 330.0, 300.0, -0.5, x_max, decade_above(top_ms)},
+                              Panel{530.0, 50.0, 330.0, 300.0, -0.5, x_max, decade_above(top_exp)}};
+  panels[0].log = panels[1].log = true;
+  panels[0].y_min = std::min(decade_below(low_ms), panels[0].y_max / 10.0);
+  panels[1].y_min = std::min(std::max(1.0, decade_below(low_exp)), panels[1].y_max / 10.0);
+  DrawAxes(out, panels[0], "planning time per plan (mean ± 1 s.d.)", "replan number", "planning time [ms], log scale");
+  DrawAxes(out, panels[1], "expansions per plan (mean ± 1 s.d.)", "replan number", "belief states expanded, log scale");
   for (const Panel& p : panels) {
     for (int k = 0; k <= max_replan; ++k) {
       out << "<text x=\"" << p.X(k) << "\" y=\"" << p.top + p.height + 16 << "\" text-anchor=\"middle\">" << k

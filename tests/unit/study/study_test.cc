@@ -173,6 +173,41 @@ TEST(StudyTest, AReasonWithACommaIsQuotedInTheCsv) {
   EXPECT_THAT(csv, HasSubstr(",\"cannot open: stuck (candidates left: a, b)\",0,0,0.500000\n"));
 }
 
+TEST(StudyTest, TheCsvFilesReadBackToTheSameRows) {
+  EpisodeRow e;
+  e.object = "drawer";
+  e.trial = 4;
+  e.strategy = "identify-first";
+  e.success = true;
+  e.reason = "goal reached: 'v7' moved 0.301 m, \"quoted\"";
+  e.actions = 8;
+  e.replans = 2;
+  e.final_belief_truth = 0.25;
+  EpisodeRow none = e;
+  none.final_belief_truth.reset();
+  const std::vector<EpisodeRow> back = ParseEpisodesCsv(EpisodesCsv({e, none}), "episodes.csv");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0].reason, e.reason);
+  EXPECT_EQ(back[0].trial, 4);
+  EXPECT_TRUE(back[0].success);
+  EXPECT_EQ(back[0].final_belief_truth, 0.25);
+  EXPECT_FALSE(back[1].final_belief_truth.has_value());
+  PlanRow p{"cabinet", 2, "gkplan", 1, 3.25, 107, 2380, 31};
+  const std::vector<PlanRow> plans = ParsePlansCsv(PlansCsv({p}), "plans.csv");
+  ASSERT_EQ(plans.size(), 1u);
+  EXPECT_EQ(plans[0].expansions, 107u);
+  EXPECT_EQ(plans[0].planning_ms, 3.25);
+}
+
+TEST(StudyTest, ACsvWithAnotherHeaderIsRejectedNamingTheFile) {
+  try {
+    ParsePlansCsv("object,trial\ncabinet,1\n", "runs/plans.csv");
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("runs/plans.csv: line 1: header 'object,trial' (expected 'object,trial,strategy"));
+  }
+}
+
 TEST(StudyTest, SummaryCountsSuccessesAndTheNinetiethPercentileOfActions) {
   StudyResult r;
   for (int k = 0; k < 10; ++k) {
