@@ -481,9 +481,12 @@ std::optional<fit::ModelFit> Episode::CandidatePath(int i) const {
     path.type = fit::ModelType::kPrismatic;
   } else if (joint.type == JointType::kRevolute) {
     path.type = fit::ModelType::kRevolute;
+    // The circle's centre in the plane of the start: PathDistance counts
+    // the offset along the axis from `point` as a miss, and the joint's
+    // point may sit anywhere on the axis (a cabinet's at the door's foot).
     const Eigen::Vector3d c = X_Wi * joint.point;
     const Eigen::Vector3d v = path.start - c;
-    path.point = c;
+    path.point = c + v.dot(path.direction) * path.direction;
     path.radius = (v - v.dot(path.direction) * path.direction).norm();
   }
   return path;

@@ -109,7 +109,10 @@ TEST(EpisodeTest, TrueMechanismMissingFromTheCandidatesStopsWithNoCandidateExpla
   InProcessPlannerOptions planner_options;
   planner_options.max_expansions = kMaxExpansions;
   InProcessPlanner planner(planner_options);
-  const EpisodeResult r = RunEpisode(s.problem, world, planner);
+  // Without model repair (docs/fit.md): the missing hinge is then fitted.
+  ExecutiveOptions options;
+  options.fit_models = false;
+  const EpisodeResult r = RunEpisode(s.problem, world, planner, options);
   EXPECT_EQ(r.stop, StopReason::kUnexplained) << Describe(r);
   EXPECT_THAT(r.reason, HasSubstr("no candidate explains the observation"));
   EXPECT_THAT(r.reason, ::testing::ContainsRegex("vertex '(tag[0-9]+|grasp)' disagrees most"));
@@ -236,7 +239,28 @@ EpisodeResult RunFaulty(std::uint64_t at, std::function<void(WorldObservation&)>
   const Scenario s = MakeScenario("drawer", 1);
   FaultyWorld world(MakeScenarioWorld(s), at, std::move(glitch));
   InProcessPlanner planner;
-  return RunEpisode(s.problem, world, planner);
+  ExecutiveOptions options;
+  options.fit_models = false;  // the glitch itself is under test, not its repair
+  return RunEpisode(s.problem, world, planner, options);
+}
+
+TEST(EpisodeTest, AScenarioWhoseTruthIsACandidateNeverFits) {
+  // Regression: the track check measured a hinge's path from the joint's
+  // point (at the door's foot) instead of the circle's centre at the grasp's
+  // height, so the true hinge "missed" the track by 25 cm and every cabinet
+  // episode fitted a model it did not need.
+  for (const char* name : {"cabinet", "drawer", "fridge", "latched-door"}) {
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      const Scenario s = MakeScenario(name, seed);
+      KinematicWorldOptions world_options;
+      world_options.seed = seed;
+      KinematicWorld world = MakeScenarioWorld(s, world_options);
+      InProcessPlanner planner;
+      const EpisodeResult r = RunEpisode(s.problem, world, planner);
+      EXPECT_TRUE(r.success) << name << " seed " << seed << ": " << Describe(r);
+      EXPECT_TRUE(r.fits.empty()) << name << " seed " << seed << ": " << r.fits.front().why;
+    }
+  }
 }
 
 TEST(EpisodeTest, AMarkerSeenFarFromEveryPredictionIsUnexplainedAndNamed) {

@@ -67,9 +67,13 @@ struct FitEpisode {
   std::string proposed;  ///< a perceived candidate with the truth's joint (none expected)
 };
 
-FitEpisode RunWorld(const WorldSpec& w) {
+/// @param locked_prior perception's prior on the all-rigid candidate
+///   (perception::PipelineOptions::locked_prior).
+FitEpisode RunWorld(const WorldSpec& w, double locked_prior = perception::PipelineOptions{}.locked_prior) {
   simworld::SimWorld world(w);
-  const PerceivedProblem perceived = PerceiveProblem(world);
+  PerceiveOptions perceive;
+  perceive.pipeline.locked_prior = locked_prior;
+  const PerceivedProblem perceived = PerceiveProblem(world, perceive);
   FitEpisode e;
   e.perceived = perceived.problem;
   const std::optional<WorldAxis> truth = AxisOf(w.truth, w.vertices);
@@ -121,11 +125,11 @@ std::string MostLikely(const BeliefEntries& b) {
 
 /// Seeds 1-10 of world `name`: each opens, and a fitted candidate with the
 /// truth's joint (within 5 degrees, hinge line within 2 cm) ends most likely.
-void ExpectOpensByFitting(const std::string& name) {
+void ExpectOpensByFitting(const std::string& name, double locked_prior = perception::PipelineOptions{}.locked_prior) {
   int opened = 0, actions = 0, replans = 0, fits = 0;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     const WorldSpec w = MakeUnmodelledWorld(name, seed);
-    const FitEpisode e = RunWorld(w);
+    const FitEpisode e = RunWorld(w, locked_prior);
     const EpisodeResult& r = e.result;
     EXPECT_EQ(e.proposed, "") << name << " seed " << seed << ": perception proposed the true joint";
     EXPECT_TRUE(r.success) << name << " seed " << seed << ": " << Describe(r);
@@ -169,7 +173,17 @@ TEST(FitEpisodeTest, ACabinetWithItsHingeSetInOpensByFittingForSeedsOneToTen) {
 }
 
 TEST(FitEpisodeTest, ADoorThatSlidesSidewaysOpensByFittingForSeedsOneToTen) {
-  ExpectOpensByFitting("cabinet-slides-sideways");
+  // Without perception's "locked" candidate. With it, the first push along
+  // the door's normal moves nothing, "locked" alone explains that, and the
+  // episode stops CANNOT_OPEN before any probe: a known limit (docs/fit.md),
+  // pinned by the next test.
+  ExpectOpensByFitting("cabinet-slides-sideways", 0.0);
+}
+
+TEST(FitEpisodeTest, ADoorThatSlidesSidewaysIsTakenForLockedWhenLockedIsACandidate) {
+  const FitEpisode e = RunWorld(MakeUnmodelledWorld("cabinet-slides-sideways", 1));
+  EXPECT_EQ(e.result.stop, StopReason::kCannotOpen) << Describe(e.result);
+  EXPECT_TRUE(e.result.fits.empty()) << Describe(e.result);
 }
 
 TEST(FitEpisodeTest, ADrawerOnATiltedRunnerOpensByFittingForSeedsOneToTen) {
