@@ -405,21 +405,30 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
   }
   double lo_d = std::numeric_limits<double>::infinity();
   double hi_d = 0.0;
+  // Leaf first: each joint moves the point about its axis in the current
+  // configuration, then its parents carry it. The root joint's index runs
+  // innermost, over its motions computed once.
+  const std::size_t root = m - 1;
+  std::vector<Eigen::Isometry3d> root_motion(static_cast<std::size_t>(points[root]));
+  for (int i = 0; i < points[root]; ++i) {
+    root_motion[static_cast<std::size_t>(i)] = GroupMotion(*chain[root].group, chain[root].joint, chain[root].lo + delta[root] * i);
+  }
   std::vector<int> index(m, 0);
+  std::vector<Eigen::Vector3d> partial(m);  // partial[k]: p moved by joints 0..k-1
+  partial[0] = p;
   while (true) {
-    // Leaf first: each joint moves the point about its axis in the current
-    // configuration, then its parents carry it.
-    Eigen::Vector3d q = p;
-    for (std::size_t k = 0; k < m; ++k) {
-      const double dq = chain[k].lo + delta[k] * index[k];
-      q = GroupMotion(*chain[k].group, chain[k].joint, dq) * q;
+    for (std::size_t k = 0; k < root; ++k) {
+      partial[k + 1] = GroupMotion(*chain[k].group, chain[k].joint, chain[k].lo + delta[k] * index[k]) * partial[k];
     }
-    const double d = (q - anchor).norm();
-    lo_d = std::min(lo_d, d);
-    hi_d = std::max(hi_d, d);
+    const Eigen::Vector3d& leafward = partial[root];
+    for (const Eigen::Isometry3d& T : root_motion) {
+      const double d = (T * leafward - anchor).norm();
+      lo_d = std::min(lo_d, d);
+      hi_d = std::max(hi_d, d);
+    }
     std::size_t k = 0;
-    while (k < m && ++index[k] == points[k]) index[k++] = 0;
-    if (k == m) break;
+    while (k < root && ++index[k] == points[k]) index[k++] = 0;
+    if (k == root) break;
   }
   *dmin = std::max(*dmin, lo_d - error);
   *dmax = std::min(*dmax, hi_d + error);
