@@ -94,6 +94,47 @@ inline std::size_t Mix(std::size_t h, std::uint64_t v) {
   return static_cast<std::size_t>(v ^ (v >> 31));
 }
 
+bool SameJoint(const Joint& a, const Joint& b) {
+  return a.type == b.type && a.axis == b.axis && a.point == b.point && a.lower == b.lower && a.upper == b.upper;
+}
+
+// Whether candidate graph `b`'s SIM outcome can be taken from `a`'s (see
+// BeliefMdp::SimPeer): same edges, references and conditions, and the edges
+// that conditions read (through their first joint) alike; `differs` gets the
+// modes whose joints differ. False also when an always-used mode differs.
+bool SimPeerOf(const GkGraph& a, const GkGraph& b, std::vector<std::uint64_t>* differs) {
+  const auto& ea = a.edges();
+  const auto& eb = b.edges();
+  if (ea.size() != eb.size()) return false;
+  differs->assign(ea.size(), 0);
+  std::vector<char> read(ea.size(), 0);
+  for (std::size_t e = 0; e < ea.size(); ++e) {
+    if (ea[e].from != eb[e].from || ea[e].to != eb[e].to || ea[e].modes.size() != eb[e].modes.size() ||
+        ea[e].modes.size() > 62 || ea[e].X_ij_ref.matrix() != eb[e].X_ij_ref.matrix()) {
+      return false;
+    }
+    for (std::size_t m = 0; m < ea[e].modes.size(); ++m) {
+      const CompiledMode& ma = ea[e].modes[m];
+      const CompiledMode& mb = eb[e].modes[m];
+      if (ma.when.size() != mb.when.size()) return false;
+      for (std::size_t w = 0; w < ma.when.size(); ++w) {
+        if (ma.when[w].edge != mb.when[w].edge || ma.when[w].lower != mb.when[w].lower ||
+            ma.when[w].upper != mb.when[w].upper) {
+          return false;
+        }
+        read[ma.when[w].edge] = 1;
+      }
+      if (!SameJoint(ma.joint, mb.joint)) (*differs)[e] |= std::uint64_t{1} << (m + 1);
+    }
+  }
+  for (std::size_t e = 0; e < ea.size(); ++e) {
+    if (read[e] && (*differs)[e] != 0) return false;
+    // A lone unconditional mode is used at every sub-step.
+    if (ea[e].modes.size() == 1 && ea[e].modes[0].when.empty() && (*differs)[e] != 0) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(problem.vertices) {
@@ -172,6 +213,17 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     }
   }
   without_closed_form_ &= full_mask_;
+  sim_peers_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t j = 0; j < k; ++j) {
+      SimPeer peer;
+      peer.candidate = static_cast<int>(j);
+      if (SimPeerOf(graphs_[j], graphs_[k], &peer.differs)) {
+        sim_peers_[k].push_back(std::move(peer));
+        sim_leaders_ |= CandidateMask{1} << j;
+      }
+    }
+  }
 }
 
 bool BeliefMdp::IsGoal(const State& x) const {
@@ -350,12 +402,44 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
   std::size_t used = 0;
   double total = 0.0;
   bool all_still = true;
+  // Per simulated candidate: the group it joined and its mode trace.
+  thread_local std::vector<std::int32_t> group_of;
+  thread_local std::vector<char> traced;
+  thread_local std::vector<std::uint64_t> traces;
+  const std::size_t num_edges = graphs_.empty() ? 0 : graphs_[0].edges().size();
+  group_of.assign(graphs_.size(), -1);
+  traced.assign(graphs_.size(), 0);
+  traces.resize(graphs_.size() * num_edges);
   for (std::size_t k = 0; k < graphs_.size(); ++k) {
     const CandidateMask bit = CandidateMask{1} << k;
     if (!(mask & bit)) continue;
-    simulator_->StepInto(graphs_[k], x, action_vertex_, force, &next);
-    ++*sim_calls;
     total += prior_[k];
+    // A peer simulated before whose motion used no mode that differs in k
+    // moved x exactly as k would: k joins its group.
+    std::int32_t shared = -1;
+    for (const SimPeer& peer : sim_peers_[k]) {
+      const auto j = static_cast<std::size_t>(peer.candidate);
+      if (!traced[j]) continue;
+      const std::uint64_t* trace = &traces[j * num_edges];
+      bool alike = true;
+      for (std::size_t e = 0; e < num_edges && alike; ++e) alike = (trace[e] & peer.differs[e]) == 0;
+      if (alike) {
+        shared = group_of[j];
+        break;
+      }
+    }
+    if (shared >= 0) {
+      SuccessorGroup& group = (*groups)[static_cast<std::size_t>(shared)];
+      group.mask |= bit;
+      group.probability += prior_[k];
+      group_of[k] = shared;
+      continue;
+    }
+    if (sim_leaders_ & bit) {
+      traced[k] = simulator_->StepIntoTraced(graphs_[k], x, action_vertex_, force, &next, &traces[k * num_edges]);
+    }
+    if (!traced[k]) simulator_->StepInto(graphs_[k], x, action_vertex_, force, &next);
+    ++*sim_calls;
     // Group by the cell that identifies belief states, so that every member
     // of a group leads to the same belief state as it would alone.
     const std::uint64_t hash = QuantiseInto(next, key.data());
@@ -371,8 +455,10 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
     if (match != nullptr) {
       match->mask |= bit;
       match->probability += prior_[k];
+      group_of[k] = static_cast<std::int32_t>(match - groups->data());
       continue;
     }
+    group_of[k] = static_cast<std::int32_t>(used);
     if (used == groups->size()) groups->emplace_back();
     SuccessorGroup& g = (*groups)[used++];
     g.cost = CalcCost(x, next);

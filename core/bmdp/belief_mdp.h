@@ -80,6 +80,17 @@ class BeliefMdp {
   /// goal is not known to be out of reach: their h_θ is the reachability bound
   /// over the relaxed joints, then the distance bound.
   CandidateMask without_closed_form() const { return without_closed_form_; }
+  /// The earlier candidates j < k whose SIM outcome candidate `k` takes over
+  /// when the motion under j used no mode whose joint differs in k (the two
+  /// graphs agree on every edge's vertices, reference and mode conditions):
+  /// CalcSuccessors then simulates k not at all. While the latched door's
+  /// latch holds, its hinge candidates move only the handle, alike.
+  struct SimPeer {
+    int candidate = -1;
+    /// Per edge: bit m + 1 when mode m's joint differs between the two.
+    std::vector<std::uint64_t> differs;
+  };
+  const std::vector<SimPeer>& sim_peers(std::size_t k) const { return sim_peers_[k]; }
   /// Cells in a state's key: 7 per vertex that can move.
   std::size_t key_size() const { return movable_.size() * 7; }
   /// The key cells of `x` (positions to the state tolerance, quaternion
@@ -125,6 +136,9 @@ class BeliefMdp {
   /// Per candidate: its body tree with every edge as its relaxed joint
   /// (RelaxedModes), when that is a tree: for reachability bounds.
   std::vector<std::optional<BodyTree>> relaxed_;
+  std::vector<std::vector<SimPeer>> sim_peers_;
+  /// Candidates some later candidate is a SimPeer of: their SIM calls are traced.
+  CandidateMask sim_leaders_ = 0;
   /// Vertices that are not fixed: fixed ones never move under any candidate,
   /// so keys and outcome comparisons skip them.
   std::vector<int> movable_;

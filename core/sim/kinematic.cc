@@ -77,6 +77,23 @@ class KinematicSimulator final : public Simulator {
 
   void StepInto(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force,
                 State* out) const override {
+    Step(graph, x, vertex, force, out, nullptr);
+  }
+
+  bool StepIntoTraced(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force, State* out,
+                      std::uint64_t* used_modes) const override {
+    for (const CompiledEdge& edge : graph.edges()) {
+      if (edge.modes.size() > 62) return false;
+    }
+    std::fill(used_modes, used_modes + graph.edges().size(), std::uint64_t{0});
+    Step(graph, x, vertex, force, out, used_modes);
+    return true;
+  }
+
+ private:
+  // With `used_modes`, ORs in bit mode + 1 per edge for every sub-step's modes.
+  void Step(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force, State* out,
+            std::uint64_t* used_modes) const {
     State& y = *out;
     y = x;
     const double magnitude = force.norm();
@@ -85,6 +102,10 @@ class KinematicSimulator final : public Simulator {
     const double h = step_ / substeps;
 
     const BodyTree* fixed_tree = graph.static_tree();
+    if (used_modes != nullptr && fixed_tree != nullptr) {
+      // A static tree is every edge in its only mode.
+      std::fill(used_modes, used_modes + graph.edges().size(), std::uint64_t{2});
+    }
     // Only a state-dependent mechanism rebuilds its tree per sub-step (and
     // allocates); a static tree costs no allocation once the scratch below has
     // grown and `out` has room for the state.
@@ -104,6 +125,9 @@ class KinematicSimulator final : public Simulator {
       bool same_tree = fixed_tree != nullptr && s > 0;
       if (tree == nullptr) {
         graph.ActiveModesInto(y, &modes);
+        if (used_modes != nullptr) {
+          for (std::size_t e = 0; e < modes.size(); ++e) used_modes[e] |= std::uint64_t{1} << (modes[e] + 1);
+        }
         // While every edge keeps its mode the bodies move rigidly along the
         // tree's own joints: parallel edges stay parallel (a rotation about
         // the group axis keeps every member's angle to it and its axis line's
@@ -201,7 +225,6 @@ class KinematicSimulator final : public Simulator {
     }
   }
 
- private:
   // One joint on the fixed body, static tree: its world axis never moves, so
   // the sub-step motions compose into one motion about (or along) it. Only the
   // action vertex is tracked per sub-step; the subtree moves once at the end.

@@ -2,6 +2,7 @@
 // SIM(x, θ, a): the deterministic simulator of docs/design.md §4.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -22,6 +23,17 @@ class Simulator {
   /// storage is reused: the planner calls this millions of times).
   virtual void StepInto(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force,
                         State* y) const = 0;
+  /// StepInto that also records, per edge e of `graph`, the modes the motion
+  /// used: bit m + 1 of `used_modes[e]` when e was in mode m at some sub-step
+  /// (bit 0: no mode applied). A graph whose joints agree with `graph`'s on
+  /// every mode used, and whose modes are chosen by the same conditions,
+  /// moves x to the same state. Returns false (and records nothing) when the
+  /// backend cannot say; the default cannot. `used_modes` has one entry per
+  /// edge.
+  virtual bool StepIntoTraced(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force,
+                              State* y, std::uint64_t* used_modes) const {
+    return false;
+  }
   State Step(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force) const {
     State y;
     StepInto(graph, x, vertex, force, &y);
