@@ -43,6 +43,19 @@ Eigen::Isometry3d GroupMotion(const JointGroup& group, const ChainJoint& joint, 
   return T;
 }
 
+// dq = (JᵀJ)⁻¹ g for a two-joint chain whose JᵀJ is well conditioned (the
+// pseudo-inverse is then the inverse); false otherwise.
+bool TrySolve2(const ChainMatrix& J, const ChainVector& g, ChainVector* dq) {
+  const double a = J.col(0).squaredNorm();
+  const double b = J.col(0).dot(J.col(1));
+  const double c = J.col(1).squaredNorm();
+  const double det = a * c - b * b;
+  if (!(det > 1e-9 * a * c) || a * c <= 1e-30) return false;
+  (*dq)(0) = (c * g(0) - b * g(1)) / det;
+  (*dq)(1) = (a * g(1) - b * g(0)) / det;
+  return true;
+}
+
 // The group coordinate change allowed by every member's limits in state x:
 // lo <= q + sigma dq <= hi for each member, sigma = ±1.
 void GroupRange(const GkGraph& graph, const JointGroup& group, const State& x, double* lo, double* hi) {
@@ -191,6 +204,7 @@ class KinematicSimulator final : public Simulator {
         if (m == 1) {
           const double jj = Ja.col(0).squaredNorm();
           dq(0) = jj > 1e-18 ? g(0) / jj : 0.0;
+        } else if (m == 2 && TrySolve2(Ja, g, &dq)) {
         } else {
           const ChainSquare JtJ = Ja.transpose() * Ja;
           dq = JtJ.completeOrthogonalDecomposition().solve(g);
