@@ -254,10 +254,36 @@ std::vector<int> GkGraph::ActiveModes(const State& x) const {
 
 void GkGraph::ActiveModesInto(const State& x, std::vector<int>* modes) const {
   modes->resize(edges_.size());
+  // Conditions of several edges often read one edge (a latch's handle): each
+  // coordinate is computed once.
+  thread_local std::vector<double> coordinate;
+  thread_local std::vector<char> known;
+  known.assign(edges_.size(), 0);
+  coordinate.resize(edges_.size());
   for (std::size_t e = 0; e < edges_.size(); ++e) {
     // Single-mode edges without conditions need no evaluation.
     const auto& m = edges_[e].modes;
-    (*modes)[e] = m.size() == 1 && m[0].when.empty() ? 0 : ActiveMode(static_cast<int>(e), x);
+    if (m.size() == 1 && m[0].when.empty()) {
+      (*modes)[e] = 0;
+      continue;
+    }
+    int active = -1;
+    for (std::size_t k = 0; k < m.size() && active < 0; ++k) {
+      bool holds = true;
+      for (const CompiledCondition& cond : m[k].when) {
+        if (!known[cond.edge]) {
+          coordinate[cond.edge] = JointCoordinate(cond.edge, x);
+          known[cond.edge] = 1;
+        }
+        const double q = coordinate[cond.edge];
+        if (q < cond.lower || q > cond.upper) {
+          holds = false;
+          break;
+        }
+      }
+      if (holds) active = static_cast<int>(k);
+    }
+    (*modes)[e] = active;
   }
 }
 

@@ -49,6 +49,12 @@ bool TrySolve2(const ChainMatrix& J, const ChainVector& g, ChainVector* dq) {
   const double a = J.col(0).squaredNorm();
   const double b = J.col(0).dot(J.col(1));
   const double c = J.col(1).squaredNorm();
+  // A joint blocked at its limit has a zero column: the other takes it all.
+  if (a == 0.0 || c == 0.0) {
+    (*dq)(0) = a > 1e-18 ? g(0) / a : 0.0;
+    (*dq)(1) = c > 1e-18 ? g(1) / c : 0.0;
+    return true;
+  }
   const double det = a * c - b * b;
   if (!(det > 1e-9 * a * c) || a * c <= 1e-30) return false;
   (*dq)(0) = (c * g(0) - b * g(1)) / det;
