@@ -2,7 +2,7 @@
 #include "core/gkgraph/gkgraph.h"
 
 #include <cmath>
-#include <map>
+#include <algorithm>
 #include <numeric>
 
 #include "core/util/format.h"
@@ -24,28 +24,6 @@ constexpr const char* kVertexIdExpected = "expected the id of one of the problem
 bool Finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
 bool FinitePose(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
-
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0); }
-  int Find(int a) {
-    while (parent_[a] != a) {
-      parent_[a] = parent_[parent_[a]];
-      a = parent_[a];
-    }
-    return a;
-  }
-  bool Union(int a, int b) {
-    a = Find(a);
-    b = Find(b);
-    if (a == b) return false;
-    parent_[std::max(a, b)] = std::min(a, b);
-    return true;
-  }
-
- private:
-  std::vector<int> parent_;
-};
 
 void CheckJoint(const Joint& joint, const std::string& path) {
   if (joint.type != JointType::kRigid) {
@@ -294,20 +272,45 @@ const Joint& GkGraph::JointOf(int e, int mode) const {
 
 BodyTreeResult GkGraph::BuildBodyTree(const State& x, const std::vector<int>& modes) const {
   BodyTreeResult result;
+  BuildBodyTreeInto(x, modes, &result);
+  return result;
+}
+
+void GkGraph::BuildBodyTreeInto(const State& x, const std::vector<int>& modes, BodyTreeResult* out) const {
+  BodyTreeResult& result = *out;
+  result.error = TreeError::kNone;
+  result.culprit_vertex = -1;
+  result.culprit_edge = -1;
   const int n = static_cast<int>(num_vertices_);
-  UnionFind uf(n);
+  // Scratch kept per thread: state-dependent SIM calls build trees often.
+  thread_local std::vector<int> parent;
+  parent.resize(static_cast<std::size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int a) {
+    while (parent[a] != a) {
+      parent[a] = parent[parent[a]];
+      a = parent[a];
+    }
+    return a;
+  };
+  auto unite = [&](int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
   int first_fixed = -1;
   for (int v = 0; v < n; ++v) {
     if (!fixed_[v]) continue;
     if (first_fixed < 0) first_fixed = v;
-    uf.Union(first_fixed, v);
+    unite(first_fixed, v);
   }
-  std::vector<int> articulated;
+  thread_local std::vector<int> articulated;
+  articulated.clear();
   for (int e = 0; e < static_cast<int>(edges_.size()); ++e) {
     const Joint& joint = JointOf(e, modes[e]);
     // A joint whose limits coincide cannot move: it is rigid.
     if (joint.type == JointType::kRigid || joint.lower == joint.upper) {
-      uf.Union(edges_[e].from, edges_[e].to);
+      unite(edges_[e].from, edges_[e].to);
     } else {
       articulated.push_back(e);
     }
@@ -331,55 +334,78 @@ BodyTreeResult GkGraph::BuildBodyTree(const State& x, const std::vector<int>& mo
 
   // Parallel edges between the same two bodies must agree; otherwise the bodies
   // are locked together. Locking merges bodies, which can create new parallel
-  // pairs, so repeat until stable.
-  std::map<std::pair<int, int>, std::vector<int>> pairs;
+  // pairs, so repeat until stable. `pairs` holds (lower body, upper body,
+  // edge), sorted: runs of one body pair, edges ascending.
+  struct PairEdge {
+    int a, b, e;
+    bool operator<(const PairEdge& o) const { return a != o.a ? a < o.a : b != o.b ? b < o.b : e < o.e; }
+  };
+  thread_local std::vector<PairEdge> pairs;
   for (bool changed = true; changed;) {
     changed = false;
     pairs.clear();
     for (int e : articulated) {
-      const int a = uf.Find(edges_[e].from);
-      const int b = uf.Find(edges_[e].to);
+      const int a = find(edges_[e].from);
+      const int b = find(edges_[e].to);
       if (a == b) continue;  // both ends in one body: held in place
-      pairs[{std::min(a, b), std::max(a, b)}].push_back(e);
+      pairs.push_back({std::min(a, b), std::max(a, b), e});
     }
-    for (const auto& [key, list] : pairs) {
-      for (std::size_t k = 1; k < list.size(); ++k) {
-        if (!agree(list[0], list[k])) {
-          uf.Union(key.first, key.second);
+    std::sort(pairs.begin(), pairs.end());
+    for (std::size_t i = 0; i < pairs.size() && !changed;) {
+      std::size_t j = i + 1;
+      while (j < pairs.size() && pairs[j].a == pairs[i].a && pairs[j].b == pairs[i].b) ++j;
+      for (std::size_t k = i + 1; k < j; ++k) {
+        if (!agree(pairs[i].e, pairs[k].e)) {
+          unite(pairs[i].a, pairs[i].b);
           changed = true;
           break;
         }
       }
-      if (changed) break;
+      i = j;
     }
   }
 
   BodyTree& tree = result.tree;
-  std::vector<int> body_of_root(n, -1);
-  tree.body_of_vertex.assign(n, -1);
+  thread_local std::vector<int> body_of_root;
+  body_of_root.assign(static_cast<std::size_t>(n), -1);
+  tree.num_bodies = 0;
+  tree.body_of_vertex.assign(static_cast<std::size_t>(n), -1);
   for (int v = 0; v < n; ++v) {
-    const int r = uf.Find(v);
+    const int r = find(v);
     if (body_of_root[r] < 0) body_of_root[r] = tree.num_bodies++;
     tree.body_of_vertex[v] = body_of_root[r];
   }
   tree.world_body = tree.body_of_vertex[first_fixed];
 
-  // Joint groups and their incidence on bodies.
-  std::vector<std::vector<int>> incident(tree.num_bodies);
-  for (const auto& [key, list] : pairs) {
-    JointGroup group;
-    group.type = JointOf(list[0], modes[list[0]]).type;
-    for (int e : list) group.members.push_back({e, modes[e], 1.0});
-    incident[tree.body_of_vertex[edges_[list[0]].from]].push_back(static_cast<int>(tree.groups.size()));
-    incident[tree.body_of_vertex[edges_[list[0]].to]].push_back(static_cast<int>(tree.groups.size()));
-    tree.groups.push_back(std::move(group));
+  // Joint groups and their incidence on bodies (storage of earlier trees reused).
+  thread_local std::vector<std::vector<int>> incident;
+  if (incident.size() < static_cast<std::size_t>(tree.num_bodies)) incident.resize(static_cast<std::size_t>(tree.num_bodies));
+  for (int b = 0; b < tree.num_bodies; ++b) incident[b].clear();
+  std::size_t num_groups = 0;
+  for (std::size_t i = 0; i < pairs.size();) {
+    std::size_t j = i + 1;
+    while (j < pairs.size() && pairs[j].a == pairs[i].a && pairs[j].b == pairs[i].b) ++j;
+    if (tree.groups.size() <= num_groups) tree.groups.emplace_back();
+    JointGroup& group = tree.groups[num_groups];
+    group.members.clear();
+    group.type = JointOf(pairs[i].e, modes[pairs[i].e]).type;
+    group.parent_body = group.child_body = -1;
+    group.sign = 1;
+    for (std::size_t k = i; k < j; ++k) group.members.push_back({pairs[k].e, modes[pairs[k].e], 1.0});
+    incident[tree.body_of_vertex[edges_[pairs[i].e].from]].push_back(static_cast<int>(num_groups));
+    incident[tree.body_of_vertex[edges_[pairs[i].e].to]].push_back(static_cast<int>(num_groups));
+    ++num_groups;
+    i = j;
   }
+  tree.groups.resize(num_groups);
 
   // Breadth-first from the world body: parents, children, signs; a group that
   // reaches an already-visited body closes a loop.
-  tree.parent_group.assign(tree.num_bodies, -1);
-  std::vector<char> visited(tree.num_bodies, 0);
-  std::vector<int> queue{tree.world_body};
+  tree.parent_group.assign(static_cast<std::size_t>(tree.num_bodies), -1);
+  thread_local std::vector<char> visited;
+  thread_local std::vector<int> queue;
+  visited.assign(static_cast<std::size_t>(tree.num_bodies), 0);
+  queue.assign(1, tree.world_body);
   visited[tree.world_body] = 1;
   for (std::size_t head = 0; head < queue.size(); ++head) {
     const int body = queue[head];
@@ -392,7 +418,7 @@ BodyTreeResult GkGraph::BuildBodyTree(const State& x, const std::vector<int>& mo
       if (visited[other]) {
         result.error = TreeError::kCycle;
         result.culprit_edge = group.members[0].edge;
-        return result;
+        return;
       }
       visited[other] = 1;
       tree.parent_group[other] = g;
@@ -405,7 +431,7 @@ BodyTreeResult GkGraph::BuildBodyTree(const State& x, const std::vector<int>& mo
     if (!visited[tree.body_of_vertex[v]]) {
       result.error = TreeError::kDisconnected;
       result.culprit_vertex = v;
-      return result;
+      return;
     }
   }
 
@@ -419,7 +445,8 @@ BodyTreeResult GkGraph::BuildBodyTree(const State& x, const std::vector<int>& mo
     }
   }
 
-  tree.subtree_vertices.assign(tree.groups.size(), {});
+  tree.subtree_vertices.resize(tree.groups.size());
+  for (auto& list : tree.subtree_vertices) list.clear();
   for (int v = 0; v < n; ++v) {
     for (int body = tree.body_of_vertex[v]; tree.parent_group[body] >= 0;) {
       const int g = tree.parent_group[body];
@@ -427,7 +454,6 @@ BodyTreeResult GkGraph::BuildBodyTree(const State& x, const std::vector<int>& mo
       body = tree.groups[g].parent_body;
     }
   }
-  return result;
 }
 
 bool SameState(const State& a, const State& b, double position_tolerance, double orientation_tolerance) {

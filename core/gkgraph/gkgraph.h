@@ -88,6 +88,8 @@ class GkGraph {
 
   /// Bodies and the joint tree in state `x` under `modes`.
   BodyTreeResult BuildBodyTree(const State& x, const std::vector<int>& modes) const;
+  /// BuildBodyTree into `*out`, reusing its storage.
+  void BuildBodyTreeInto(const State& x, const std::vector<int>& modes, BodyTreeResult* out) const;
   /// The body tree when it cannot change (no state-dependent edge), else null.
   const BodyTree* static_tree() const { return static_tree_ ? &*static_tree_ : nullptr; }
 

@@ -153,7 +153,7 @@ class KinematicSimulator final : public Simulator {
         // distance from it), so rebuilding would give the same tree.
         same_tree = s > 0 && modes == tree_modes;
         if (!same_tree) {
-          dynamic = graph.BuildBodyTree(y, modes);
+          graph.BuildBodyTreeInto(y, modes, &dynamic);
           tree_modes = modes;
           // A state whose bodies do not form a tree cannot be moved
           // consistently: it stays where it is.
