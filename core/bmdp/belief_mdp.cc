@@ -392,6 +392,10 @@ std::vector<double> BeliefMdp::Belief(CandidateMask mask) const {
   return b;
 }
 
+namespace {
+const std::vector<BeliefMdp::SimPeer> kNoPeers;
+}  // namespace
+
 std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int action,
                                       std::vector<SuccessorGroup>* groups, std::uint64_t* sim_calls) const {
   const Eigen::Vector3d& force = forces_[action];
@@ -407,9 +411,12 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
   thread_local std::vector<char> traced;
   thread_local std::vector<std::uint64_t> traces;
   const std::size_t num_edges = graphs_.empty() ? 0 : graphs_[0].edges().size();
-  group_of.assign(graphs_.size(), -1);
-  traced.assign(graphs_.size(), 0);
-  traces.resize(graphs_.size() * num_edges);
+  const bool sharing = (sim_leaders_ & mask) != 0;
+  if (sharing) {
+    group_of.assign(graphs_.size(), -1);
+    traced.assign(graphs_.size(), 0);
+    traces.resize(graphs_.size() * num_edges);
+  }
   for (std::size_t k = 0; k < graphs_.size(); ++k) {
     const CandidateMask bit = CandidateMask{1} << k;
     if (!(mask & bit)) continue;
@@ -417,7 +424,7 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
     // A peer simulated before whose motion used no mode that differs in k
     // moved x exactly as k would: k joins its group.
     std::int32_t shared = -1;
-    for (const SimPeer& peer : sim_peers_[k]) {
+    for (const SimPeer& peer : sharing ? sim_peers_[k] : kNoPeers) {
       const auto j = static_cast<std::size_t>(peer.candidate);
       if (!traced[j]) continue;
       const std::uint64_t* trace = &traces[j * num_edges];
@@ -435,10 +442,10 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
       group_of[k] = shared;
       continue;
     }
-    if (sim_leaders_ & bit) {
+    if (sharing && (sim_leaders_ & bit)) {
       traced[k] = simulator_->StepIntoTraced(graphs_[k], x, action_vertex_, force, &next, &traces[k * num_edges]);
     }
-    if (!traced[k]) simulator_->StepInto(graphs_[k], x, action_vertex_, force, &next);
+    if (!sharing || !traced[k]) simulator_->StepInto(graphs_[k], x, action_vertex_, force, &next);
     ++*sim_calls;
     // Group by the cell that identifies belief states, so that every member
     // of a group leads to the same belief state as it would alone.
@@ -455,10 +462,10 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
     if (match != nullptr) {
       match->mask |= bit;
       match->probability += prior_[k];
-      group_of[k] = static_cast<std::int32_t>(match - groups->data());
+      if (sharing) group_of[k] = static_cast<std::int32_t>(match - groups->data());
       continue;
     }
-    group_of[k] = static_cast<std::int32_t>(used);
+    if (sharing) group_of[k] = static_cast<std::int32_t>(used);
     if (used == groups->size()) groups->emplace_back();
     SuccessorGroup& g = (*groups)[used++];
     g.cost = CalcCost(x, next);
