@@ -379,7 +379,8 @@ void GkGraph::BuildBodyTreeInto(const State& x, const std::vector<int>& modes, B
 
   // Joint groups and their incidence on bodies (storage of earlier trees reused).
   thread_local std::vector<std::vector<int>> incident;
-  if (incident.size() < static_cast<std::size_t>(tree.num_bodies)) incident.resize(static_cast<std::size_t>(tree.num_bodies));
+  const auto num_bodies = static_cast<std::size_t>(tree.num_bodies);
+  if (incident.size() < num_bodies) incident.resize(num_bodies);
   for (int b = 0; b < tree.num_bodies; ++b) incident[b].clear();
   std::size_t num_groups = 0;
   for (std::size_t i = 0; i < pairs.size();) {

@@ -454,7 +454,8 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
   const std::size_t root = m - 1;
   std::vector<Eigen::Isometry3d> root_motion(static_cast<std::size_t>(points[root]));
   for (int i = 0; i < points[root]; ++i) {
-    root_motion[static_cast<std::size_t>(i)] = GroupMotion(*chain[root].group, chain[root].joint, chain[root].lo + delta[root] * i);
+    root_motion[static_cast<std::size_t>(i)] =
+        GroupMotion(*chain[root].group, chain[root].joint, chain[root].lo + delta[root] * i);
   }
   std::vector<int> index(m, 0);
   std::vector<Eigen::Vector3d> partial(m);  // partial[k]: p moved by joints 0..k-1
