@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "client/remote.h"
+#include "client/resident.h"
 
 namespace gkplan::client {
 namespace {
@@ -70,7 +71,16 @@ double Quantile(const std::vector<double>& sorted, double q) {
   return sorted[std::clamp<std::size_t>(rank, 1, sorted.size()) - 1];
 }
 
-/// VmRSS [KiB] of process `pid` from /proc, 0 when it cannot be read.
+/// One finished call: when it ended [s after the measured start] and its
+/// latency [ms], or the status code name of its error.
+struct Sample {
+  double end_s;
+  double latency_ms;
+  const char* error;  ///< nullptr when OK
+};
+
+}  // namespace
+
 long ResidentKib(int pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
   std::string key;
@@ -84,16 +94,6 @@ long ResidentKib(int pid) {
   }
   return 0;
 }
-
-/// One finished call: when it ended [s after the measured start] and its
-/// latency [ms], or the status code name of its error.
-struct Sample {
-  double end_s;
-  double latency_ms;
-  const char* error;  ///< nullptr when OK
-};
-
-}  // namespace
 
 void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
   auto args = std::make_shared<BenchArgs>();

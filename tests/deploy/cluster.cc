@@ -4,7 +4,6 @@
 #include <fcntl.h>
 #include <grpcpp/grpcpp.h>
 #include <netinet/in.h>
-#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
@@ -67,29 +66,6 @@ int WaitFor(pid_t pid, std::chrono::seconds timeout) {
   return ExitCode(status);
 }
 
-/// One line of `fd`, up to `until`; empty when the writer is gone or time is up.
-std::string ReadLine(int fd, Clock::time_point until) {
-  std::string line;
-  while (line.empty() || line.back() != '\n') {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
-    pollfd poll_fd{fd, POLLIN, 0};
-    char c = 0;
-    if (left.count() <= 0 || poll(&poll_fd, 1, static_cast<int>(left.count())) <= 0 ||
-        read(fd, &c, 1) != 1) {
-      return {};
-    }
-    line.push_back(c);
-  }
-  line.pop_back();
-  return line;
-}
-
-/// The port at the end of "PREFIX127.0.0.1:PORT", 0 when the line is another.
-int PortAfter(const std::string& line, const std::string& prefix) {
-  if (line.rfind(prefix, 0) != 0) return 0;
-  return std::stoi(line.substr(prefix.size()));
-}
-
 bool Accepts(int port) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in addr{};
@@ -103,39 +79,9 @@ bool Accepts(int port) {
 
 }  // namespace
 
-Replica::Replica(std::vector<std::string> args) : args_(std::move(args)) { Spawn("127.0.0.1:0"); }
-
-Replica::~Replica() {
-  if (pid_ > 0) Kill();
-}
-
-void Replica::Spawn(const std::string& listen) {
-  log_file_ = dir_.File("server-" + std::to_string(++generation_) + ".log");
-  std::vector<std::string> argv = {GKPLAN_SERVER_BIN, "--listen", listen, "--health-listen",
-                                   "127.0.0.1:0"};
-  argv.insert(argv.end(), args_.begin(), args_.end());
-  int out[2];
-  if (pipe(out) != 0) throw std::runtime_error("pipe failed");
-  try {
-    pid_ = testing::Spawn(argv, out[1], log_file_);
-  } catch (...) {
-    close(out[0]);
-    close(out[1]);
-    throw;
-  }
-  close(out[1]);
-  const auto until = Clock::now() + std::chrono::seconds(kProcessTimeoutS);
-  const int port = PortAfter(ReadLine(out[0], until), "listening on 127.0.0.1:");
-  const int health_port = port == 0 ? 0 : PortAfter(ReadLine(out[0], until), "health on 127.0.0.1:");
-  close(out[0]);
-  if (health_port == 0) {
-    const int code = WaitFor(pid_, std::chrono::seconds(1));
-    pid_ = -1;
-    throw std::runtime_error("gkplan-server did not start (exit " + std::to_string(code) +
-                             "): " + log());
-  }
-  port_ = port;
-  health_port_ = health_port;
+Replica::Replica(std::vector<std::string> args) : args_{"--health-listen", "127.0.0.1:0"} {
+  args_.insert(args_.end(), args.begin(), args.end());
+  process_ = std::make_unique<ServerProcess>(args_);
 }
 
 int Replica::ServedPlans() const {
@@ -150,33 +96,11 @@ int Replica::ServedPlans() const {
   return served;
 }
 
-void Replica::Kill() {
-  if (pid_ <= 0) return;
-  kill(pid_, SIGKILL);
-  waitpid(pid_, nullptr, 0);
-  pid_ = -1;
-}
-
-void Replica::SendSigterm() {
-  if (pid_ > 0) kill(pid_, SIGTERM);
-}
-
-bool Replica::Running() {
-  if (pid_ <= 0) return false;
-  int status = 0;
-  return waitpid(pid_, &status, WNOHANG) != pid_ || (pid_ = -1, false);
-}
-
-int Replica::Wait() {
-  if (pid_ <= 0) return -1;
-  const int code = WaitFor(pid_, std::chrono::seconds(kProcessTimeoutS));
-  pid_ = -1;
-  return code;
-}
-
 void Replica::Restart() {
-  if (pid_ > 0) throw std::runtime_error("Replica::Restart: still running");
-  Spawn(address());
+  if (process_->Running()) throw std::runtime_error("Replica::Restart: still running");
+  const std::string listen = address();
+  process_.reset();
+  process_ = std::make_unique<ServerProcess>(args_, listen);
 }
 
 Nginx::Nginx(const std::vector<std::string>& servers) {

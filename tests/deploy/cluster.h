@@ -21,45 +21,39 @@
 
 namespace gkplan::testing {
 
-/// `gkplan-server --listen 127.0.0.1:PORT --health-listen 127.0.0.1:0 ARGS…`,
-/// its request log in a file. Killed (SIGKILL) when destroyed while running.
+/// `gkplan-server --listen 127.0.0.1:PORT --health-listen 127.0.0.1:0 ARGS…`
+/// (a ServerProcess), its request log in a file. Killed (SIGKILL) when
+/// destroyed while running.
 class Replica {
  public:
   /// Starts on a free port. @throws std::runtime_error when it does not start
   ///   within 60 s (the message holds its log).
   explicit Replica(std::vector<std::string> args = {});
-  ~Replica();
   Replica(const Replica&) = delete;
   Replica& operator=(const Replica&) = delete;
 
-  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
-  std::string health_address() const { return "127.0.0.1:" + std::to_string(health_port_); }
+  std::string address() const { return process_->address(); }
+  std::string health_address() const { return "127.0.0.1:" + std::to_string(process_->health_port()); }
   /// The request log of the running (or last) process.
-  std::string log() const { return ReadFile(log_file_); }
+  std::string log() const { return process_->log(); }
   /// Plan calls this process answered OK, from its request log.
   int ServedPlans() const;
 
   /// SIGKILL, as a crash: in-flight calls die with it.
-  void Kill();
+  void Kill() { process_->Kill(); }
   /// Sends SIGTERM and returns at once.
-  void SendSigterm();
-  bool Running();
+  void SendSigterm() { process_->SendSigterm(); }
+  bool Running() { return process_->Running(); }
   /// Waits up to 60 s for the exit (then SIGKILL). @returns the exit code,
   /// or 128 + signal.
-  int Wait();
+  int Wait() { return process_->Wait(); }
   /// Starts a new process on the same port (after Kill or Wait).
   /// @throws std::runtime_error as the constructor.
   void Restart();
 
  private:
-  void Spawn(const std::string& listen);
-  TempDir dir_;
-  std::vector<std::string> args_;
-  std::string log_file_;
-  int generation_ = 0;
-  pid_t pid_ = -1;
-  int port_ = 0;
-  int health_port_ = 0;
+  std::vector<std::string> args_;  ///< --health-listen 127.0.0.1:0 ARGS…
+  std::unique_ptr<ServerProcess> process_;
 };
 
 /// nginx in the foreground, unprivileged, on a free loopback port, balancing

@@ -10,12 +10,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -57,6 +59,23 @@ int WaitFor(pid_t pid, std::chrono::seconds timeout) {
   }
 }
 
+/// One line of `fd` without its newline, read up to `until`; nullopt when
+/// the writer is gone or time is up.
+std::optional<std::string> ReadLine(int fd, std::chrono::steady_clock::time_point until) {
+  std::string line;
+  while (line.empty() || line.back() != '\n') {
+    pollfd poll_fd{fd, POLLIN, 0};
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
+    char c = 0;
+    if (left.count() <= 0 || poll(&poll_fd, 1, static_cast<int>(left.count())) <= 0 || read(fd, &c, 1) != 1) {
+      return std::nullopt;
+    }
+    line.push_back(c);
+  }
+  line.pop_back();
+  return line;
+}
+
 }  // namespace
 
 TempDir::TempDir() {
@@ -86,9 +105,9 @@ std::string ReadFile(const std::string& path) {
   return text.str();
 }
 
-ServerProcess::ServerProcess(const std::vector<std::string>& args)
+ServerProcess::ServerProcess(const std::vector<std::string>& args, const std::string& listen)
     : log_file_(dir_.File("server.log")) {
-  std::vector<std::string> command = {GKPLAN_SERVER_BIN, "--listen", "127.0.0.1:0"};
+  std::vector<std::string> command = {GKPLAN_SERVER_BIN, "--listen", listen};
   command.insert(command.end(), args.begin(), args.end());
   int out[2];
   if (pipe(out) != 0) throw std::runtime_error("pipe failed");
@@ -105,45 +124,62 @@ ServerProcess::ServerProcess(const std::vector<std::string>& args)
   stdout_fd_ = out[0];
   if (rc != 0) throw std::runtime_error("posix_spawn " + command[0] + ": " + std::strerror(rc));
 
-  // The first stdout line names the port.
-  std::string line;
+  // The first stdout line names the port, the second the health port.
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(kProcessTimeoutS);
-  while (line.empty() || line.back() != '\n') {
-    pollfd fd{stdout_fd_, POLLIN, 0};
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-        until - std::chrono::steady_clock::now());
-    char c = 0;
-    if (left.count() <= 0 || poll(&fd, 1, static_cast<int>(left.count())) <= 0 ||
-        read(stdout_fd_, &c, 1) != 1) {
+  auto port_after = [&](const std::string& prefix) {
+    const std::optional<std::string> line = ReadLine(stdout_fd_, until);
+    if (!line) {
       const int code = WaitFor(pid_, std::chrono::seconds(1));
       pid_ = -1;
       throw std::runtime_error("gkplan-server did not start (exit " + std::to_string(code) +
                                "): " + log());
     }
-    line.push_back(c);
+    if (line->rfind(prefix, 0) != 0) {
+      throw std::runtime_error("unexpected line of gkplan-server: " + *line + " (expected " + prefix + "PORT)");
+    }
+    return std::stoi(line->substr(prefix.size()));
+  };
+  port_ = port_after("listening on 127.0.0.1:");
+  if (std::find(args.begin(), args.end(), "--health-listen") != args.end()) {
+    health_port_ = port_after("health on 127.0.0.1:");
   }
-  const std::string prefix = "listening on 127.0.0.1:";
-  if (line.rfind(prefix, 0) != 0) {
-    throw std::runtime_error("unexpected first line of gkplan-server: " + line);
-  }
-  port_ = std::stoi(line.substr(prefix.size()));
 }
 
 ServerProcess::~ServerProcess() {
-  if (pid_ > 0) {
-    kill(pid_, SIGKILL);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-  }
+  Kill();
   if (stdout_fd_ >= 0) close(stdout_fd_);
 }
 
 int ServerProcess::Stop() {
+  SendSigterm();
+  return Wait();
+}
+
+void ServerProcess::SendSigterm() {
+  if (pid_ > 0) kill(pid_, SIGTERM);
+}
+
+int ServerProcess::Wait() {
   if (pid_ <= 0) return -1;
-  kill(pid_, SIGTERM);
   const int code = WaitFor(pid_, std::chrono::seconds(kProcessTimeoutS));
   pid_ = -1;
   return code;
+}
+
+void ServerProcess::Kill() {
+  if (pid_ <= 0) return;
+  kill(pid_, SIGKILL);
+  int status = 0;
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+bool ServerProcess::Running() {
+  if (pid_ <= 0) return false;
+  int status = 0;
+  if (waitpid(pid_, &status, WNOHANG) != pid_) return true;
+  pid_ = -1;
+  return false;
 }
 
 ProcessResult RunProcess(const std::vector<std::string>& args) {

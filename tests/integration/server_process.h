@@ -28,15 +28,17 @@ class TempDir {
 void WriteFile(const std::string& path, const std::string& text);
 std::string ReadFile(const std::string& path);
 
-/// `gkplan-server --listen 127.0.0.1:0 ARGS…` with its stderr (the request
-/// log) in a file. The constructor returns once the server printed
-/// `listening on 127.0.0.1:PORT`.
+/// `gkplan-server --listen LISTEN ARGS…` with its stderr (the request log) in
+/// a file. The constructor returns once the server printed `listening on
+/// 127.0.0.1:PORT` (and, when ARGS hold --health-listen, `health on
+/// 127.0.0.1:PORT`).
 class ServerProcess {
  public:
+  /// @param listen the --listen address; the default picks a free port.
   /// @throws std::runtime_error when the server exits or prints nothing
   ///   within 60 s; the message holds its stderr.
-  explicit ServerProcess(const std::vector<std::string>& args = {});
-  /// Kills the server (SIGKILL) when Stop was not called.
+  explicit ServerProcess(const std::vector<std::string>& args = {}, const std::string& listen = "127.0.0.1:0");
+  /// Kills the server (SIGKILL) when it still runs.
   ~ServerProcess();
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;
@@ -44,13 +46,23 @@ class ServerProcess {
   /// "127.0.0.1:PORT"
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   int port() const { return port_; }
-  /// The server's process id (e.g. for its /proc/PID/status).
+  /// The --health-listen port, 0 without one.
+  int health_port() const { return health_port_; }
+  /// The server's process id (e.g. for its /proc/PID/status), -1 once it is reaped.
   pid_t pid() const { return pid_; }
   /// The server's stderr so far.
   std::string log() const { return ReadFile(log_file_); }
   /// Sends SIGTERM and waits (up to 60 s, then SIGKILL) for the exit.
   /// @returns the exit code, or 128 + signal when killed by one.
   int Stop();
+  /// Sends SIGTERM and returns at once.
+  void SendSigterm();
+  /// Waits as Stop does, without sending anything first. @returns as Stop.
+  int Wait();
+  /// SIGKILL, as a crash, and reap.
+  void Kill();
+  /// Whether the process has not exited yet (reaps it when it has).
+  bool Running();
 
  private:
   TempDir dir_;
@@ -58,6 +70,7 @@ class ServerProcess {
   pid_t pid_ = -1;
   int stdout_fd_ = -1;
   int port_ = 0;
+  int health_port_ = 0;
 };
 
 /// Runs `argv` to completion with stdout and stderr captured.
