@@ -34,3 +34,11 @@ endforeach()
 if(GKPLAN_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+if(GKPLAN_BUILD_SERVER)
+  # What the CI's asan step builds (build preset asan-ci, labels core, proto,
+  # integration; docs/reliability.md): the core, the protobuf boundary and the
+  # server with its integration and fault tests, not the robot side.
+  add_custom_target(gkplan_asan_ci_targets)
+  add_dependencies(gkplan_asan_ci_targets core_tests proto_convert_test proto_policy_check_test
+    integration_test integration_fault_test gkplan-server gkplan)
+endif()

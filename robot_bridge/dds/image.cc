@@ -97,15 +97,23 @@ cv::Mat ToDepthMat(const Image& msg) {
   cv::Mat mat = CopyPixels(msg);
   if (e != "32FC1") return mat;
   cv::Mat mm(mat.rows, mat.cols, CV_16UC1);
+  std::size_t finite = 0;  ///< pixels with a finite depth
   for (int r = 0; r < mat.rows; ++r) {
     const float* in = mat.ptr<float>(r);
     std::uint16_t* out = mm.ptr<std::uint16_t>(r);
     for (int c = 0; c < mat.cols; ++c) {
+      if (std::isfinite(in[c])) ++finite;
       const double millimetres = std::round(static_cast<double>(in[c]) * 1000.0);
       out[c] = std::isfinite(millimetres) && millimetres > 0.0 && millimetres <= 65535.0
                    ? static_cast<std::uint16_t>(millimetres)
                    : 0;
     }
+  }
+  // NaN (or ±inf) is a pixel without a reading (REP 118); a frame with no
+  // reading at all is a broken sensor, not a scene: refused, so it is reported.
+  if (finite == 0 && !mm.empty()) {
+    throw InvalidArgument(fmt::format("data: no finite depth in any of the {} x {} pixels (all NaN or inf)",
+                                      msg.width, msg.height));
   }
   return mm;
 }

@@ -29,7 +29,8 @@ cv::Mat ToBgrMat(const Image& msg);
 /// perception reads it (Intrinsics::depth_scale 0.001): 16UC1/mono16 as is
 /// (byte-swapped when big-endian), 32FC1 metres rounded to millimetres (NaN,
 /// <= 0 or beyond 65.535 m: 0).
-/// @throws InvalidArgument for a malformed image or a colour encoding.
+/// @throws InvalidArgument for a malformed image, a colour encoding, or a
+///   32FC1 image without one finite pixel (a sensor that sees nothing).
 cv::Mat ToDepthMat(const Image& msg);
 
 /// The CameraInfo of pinhole intrinsics without distortion (plumb_bob, zero

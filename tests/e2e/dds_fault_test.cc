@@ -3,7 +3,7 @@
 // gkplan-server while the stand-in robot drops, duplicates, reorders and
 // delays what it publishes on DDS, and with the bridge killed mid-episode.
 // The episode succeeds or stops with a reason (exit 3, the reason in the
-// report); it never hangs.
+// report); it never hangs. (The real robot nodes' faults: node_fault_test.cc.)
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -14,8 +14,7 @@
 #include <vector>
 
 #include "core/scenarios/world.h"
-#include "gkplan/v1/episode.pb.h"
-#include "proto/convert/convert.h"
+#include "tests/e2e/fault_stack.h"
 #include "tests/e2e/process.h"
 #include "tests/e2e/standin.h"
 
@@ -25,34 +24,6 @@ namespace {
 using ::testing::AnyOf;
 using ::testing::HasSubstr;
 using namespace std::chrono_literals;
-
-const std::string kConfig = std::string(GKPLAN_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
-const std::string kUrdf = std::string(GKPLAN_SOURCE_DIR) + "/deploy/robots/pr2_arm.urdf";
-
-/// gkplan-server on a free port, stopped with the test.
-struct Server {
-  explicit Server(const std::string& dir)
-      : process(std::vector<std::string>{GKPLAN_SERVER_BIN, "--listen", "127.0.0.1:0"}, dir + "/server.out",
-                dir + "/server.err") {
-    const auto line = process.StdoutLine("listening on 127.0.0.1:", 60s);
-    if (!line) throw std::runtime_error("gkplan-server did not start: " + process.err());
-    address = "127.0.0.1:" + std::to_string(std::stoi(*line));
-  }
-  Process process;
-  std::string address;
-};
-
-std::vector<std::string> BridgeArgv(std::uint32_t domain, const std::string& server, const std::string& report,
-                                    const std::string& state_timeout = "20") {
-  return {GKPLAN_BRIDGE_BIN, "--server", server, "--domain", std::to_string(domain), "--dds-config", kConfig,
-          "--report", report, "--robot-urdf", kUrdf, "--candidates-timeout", "60", "--state-timeout", state_timeout};
-}
-
-v1::Episode ReadEpisode(const std::string& dir) {
-  v1::Episode episode;
-  convert::ParseJson(ReadText(dir + "/episode.json"), &episode, dir + "/episode.json");
-  return episode;
-}
 
 struct Stack {
   WorldSpec world;

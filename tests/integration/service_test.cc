@@ -463,6 +463,28 @@ TEST(Service, SigtermDrainsInFlightRequestsThenExitsZero) {
       << log;
 }
 
+// A call still running when --drain-ms ends is cut by gRPC's
+// Server::Shutdown deadline (grpc_server_cancel_all_calls): the client sees
+// UNAVAILABLE, the code PlannerClient retries on another replica
+// (docs/server.md), and the server still exits 0 and logs the call.
+TEST(Service, SigtermCutsACallStillRunningWhenTheDrainEndsWithUnavailable) {
+  ServerProcess server({"--workers", "1", "--max-queue", "0", "--default-budget-ms", "600000", "--drain-ms", "500"});
+  PlannerClient client(Options(server));
+  auto in_flight = std::async(std::launch::async, [&] {
+    v1::PlanResponse response;
+    return SendUntilTaken(client, HardPlan(), &response);
+  });
+  PlannerClient probe(Options(server));
+  ASSERT_TRUE(WaitUntilBusy(probe, std::chrono::seconds(30)));
+  const auto signalled = Clock::now();
+  EXPECT_EQ(server.Stop(), 0);
+  const grpc::Status status = in_flight.get();
+  std::printf("drain: the running call ended %.0f ms after SIGTERM: %s \"%s\"\n", MsSince(signalled),
+              convert::StatusCodeName(status.error_code()), status.error_message().c_str());
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNAVAILABLE) << status.error_message();
+  EXPECT_NE(server.log().find("rpc=Plan id=hard"), std::string::npos) << server.log();
+}
+
 TEST(Service, ClientFailsOverFromADeadServer) {
   ServerProcess server;
   ClientOptions options;

@@ -74,6 +74,21 @@ TEST(ImageConversionTest, MetreDepthBecomesMillimetresAndInvalidReadingsZero) {
   EXPECT_EQ(mm.at<std::uint16_t>(0, 4), 0);
 }
 
+// A frame without one reading (every pixel NaN or inf) is refused with the
+// reason, so the perception node reports it instead of seeing an empty scene.
+TEST(ImageConversionTest, MetreDepthWithoutAFinitePixelIsRefused) {
+  cv::Mat metres(2, 3, CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  metres.at<float>(1, 2) = std::numeric_limits<float>::infinity();
+  try {
+    ToDepthMat(ImageFromMat(metres, "32FC1", {}));
+    FAIL() << "an all-NaN depth image was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "data: no finite depth in any of the 3 x 2 pixels (all NaN or inf)");
+  }
+  metres.at<float>(0, 0) = 0.75f;  // one reading is a frame
+  EXPECT_EQ(ToDepthMat(ImageFromMat(metres, "32FC1", {})).at<std::uint16_t>(0, 0), 750);
+}
+
 TEST(ImageConversionTest, BigEndianMillimetreDepthIsSwapped) {
   Image msg;
   msg.width = 2;
