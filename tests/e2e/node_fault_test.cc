@@ -130,6 +130,11 @@ TEST(NodeFaultTest, PerceptionNodeKilledAndRestartedMidEpisodeTheEpisodeFinishes
   if (*code == 0) {
     EXPECT_TRUE(episode.success()) << bridge.err();
     EXPECT_GT(episode.steps_size(), 2) << "no step after the restart";
+  } else {
+    // The new node was not seeing the markers yet when the bridge's
+    // observation timeout ran out: the reason names what was missing.
+    EXPECT_EQ(episode.stop(), "WORLD_ERROR") << bridge.err();
+    EXPECT_THAT(bridge.err(), HasSubstr("no rt/gkplan/observation stamped after the ee_state"));
   }
   EXPECT_FALSE(nodes.perception().Wait(0ms).has_value()) << "the restarted node exited:\n" << nodes.perception_log();
   EXPECT_THAT(nodes.perception_log(), HasSubstr("published candidate set")) << "the restarted node saw no markers";

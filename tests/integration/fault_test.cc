@@ -304,8 +304,8 @@ std::uint64_t StormRequests() {
 
 // Every malformed request gets a documented status with a message, and
 // 100 000 of them change nothing: the probe's answer is the same and the
-// server's resident memory stops growing once it reached its working size:
-// the growth over the second half of the storm is bounded (see the check).
+// server's resident memory stops growing once it reached its working size
+// (at most 4 MiB more over the second half of the storm).
 TEST(Fault, HundredThousandMalformedRequestsChangeNothing) {
   const std::uint64_t total = StormRequests();
   // --max-expansions 40: a mutated Plan that stays valid plans for milliseconds.
@@ -347,8 +347,15 @@ TEST(Fault, HundredThousandMalformedRequestsChangeNothing) {
   EXPECT_EQ(sent, total);
   EXPECT_GT(all["INVALID_ARGUMENT"], total / 100) << "the mutations hardly ever reached validation";
   EXPECT_GT(all["OK"], total / 1000) << "the mutations hardly ever left a valid request";
-  // RSS CHECK
-  EXPECT_LT(rss[2], rss[0] + 16 * 1024) << "the server's memory grew by more than 16 MiB";
+  // RSS plateaus: in a 100 000-request run on the release build it stood at
+  // 27 896 KiB after 51 500 requests and 27 964 KiB after 78 700 (+68 KiB,
+  // under 3 bytes a request; docs/reliability.md). What grows in the first
+  // half is the allocator's and gRPC's working set, the high-water mark of the
+  // largest requests (a mutation copies a mechanism up to 100 times); a leak
+  // grows with every request. So the second half, 50 000 requests, may add at
+  // most 4 MiB (a leak of 84 bytes a request would exceed it); LeakSanitizer
+  // (preset asan) checks for unreachable memory at exit.
+  EXPECT_LT(rss[2] - rss[1], 4 * 1024) << "the server's memory kept growing in the storm's second half";
   // Under LeakSanitizer (preset asan) a leak makes the server's exit code 23.
   EXPECT_EQ(server.Stop(), 0);
   EXPECT_EQ(server.log().find("status=INTERNAL"), std::string::npos);
