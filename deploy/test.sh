@@ -8,10 +8,10 @@
 #         integration and fault tests (presets asan-ci);
 #   tsan  ThreadSanitizer: the server's concurrency tests and the bridge;
 #   fuzz  libFuzzer (clang-14): every fuzz target for GKPLAN_FUZZ_RUNS executions.
-# The hardening builds run with GKPLAN_HARDEN=1 only: their measured cold
-# builds do not fit CI's 45 minutes on a fresh 2-core machine next to the ci
-# build and suite (docs/reliability.md, "CI time"). Each step prints its
-# wall time.
+# The hardening builds run with GKPLAN_HARDEN=1 only: their cold builds have
+# not been shown to fit CI's 45 minutes on a fresh 2-core machine next to the
+# ci build and suite (docs/reliability.md, "CI time": the attempt, and the
+# measurement that would decide). Each step prints its wall time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs="${GKPLAN_TEST_JOBS:-2}"

@@ -355,7 +355,11 @@ TEST(Fault, HundredThousandMalformedRequestsChangeNothing) {
   // grows with every request. So the second half, 50 000 requests, may add at
   // most 4 MiB (a leak of 84 bytes a request would exceed it); LeakSanitizer
   // (preset asan) checks for unreachable memory at exit.
+  // Not under a sanitizer: ASan's quarantine and TSan's shadow memory grow
+  // RSS with every allocation by design.
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
   EXPECT_LT(rss[2] - rss[1], 4 * 1024) << "the server's memory kept growing in the storm's second half";
+#endif
   // Under LeakSanitizer (preset asan) a leak makes the server's exit code 23.
   EXPECT_EQ(server.Stop(), 0);
   EXPECT_EQ(server.log().find("status=INTERNAL"), std::string::npos);
