@@ -259,6 +259,9 @@ struct NodeArgs {
   double displacement = 0.3;
   int stable_frames = 3;
   double stable_position = 0.005, stable_angle_deg = 2.0;
+  /// A camera stream: a whole-frame tag search every 10th frame, the tracked
+  /// tags' regions in between (docs/perception.md "Speed options").
+  int full_search_every = 10;
 };
 
 std::atomic<bool> g_stop{false};
@@ -276,6 +279,7 @@ int RunNodeCommand(const NodeArgs& a, const gp::PipelineOptions& base) {
   run.node.stable_frames = a.stable_frames;
   run.node.stable_position = a.stable_position;
   run.node.stable_angle = a.stable_angle_deg * M_PI / 180.0;
+  run.node.pipeline.tracking.full_search_every = a.full_search_every;
   struct sigaction action {};
   action.sa_handler = OnStopSignal;
   sigemptyset(&action.sa_mask);
@@ -366,6 +370,10 @@ int main(int argc, char** argv) {
       ->check(kPositive);
   node->add_option("--stable-angle", na.stable_angle_deg, "stable: each marker within this of its pose [deg]")
       ->check(kPositive);
+  node->add_option("--full-search-every", na.full_search_every,
+                   "search the whole frame for tags every N-th frame, the tracked tags' regions between "
+                   "(1 = every frame whole)")
+      ->check(CLI::Range(1, 1000));
   node->add_option("--domain", na.domain, "DDS domain id (default: $ROS_DOMAIN_ID or 0)")
       ->check(CLI::Range(0u, gkplan::dds::kMaxDomainId));
   node->add_option("--dds-config", na.dds_config, "Cyclone DDS XML configuration (default: $CYCLONEDDS_URI)");

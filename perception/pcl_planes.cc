@@ -131,6 +131,7 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
   std::vector<double> ray_u(static_cast<std::size_t>(depth.cols)), ray_v(static_cast<std::size_t>(depth.rows));
   for (int u = 0; u < depth.cols; ++u) ray_u[static_cast<std::size_t>(u)] = (u - K.cx) / K.fx;
   for (int v = 0; v < depth.rows; ++v) ray_v[static_cast<std::size_t>(v)] = (v - K.cy) / K.fy;
+  std::vector<float> a_u(static_cast<std::size_t>(depth.cols));  // per round: the labelling's column terms
   const int ransac_points = std::max(options.ransac_points, 3);
   for (int round = 0; round < options.max_planes; ++round) {
     if (static_cast<int>(remaining->size()) < options.min_inliers) break;
@@ -181,27 +182,33 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
     }
     if (static_cast<int>(inliers.size()) < options.min_inliers) break;
 
-    // Label the plane at full resolution, not only at the sampled pixels.
+    // Label the plane at full resolution, not only at the sampled pixels:
+    // pixel (u, v) with raw depth r is at distance r·(a[u] + b_v) + c[3] from
+    // the plane, a[u] and b_v the plane's terms times the depth scale.
     cv::Mat mask = cv::Mat::zeros(depth.size(), CV_8UC1);
-    for (int v = 0; v < depth.rows; ++v) {
-      const uint16_t* row = depth.ptr<uint16_t>(v);
-      uint8_t* m = mask.ptr<uint8_t>(v);
-      uint8_t* t = taken.ptr<uint8_t>(v);
-      const double row_term = c[1] * ray_v[static_cast<std::size_t>(v)] + c[2];
-      for (int u = 0; u < depth.cols; ++u) {
-        if (row[u] == 0 || t[u]) continue;
-        const double z = row[u] * K.depth_scale;
-        if (std::abs(z * (c[0] * ray_u[static_cast<std::size_t>(u)] + row_term) + c[3]) < options.label_distance) {
-          m[u] = 255;
+    {
+      const int cols = depth.cols;
+      for (int u = 0; u < cols; ++u) {
+        a_u[static_cast<std::size_t>(u)] =
+            static_cast<float>(K.depth_scale * c[0] * ray_u[static_cast<std::size_t>(u)]);
+      }
+      const float offset = static_cast<float>(c[3]);
+      const float limit = static_cast<float>(options.label_distance);
+      const float* __restrict a = a_u.data();
+      for (int v = 0; v < depth.rows; ++v) {
+        const uint16_t* __restrict row = depth.ptr<uint16_t>(v);
+        uint8_t* __restrict m = mask.ptr<uint8_t>(v);
+        const uint8_t* __restrict t = taken.ptr<uint8_t>(v);
+        const float b = static_cast<float>(K.depth_scale * (c[1] * ray_v[static_cast<std::size_t>(v)] + c[2]));
+        for (int u = 0; u < cols; ++u) {
+          const float distance = static_cast<float>(row[u]) * (a[u] + b) + offset;
+          const bool on = row[u] != 0 && t[u] == 0 && std::abs(distance) < limit;
+          m[u] = on ? 255 : 0;
         }
       }
     }
     cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel);
-    for (int v = 0; v < depth.rows; ++v) {
-      const uint8_t* m = mask.ptr<uint8_t>(v);
-      uint8_t* t = taken.ptr<uint8_t>(v);
-      for (int u = 0; u < depth.cols; ++u) t[u] |= m[u] ? 1 : 0;
-    }
+    cv::bitwise_or(taken, mask, taken);
     std::vector<char> used(cloud->size(), 0);
     for (int i : inliers) used[i] = 1;
     auto next = std::make_shared<pcl::Indices>();

@@ -82,6 +82,21 @@ void BM_Planes(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(gp::SegmentPlanes(f.frame.depth, f.frame.K));
 }
 
+// The RANSAC subsample against the planes' cost (the argument: points).
+void BM_PlanesRansacPoints(benchmark::State& state) {
+  const auto& f = Scene();
+  gp::PlaneOptions options;
+  options.ransac_points = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(gp::SegmentPlanes(f.frame.depth, f.frame.K, options));
+}
+
+void BM_KinectPlanesRansacPoints(benchmark::State& state) {
+  const auto& k = Kinect();
+  gp::PlaneOptions options;
+  options.ransac_points = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(gp::SegmentPlanes(k.depth, k.K, options));
+}
+
 void BM_Rectangles(benchmark::State& state) {
   const auto& f = Scene();
   for (auto _ : state) benchmark::DoNotOptimize(gp::FitRectangles(f.result.segments, f.frame.K));
@@ -143,6 +158,8 @@ BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Markers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MarkersTracked)->Arg(10)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Planes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanesRansacPoints)->Arg(1000)->Arg(2000)->Arg(4000)->Arg(8000)->Arg(12000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KinectPlanesRansacPoints)->Arg(1000)->Arg(2000)->Arg(4000)->Arg(8000)->Arg(12000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Rectangles)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Candidates)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pipeline)->Unit(benchmark::kMillisecond);
