@@ -157,19 +157,27 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
     // a threshold of a few σ a tilted plane keeps only a band of the surface.
     // Least-squares refits over the points it explains straighten it.
     for (int pass = 0; pass < 3; ++pass) {
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-      double count = 0.0;
+      // The points' first and second moments (the upper triangle).
+      double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0, count = 0;
       for (auto i : *remaining) {
         const auto& q = (*cloud)[static_cast<std::size_t>(i)];
-        const Eigen::Vector3d p(q.x, q.y, q.z);
-        if (std::abs(c.head<3>().dot(p) + c[3]) >= options.distance) continue;
-        sum += p;
-        outer += p * p.transpose();
+        const double x = q.x, y = q.y, z = q.z;
+        if (std::abs(c[0] * x + c[1] * y + c[2] * z + c[3]) >= options.distance) continue;
+        sx += x;
+        sy += y;
+        sz += z;
+        sxx += x * x;
+        sxy += x * y;
+        sxz += x * z;
+        syy += y * y;
+        syz += y * z;
+        szz += z * z;
         count += 1.0;
       }
       if (count < 3.0) break;
-      const Eigen::Vector3d mean = sum / count;
+      const Eigen::Vector3d mean = Eigen::Vector3d(sx, sy, sz) / count;
+      Eigen::Matrix3d outer;
+      outer << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, szz;
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(outer / count - mean * mean.transpose());
       Eigen::Vector3d n = es.eigenvectors().col(0);
       if (n.dot(c.head<3>()) < 0.0) n = -n;
@@ -202,8 +210,9 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
         const float b = static_cast<float>(K.depth_scale * (c[1] * ray_v[static_cast<std::size_t>(v)] + c[2]));
         for (int u = 0; u < cols; ++u) {
           const float distance = static_cast<float>(row[u]) * (a[u] + b) + offset;
-          const bool on = row[u] != 0 && t[u] == 0 && std::abs(distance) < limit;
-          m[u] = on ? 255 : 0;
+          // Bitwise, not short-circuit: the loop vectorises.
+          const bool on = (row[u] != 0) & (t[u] == 0) & (std::abs(distance) < limit);
+          m[u] = static_cast<uint8_t>(on ? 255 : 0);
         }
       }
     }
