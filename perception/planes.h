@@ -26,7 +26,7 @@ struct PlaneOptions {
   /// (an even subsample); the least-squares refits, the inlier count and the
   /// labels use every sampled point and pixel. Fewer: faster, a coarser model
   /// for the refits to start from.
-  int ransac_points = 4000;
+  int ransac_points = 2000;
   int stride = 3;                 ///< [px] RANSAC samples every stride-th pixel in u and v (labels are full resolution)
   double max_depth = 4.0;         ///< [m] ignore readings beyond (Kinect-class range)
   int min_inliers = 350;          ///< stop when a plane has fewer sampled points
