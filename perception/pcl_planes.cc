@@ -131,6 +131,7 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
   std::vector<double> ray_u(static_cast<std::size_t>(depth.cols)), ray_v(static_cast<std::size_t>(depth.rows));
   for (int u = 0; u < depth.cols; ++u) ray_u[static_cast<std::size_t>(u)] = (u - K.cx) / K.fx;
   for (int v = 0; v < depth.rows; ++v) ray_v[static_cast<std::size_t>(v)] = (v - K.cy) / K.fy;
+  std::vector<float> a_u(static_cast<std::size_t>(depth.cols));  // per round: the labelling's column terms
   const int ransac_points = std::max(options.ransac_points, 3);
   for (int round = 0; round < options.max_planes; ++round) {
     if (static_cast<int>(remaining->size()) < options.min_inliers) break;
@@ -156,19 +157,27 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
     // a threshold of a few σ a tilted plane keeps only a band of the surface.
     // Least-squares refits over the points it explains straighten it.
     for (int pass = 0; pass < 3; ++pass) {
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-      double count = 0.0;
+      // The points' first and second moments (the upper triangle).
+      double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0, count = 0;
       for (auto i : *remaining) {
         const auto& q = (*cloud)[static_cast<std::size_t>(i)];
-        const Eigen::Vector3d p(q.x, q.y, q.z);
-        if (std::abs(c.head<3>().dot(p) + c[3]) >= options.distance) continue;
-        sum += p;
-        outer += p * p.transpose();
+        const double x = q.x, y = q.y, z = q.z;
+        if (std::abs(c[0] * x + c[1] * y + c[2] * z + c[3]) >= options.distance) continue;
+        sx += x;
+        sy += y;
+        sz += z;
+        sxx += x * x;
+        sxy += x * y;
+        sxz += x * z;
+        syy += y * y;
+        syz += y * z;
+        szz += z * z;
         count += 1.0;
       }
       if (count < 3.0) break;
-      const Eigen::Vector3d mean = sum / count;
+      const Eigen::Vector3d mean = Eigen::Vector3d(sx, sy, sz) / count;
+      Eigen::Matrix3d outer;
+      outer << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, szz;
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(outer / count - mean * mean.transpose());
       Eigen::Vector3d n = es.eigenvectors().col(0);
       if (n.dot(c.head<3>()) < 0.0) n = -n;
@@ -181,27 +190,34 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
     }
     if (static_cast<int>(inliers.size()) < options.min_inliers) break;
 
-    // Label the plane at full resolution, not only at the sampled pixels.
+    // Label the plane at full resolution, not only at the sampled pixels:
+    // pixel (u, v) with raw depth r is at distance r·(a[u] + b_v) + c[3] from
+    // the plane, a[u] and b_v the plane's terms times the depth scale.
     cv::Mat mask = cv::Mat::zeros(depth.size(), CV_8UC1);
-    for (int v = 0; v < depth.rows; ++v) {
-      const uint16_t* row = depth.ptr<uint16_t>(v);
-      uint8_t* m = mask.ptr<uint8_t>(v);
-      uint8_t* t = taken.ptr<uint8_t>(v);
-      const double row_term = c[1] * ray_v[static_cast<std::size_t>(v)] + c[2];
-      for (int u = 0; u < depth.cols; ++u) {
-        if (row[u] == 0 || t[u]) continue;
-        const double z = row[u] * K.depth_scale;
-        if (std::abs(z * (c[0] * ray_u[static_cast<std::size_t>(u)] + row_term) + c[3]) < options.label_distance) {
-          m[u] = 255;
+    {
+      const int cols = depth.cols;
+      for (int u = 0; u < cols; ++u) {
+        a_u[static_cast<std::size_t>(u)] =
+            static_cast<float>(K.depth_scale * c[0] * ray_u[static_cast<std::size_t>(u)]);
+      }
+      const float offset = static_cast<float>(c[3]);
+      const float limit = static_cast<float>(options.label_distance);
+      const float* __restrict a = a_u.data();
+      for (int v = 0; v < depth.rows; ++v) {
+        const uint16_t* __restrict row = depth.ptr<uint16_t>(v);
+        uint8_t* __restrict m = mask.ptr<uint8_t>(v);
+        const uint8_t* __restrict t = taken.ptr<uint8_t>(v);
+        const float b = static_cast<float>(K.depth_scale * (c[1] * ray_v[static_cast<std::size_t>(v)] + c[2]));
+        for (int u = 0; u < cols; ++u) {
+          const float distance = static_cast<float>(row[u]) * (a[u] + b) + offset;
+          // Bitwise, not short-circuit: the loop vectorises.
+          const bool on = (row[u] != 0) & (t[u] == 0) & (std::abs(distance) < limit);
+          m[u] = static_cast<uint8_t>(on ? 255 : 0);
         }
       }
     }
     cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel);
-    for (int v = 0; v < depth.rows; ++v) {
-      const uint8_t* m = mask.ptr<uint8_t>(v);
-      uint8_t* t = taken.ptr<uint8_t>(v);
-      for (int u = 0; u < depth.cols; ++u) t[u] |= m[u] ? 1 : 0;
-    }
+    cv::bitwise_or(taken, mask, taken);
     std::vector<char> used(cloud->size(), 0);
     for (int i : inliers) used[i] = 1;
     auto next = std::make_shared<pcl::Indices>();
