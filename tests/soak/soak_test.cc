@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // 64 closed-loop clients (`gkplan bench-server`) against one gkplan-server for
 // GKPLAN_SOAK_SECONDS: no error but the RESOURCE_EXHAUSTED the limits promise,
-// and the server's resident memory flat after the first interval. Latency is
+// and the server's resident memory flat over the second half (under 10 %). Latency is
 // printed per interval (p99 first and last) for docs/reliability.md, not
 // asserted: speed is measured, never tested against the clock.
 #include <gtest/gtest.h>
@@ -60,9 +60,15 @@ TEST(Soak, SixtyFourClientsGetNoErrorsAndTheServerMemoryStaysFlat) {
   std::printf("soak: %ld requests answered in %d s; p99 %.2f ms first interval, %.2f ms last; server RSS %ld KiB "
               "after the first interval, %ld KiB at the end\n",
               ok, kSeconds, first.p99_ms, last.p99_ms, first.rss_kib, last.rss_kib);
-  ASSERT_GT(first.rss_kib, 0);
-  EXPECT_LT(static_cast<double>(last.rss_kib), 1.10 * static_cast<double>(first.rss_kib))
-      << "the server's memory grew by more than 10 % after the first interval";
+  // Flat memory is judged over the second half: in the first seconds the
+  // allocator's arenas and gRPC's per-thread caches still grow to their
+  // working size (a 2 MiB step at ~25 MiB is over 10 % there; the 10-minute
+  // soak, docs/reliability.md, shows such steps early and then a flat line).
+  const Interval& middle = intervals[kIntervals / 2 - 1];
+  ASSERT_GT(middle.rss_kib, 0);
+  EXPECT_LT(static_cast<double>(last.rss_kib), 1.10 * static_cast<double>(middle.rss_kib))
+      << "the server's memory grew by more than 10 % over the second half: " << middle.rss_kib << " KiB -> "
+      << last.rss_kib << " KiB";
   EXPECT_EQ(server.Stop(), 0);
 }
 
