@@ -24,6 +24,13 @@ constexpr double kStill = 0.002;
 
 Eigen::Vector3d VecOf(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
+/// "a, b, c".
+std::string Join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& i : items) out += (out.empty() ? "" : ", ") + i;
+  return out;
+}
+
 /// "4.1 mm" below 1 cm, else "3.2 cm".
 std::string Distance(double m) {
   std::ostringstream out;
@@ -196,6 +203,32 @@ class Episode {
   std::vector<Eigen::Vector3d> tried_;  ///< W [unit force] every force sent
   /// The force of the action set whose largest cosine to the forces tried is smallest.
   Eigen::Vector3d ProbeForce() const;
+
+  /// The lock check (docs/executive.md, "Probing before cannot open"): before
+  /// a CANNOT_OPEN verdict on an action vertex that has not left its start,
+  /// push along the axes of its start frame that no force has pushed along
+  /// yet, and fit what moves. True (the next command a lock probe) when a
+  /// probe is due; false when the verdict stands.
+  bool ProbeBeforeCannotOpen(const std::string& what);
+  /// The next lock probe in lock_force_ (and its name in lock_axis_): the
+  /// untried, reachable axis farthest from every force tried; false when none is left.
+  bool NextLockProbe();
+  /// The action vertex has stayed within track_tolerance of its start.
+  bool TrackStill() const;
+  /// The CANNOT_OPEN verdict `what`, or a lock probe first: false (and the
+  /// episode stopped, naming what was probed) when the verdict stands.
+  bool CannotOpen(const std::string& what);
+  /// Pushes along an axis cosine-closer than this to a force tried count as tried.
+  static constexpr double kTriedCosine = 0.9;
+  /// A lock probe that moved the vertex without a fit yet is repeated up to this often.
+  static constexpr int kMaxLockRepeats = 3;
+  bool lock_check_ = false;           ///< the probes under way are a lock check
+  std::string lock_what_;             ///< the verdict they check
+  Eigen::Vector3d lock_force_ = Eigen::Vector3d::Zero();  ///< W [unit force] the next lock probe
+  std::string lock_axis_;             ///< its name: "+y"
+  std::vector<std::string> lock_probed_;   ///< the axes probed, in order
+  std::vector<std::string> lock_refused_;  ///< the axes the reach check refused
+  int lock_repeats_ = 0;
 };
 
 BeliefEntries Episode::Entries(const std::vector<double>& b) const {
@@ -299,8 +332,8 @@ bool Episode::MakePlan(const std::string& why) {
 
 bool Episode::CheckFreshPlan() {
   if (plan_.status() == v1::INFEASIBLE) {
-    StopCannotOpen(belief_, "no policy reaches the goal under any candidate still consistent with what was seen");
-    return false;
+    const std::string what = "no policy reaches the goal under any candidate still consistent with what was seen";
+    return CannotOpen(what);
   }
   if (node_index_.count(0) == 0) {
     Stop(StopReason::kPlannerError, "planner error: the policy has no start node");
@@ -308,8 +341,8 @@ bool Episode::CheckFreshPlan() {
   }
   const v1::PolicyNode& start = Node(0);
   if (start.dead_end()) {
-    StopCannotOpen(belief_, "the object does not move under any candidate still consistent with what was seen");
-    return false;
+    const std::string what = "the object does not move under any candidate still consistent with what was seen";
+    return CannotOpen(what);
   }
   if (start.action() < 0 && !start.goal()) {
     Stop(StopReason::kPlannerError,
@@ -572,6 +605,89 @@ Eigen::Vector3d Episode::ProbeForce() const {
   return best;
 }
 
+bool Episode::TrackStill() const {
+  for (const Eigen::Isometry3d& X : track_) {
+    if ((X.translation() - track_.front().translation()).norm() > options_.track_tolerance) return false;
+  }
+  return true;
+}
+
+bool Episode::NextLockProbe() {
+  static const char* const kAxisNames[3] = {"x", "y", "z"};
+  const Eigen::Isometry3d& X_WV0 = track_.front();
+  reach::AlwaysReachable everywhere;
+  reach::Reachability& reach = options_.reachability != nullptr ? *options_.reachability : everywhere;
+  double best_cos = std::numeric_limits<double>::infinity();
+  bool found = false;
+  for (int a = 0; a < 3; ++a) {
+    for (const double sign : {1.0, -1.0}) {
+      const Eigen::Vector3d f = sign * X_WV0.linear().col(a).normalized();
+      const std::string name = Format("{}{}", sign > 0.0 ? "+" : "-", kAxisNames[a]);
+      double worst = -1.0;
+      for (const Eigen::Vector3d& t : tried_) worst = std::max(worst, f.dot(t.normalized()));
+      if (worst > kTriedCosine) continue;
+      if (std::find(lock_refused_.begin(), lock_refused_.end(), name) != lock_refused_.end()) continue;
+      Eigen::Isometry3d X_W_hand = X_WE_;
+      X_W_hand.translation() = x_[action_].translation() + problem_.actions.step * f;
+      std::string why;
+      if (!reach.Check(X_W_hand, &why)) {
+        lock_refused_.push_back(name);
+        continue;
+      }
+      if (worst < best_cos - 1e-9) {
+        best_cos = worst;
+        lock_force_ = f;
+        lock_axis_ = name;
+        found = true;
+      }
+    }
+  }
+  return found;
+}
+
+bool Episode::ProbeBeforeCannotOpen(const std::string& what) {
+  if (!options_.fit_models || static_cast<int>(result_.fits.size()) >= options_.max_fits || track_.empty() ||
+      !TrackStill()) {
+    return false;
+  }
+  if (!lock_check_) {
+    lock_what_ = what;
+    lock_probed_.clear();
+    lock_refused_.clear();
+  }
+  lock_repeats_ = 0;
+  if (!NextLockProbe()) {
+    if (!lock_check_) {
+      // Nothing to probe: every axis was pushed along or is out of reach.
+      lock_what_ += Format("; no probe: every axis of '{}''s start frame was pushed along already{}",
+                           table_.vertices()[action_].id,
+                           lock_refused_.empty() ? "" : Format(" or out of the arm's reach ({})", Join(lock_refused_)));
+    }
+    lock_check_ = true;
+    return false;
+  }
+  lock_check_ = true;
+  probing_ = true;
+  return true;
+}
+
+bool Episode::CannotOpen(const std::string& verdict) {
+  if (ProbeBeforeCannotOpen(verdict)) return true;
+  if (!lock_check_) {
+    StopCannotOpen(belief_, verdict);
+    return false;
+  }
+  std::string what = lock_what_;
+  if (!lock_probed_.empty()) {
+    what += Format("; {} {} along the untried axes of '{}''s start frame moved nothing ({})", lock_probed_.size(),
+                   lock_probed_.size() == 1 ? "probe" : "probes", table_.vertices()[action_].id, Join(lock_probed_));
+    if (!lock_refused_.empty()) what += Format("; out of the arm's reach: {}", Join(lock_refused_));
+  }
+  lock_check_ = false;
+  StopCannotOpen(belief_, what);
+  return false;
+}
+
 bool Episode::Refit(int step, const std::string& why, std::string* summary, std::string* failure) {
   still_ = false;
   if (!options_.fit_models) return false;
@@ -735,9 +851,11 @@ void Episode::Loop() {
       goal_reached();
       break;
     }
-    const v1::PolicyNode* node = &Node(node_);
+    // While probing the plan may have no nodes (an INFEASIBLE one): no node is followed.
+    const v1::PolicyNode* node = probing_ ? nullptr : &Node(node_);
     if (!probing_ && (node->dead_end() || node->goal() || node->frontier() || node->action() < 0)) {
       std::string why;
+      bool lock_probe = false;
       if (node->dead_end()) {
         // The branch's candidates are all stuck; the evidence may still
         // allow others (the branch was matched within the noise).
@@ -747,19 +865,21 @@ void Episode::Loop() {
                                                       node->belief(static_cast<int>(i)) > 0.0));
         }
         if (!others) {
-          StopCannotOpen(belief_, "the object does not move under any candidate still consistent with what was seen");
-          break;
+          const std::string what = "the object does not move under any candidate still consistent with what was seen";
+          lock_probe = CannotOpen(what);
+          if (!lock_probe) break;
+        } else {
+          why = Format("policy end: dead end predicted, but the evidence still allows {}", Names(belief_));
         }
-        why = Format("policy end: dead end predicted, but the evidence still allows {}", Names(belief_));
       } else if (node->goal()) {
         why = Format("policy end: goal predicted, displacement seen {} of {}", Metres(Displacement()),
                      Metres(d_goal));
       } else {
         why = "policy end: frontier node (the plan's budget ran out there)";
       }
-      if (!MakePlan(why)) break;
-      node = &Node(node_);
-      if (node->goal()) {
+      if (!lock_probe && !MakePlan(why)) break;
+      node = probing_ ? nullptr : &Node(node_);
+      if (node != nullptr && node->goal()) {
         // Only possible when the goal is already met; GoalHolds said no.
         Stop(StopReason::kPlannerError, "planner error: a fresh plan starts at a goal the observation does not show");
         break;
@@ -777,7 +897,7 @@ void Episode::Loop() {
     record.plan = static_cast<int>(result_.plans.size()) - 1;
     record.node = node_;
     record.action = probing_ ? -1 : node->action();
-    record.force = probing_ ? ProbeForce() : VecOf(node->force());
+    record.force = probing_ ? (lock_check_ ? lock_force_ : ProbeForce()) : VecOf(node->force());
     record.X_W_hand = X_WE_;
     record.X_W_hand.translation() = x_[action_].translation() + problem_.actions.step * record.force;
     reach::AlwaysReachable everywhere;
@@ -851,7 +971,34 @@ void Episode::Loop() {
     tried_.push_back(record.force);
     const bool probed = probing_;
     probing_ = false;
-    if (update == Update::kUnexplained) {
+    std::string lock_match;  // the step's match text after a lock probe that fitted nothing
+    if (probed && lock_check_ && update != Update::kStopped) {
+      // A lock probe: fit whatever it moved, whether or not a candidate explains it.
+      const double moved = (x_[action_].translation() - x_prev[action_].translation()).norm();
+      lock_probed_.push_back(lock_axis_);
+      const std::string why =
+          update == Update::kUnexplained
+              ? unexplained
+              : Format("a probe along {} before 'cannot open' moved '{}' {}", lock_axis_,
+                       table_.vertices()[action_].id, Distance(moved));
+      if (Refit(record.index, why, &fitted, &failure)) {
+        lock_check_ = false;
+      } else if (moved > kStill && lock_repeats_ < kMaxLockRepeats) {
+        // It moved, too little to fit yet: push on the same way.
+        ++lock_repeats_;
+        probing_ = true;
+        lock_match = Format("lock probe along {} moved '{}' {}, not enough to fit ({}): again", lock_axis_,
+                            table_.vertices()[action_].id, Distance(moved), failure);
+      } else if (moved > kStill || !TrackStill()) {
+        Stop(StopReason::kUnexplained,
+             Format("a probe along {} before 'cannot open' moved '{}' and no fit explains it; {}", lock_axis_,
+                    table_.vertices()[action_].id, failure));
+      } else if (CannotOpen(lock_what_)) {
+        lock_match = Format("lock probe along {} moved nothing; next along {}", lock_probed_.back(), lock_axis_);
+      } else {
+        lock_match = Format("lock probe along {} moved nothing: cannot open", lock_probed_.back());
+      }
+    } else if (update == Update::kUnexplained) {
       if (!Refit(record.index, unexplained, &fitted, &failure)) {
         if (still_ && probes_ < kMaxProbes) {
           // Nothing moved under a force every candidate said would move it:
@@ -878,7 +1025,9 @@ void Episode::Loop() {
       // A failed fit here leaves the candidates as they are.
       if (TrackMissed(&missed)) Refit(record.index, missed, &fitted, &failure);
     }
-    if (stopped_) {
+    if (!lock_match.empty()) {
+      record.match = lock_match;
+    } else if (stopped_) {
       record.match = "not matched: the belief update stopped the episode";
     } else if (!fitted.empty()) {
       record.match = "fit: " + fitted;

@@ -125,11 +125,11 @@ std::string MostLikely(const BeliefEntries& b) {
 
 /// Seeds 1-10 of world `name`: each opens, and a fitted candidate with the
 /// truth's joint (within 5 degrees, hinge line within 2 cm) ends most likely.
-void ExpectOpensByFitting(const std::string& name, double locked_prior = perception::PipelineOptions{}.locked_prior) {
+void ExpectOpensByFitting(const std::string& name) {
   int opened = 0, actions = 0, replans = 0, fits = 0;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     const WorldSpec w = MakeUnmodelledWorld(name, seed);
-    const FitEpisode e = RunWorld(w, locked_prior);
+    const FitEpisode e = RunWorld(w);
     const EpisodeResult& r = e.result;
     EXPECT_EQ(e.proposed, "") << name << " seed " << seed << ": perception proposed the true joint";
     EXPECT_TRUE(r.success) << name << " seed " << seed << ": " << Describe(r);
@@ -173,17 +173,58 @@ TEST(FitEpisodeTest, ACabinetWithItsHingeSetInOpensByFittingForSeedsOneToTen) {
 }
 
 TEST(FitEpisodeTest, ADoorThatSlidesSidewaysOpensByFittingForSeedsOneToTen) {
-  // Without perception's "locked" candidate. With it, the first push along
-  // the door's normal moves nothing, "locked" alone explains that, and the
-  // episode stops CANNOT_OPEN before any probe: a known limit (docs/fit.md),
-  // pinned by the next test.
-  ExpectOpensByFitting("cabinet-slides-sideways", 0.0);
+  // With perception's "locked" candidate: the pushes along the door's normal
+  // move nothing, "locked" alone is left, and before that verdict the
+  // executive probes the grasp frame's untried axes; the sideways one moves it.
+  ExpectOpensByFitting("cabinet-slides-sideways");
 }
 
-TEST(FitEpisodeTest, ADoorThatSlidesSidewaysIsTakenForLockedWhenLockedIsACandidate) {
+TEST(FitEpisodeTest, ADoorThatSlidesSidewaysIsProbedAlongItsUntriedAxesBeforeBeingCalledLocked) {
   const FitEpisode e = RunWorld(MakeUnmodelledWorld("cabinet-slides-sideways", 1));
-  EXPECT_EQ(e.result.stop, StopReason::kCannotOpen) << Describe(e.result);
-  EXPECT_TRUE(e.result.fits.empty()) << Describe(e.result);
+  const EpisodeResult& r = e.result;
+  ASSERT_TRUE(r.success) << Describe(r);
+  ASSERT_FALSE(r.fits.empty()) << Describe(r);
+  EXPECT_THAT(r.fits.front().why, ::testing::AnyOf(HasSubstr("before 'cannot open'"), HasSubstr("no candidate explains")))
+      << Describe(r);
+  // The probes: commands off the plan (action -1), and "locked" among the
+  // candidates the fit replaced.
+  int probes = 0;
+  for (const StepRecord& s : r.steps) probes += s.action < 0 ? 1 : 0;
+  EXPECT_GE(probes, 1) << Describe(r);
+  EXPECT_THAT(r.fits.front().replaced, ::testing::Contains("locked")) << Describe(r);
+  std::printf("cabinet-slides-sideways seed 1: %s", Describe(r).c_str());
+}
+
+TEST(FitEpisodeTest, ADoorThatSlidesSidewaysAlsoOpensWithoutTheLockedCandidate) {
+  // Without "locked" the first still push is unexplained and the older
+  // probing path (the action-set force farthest from every force tried) runs.
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const FitEpisode e = RunWorld(MakeUnmodelledWorld("cabinet-slides-sideways", seed), 0.0);
+    EXPECT_TRUE(e.result.success) << "seed " << seed << ": " << Describe(e.result);
+    EXPECT_FALSE(e.result.fits.empty()) << "seed " << seed << ": " << Describe(e.result);
+  }
+}
+
+TEST(FitEpisodeTest, ALockedCabinetWithPerceivedCandidatesIsProbedThenCannotOpenNamingTheProbes) {
+  for (const std::string name : {"cabinet-hinge-inset", "cabinet-slides-sideways", "drawer-tilted-runner"}) {
+    WorldSpec w = MakeUnmodelledWorld(name, 2);
+    for (Edge& edge : w.truth.edges) edge.modes = {EdgeMode{{}, Joint{}}};
+    w.truth.name = "locked";
+    const FitEpisode e = RunWorld(w);
+    const EpisodeResult& r = e.result;
+    EXPECT_EQ(r.stop, StopReason::kCannotOpen) << name << ": " << Describe(r);
+    EXPECT_TRUE(r.fits.empty()) << name << ": " << Describe(r);
+    EXPECT_THAT(r.reason, HasSubstr("along the untried axes of")) << name;
+    EXPECT_THAT(r.reason, HasSubstr("moved nothing")) << name;
+    EXPECT_THAT(r.reason, HasSubstr("(candidates left: locked)")) << name;
+    int probes = 0;
+    for (const StepRecord& s : r.steps) probes += s.action < 0 ? 1 : 0;
+    // At most the six axes of the grasp frame, and at least the four across
+    // the pushes the plan made.
+    EXPECT_LE(probes, 6) << name << ": " << Describe(r);
+    EXPECT_GE(probes, 1) << name << ": " << Describe(r);
+    std::printf("%s seed 2, locked: %s", name.c_str(), Describe(r).c_str());
+  }
 }
 
 TEST(FitEpisodeTest, ADrawerOnATiltedRunnerOpensByFittingForSeedsOneToTen) {
@@ -225,6 +266,9 @@ TEST(FitEpisodeTest, TheWorldFilesAreTheGeneratedWorlds) {
     text << in.rdbuf();
     const WorldSpec file = convert::ParseWorldJson(text.str(), path);
     const WorldSpec made = MakeUnmodelledWorld(name, 1);
+    EXPECT_EQ(file.name, made.name) << path;
+    EXPECT_EQ(file.truth.name, made.truth.name) << path;
+    EXPECT_EQ(file.description, made.description) << path;
     ASSERT_EQ(file.truth.edges.size(), made.truth.edges.size());
     const std::optional<WorldAxis> a = AxisOf(file.truth, file.vertices), b = AxisOf(made.truth, made.vertices);
     ASSERT_TRUE(a && b);
