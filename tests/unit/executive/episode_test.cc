@@ -69,16 +69,58 @@ TEST(EpisodeTest, EveryOpenableScenarioOpensForSeedsOneToTen) {
   }
 }
 
-TEST(EpisodeTest, LockedCabinetStopsWithCannotOpenNamingTheCandidates) {
+TEST(EpisodeTest, LockedCabinetIsProbedAlongEveryAxisThenStopsWithCannotOpenNamingTheCandidates) {
+  // Every candidate says nothing moves (the plan is infeasible at once);
+  // before that verdict the executive pushes along the six axes of the grasp
+  // vertex's frame (docs/executive.md, "Probing before cannot open").
   const Scenario s = MakeScenario("locked-cabinet", 1);
   const EpisodeResult r = RunScenario(s, 1);
   EXPECT_FALSE(r.success);
-  EXPECT_EQ(r.stop, StopReason::kCannotOpen);
-  EXPECT_THAT(r.reason, HasSubstr("cannot open: "));
-  EXPECT_THAT(r.reason, HasSubstr("locked, hinges-left-right, slide-and-hinge-top"));
-  EXPECT_EQ(r.actions, 0);  // infeasible at once: nothing to try
+  EXPECT_EQ(r.stop, StopReason::kCannotOpen) << Describe(r);
+  EXPECT_THAT(r.reason, HasSubstr("cannot open: no policy reaches the goal"));
+  EXPECT_THAT(r.reason, HasSubstr("6 probes along the untried axes of 'grasp''s start frame moved nothing"));
+  EXPECT_THAT(r.reason, HasSubstr("(candidates left: locked"));
+  EXPECT_EQ(r.actions, 6) << Describe(r);
+  for (const StepRecord& step : r.steps) EXPECT_EQ(step.action, -1) << Describe(r);
+  EXPECT_TRUE(r.fits.empty());
   ASSERT_EQ(r.plans.size(), 1u);
   EXPECT_EQ(r.plans[0].status, "INFEASIBLE");
+}
+
+TEST(EpisodeTest, LockedCabinetWithoutModelRepairStopsWithCannotOpenBeforeAnyAction) {
+  const Scenario s = MakeScenario("locked-cabinet", 1);
+  ExecutiveOptions options;
+  options.fit_models = false;
+  const EpisodeResult r = RunScenario(s, 1, {}, options);
+  EXPECT_EQ(r.stop, StopReason::kCannotOpen);
+  EXPECT_THAT(r.reason, HasSubstr("locked, hinges-left-right, slide-and-hinge-top"));
+  EXPECT_EQ(r.actions, 0);  // infeasible at once: nothing to try
+}
+
+TEST(EpisodeTest, ProbesOfALockedDoorNeverRepeatAPushAlreadyMade) {
+  // A probe skips an axis some force already pushed along (cosine above
+  // 0.9), so a locked door costs at most six probes after the plan's pushes.
+  std::uint64_t seed = 1;
+  while (MakeScenario("maybe-locked-cabinet", seed).problem.candidates[MakeScenario("maybe-locked-cabinet", seed).truth]
+             .name != "locked") {
+    ++seed;
+  }
+  const Scenario s = MakeScenario("maybe-locked-cabinet", seed);
+  const EpisodeResult r = RunScenario(s, seed);
+  EXPECT_EQ(r.stop, StopReason::kCannotOpen) << Describe(r);
+  EXPECT_THAT(r.reason, HasSubstr("along the untried axes")) << Describe(r);
+  int probes = 0;
+  for (const StepRecord& step : r.steps) {
+    if (step.action >= 0) continue;
+    ++probes;
+    for (const StepRecord& earlier : r.steps) {
+      if (&earlier == &step) break;
+      EXPECT_LE(step.force.normalized().dot(earlier.force.normalized()), 0.9 + 1e-9)
+          << "probe " << step.index << " repeats the push of step " << earlier.index << "\n" << Describe(r);
+    }
+  }
+  EXPECT_GE(probes, 1) << Describe(r);
+  EXPECT_LE(probes, 6) << Describe(r);
 }
 
 TEST(EpisodeTest, MaybeLockedCabinetThatIsLockedStopsWithCannotOpenAfterTrying) {

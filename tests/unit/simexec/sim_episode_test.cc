@@ -252,13 +252,18 @@ TEST(SimEpisodeTest, PerceivedCandidatesOpenTheDrawerCabinetAndFridgeForSeedsOne
   }
 }
 
-TEST(SimEpisodeTest, LockedCabinetStopsWithCannotOpenBeforeAnyAction) {
+TEST(SimEpisodeTest, LockedCabinetStopsWithCannotOpenAfterProbingTheAxesItsCandidatesNeverPush) {
   const Scenario s = MakeScenario("locked-cabinet", 1);
   const SimEpisode e = RunScenario(s, 1);
   EXPECT_EQ(e.result.stop, StopReason::kCannotOpen) << Describe(e.result);
   EXPECT_THAT(e.result.reason, HasSubstr("cannot open: no policy reaches the goal"));
-  EXPECT_THAT(e.result.reason, HasSubstr("(candidates left: locked, hinges-left-right, slide-and-hinge-top)"));
-  EXPECT_EQ(e.result.actions, 0);
+  // The plan is infeasible at once; the probes (at most the grasp frame's
+  // six axes, fewer when the arm cannot reach one) move nothing.
+  EXPECT_THAT(e.result.reason, HasSubstr("along the untried axes of 'grasp''s start frame moved nothing"));
+  EXPECT_THAT(e.result.reason, HasSubstr("(candidates left: locked"));
+  EXPECT_GE(e.result.actions, 1);
+  EXPECT_LE(e.result.actions, 6);
+  EXPECT_TRUE(e.result.fits.empty());
   EXPECT_EQ(e.result.true_candidate, "locked");
 }
 
