@@ -118,6 +118,7 @@ class StatusPlanner final : public executive::Planner {
 
   grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
     if (Stopping(stop_)) return {grpc::StatusCode::CANCELLED, "stopped (SIGTERM)"};
+    NamesFrom(request.problem());
     const bool first = plans_ == 0;
     status_.replans = first ? 0 : static_cast<std::uint32_t>(plans_);
     status_.Publish(first ? dds::EpisodeState::kPlanning : dds::EpisodeState::kReplanning,
@@ -147,6 +148,7 @@ class StatusPlanner final : public executive::Planner {
 
   grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& request, v1::UpdateBeliefResponse* response) override {
     if (Stopping(stop_)) return {grpc::StatusCode::CANCELLED, "stopped (SIGTERM)"};
+    NamesFrom(request.problem());
     const grpc::Status result = inner_->UpdateBelief(request, response);
     ++status_.step;
     if (request.has_force()) {
@@ -175,6 +177,15 @@ class StatusPlanner final : public executive::Planner {
   }
 
  private:
+  /// The candidate names of the request: the executive appends fitted
+  /// candidates (docs/fit.md), and the belief is printed and published with them.
+  void NamesFrom(const v1::PlanningProblem& problem) {
+    if (problem.candidates_size() == 0 || problem.candidates_size() == static_cast<int>(names_.size())) return;
+    names_.clear();
+    for (const v1::Mechanism& m : problem.candidates()) names_.push_back(m.name());
+    status_.set_candidates(names_);
+  }
+
   std::unique_ptr<executive::Planner> inner_;
   StatusPublisher& status_;
   std::vector<std::string> names_;

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/scenarios/unmodelled.h"
 #include "core/scenarios/world.h"
 #include "gkplan/v1/episode.pb.h"
 #include "proto/convert/convert.h"
@@ -265,6 +266,25 @@ TEST(EpisodeTest, WorldBeyondTheArmIsUnreachableWithThePose) {
   EXPECT_EQ(run.code, 3) << run.out << run.err;
   EXPECT_THAT(run.err, HasSubstr("UNREACHABLE"));
   EXPECT_THAT(run.err, HasSubstr("commands the hand to ("));
+}
+
+TEST(EpisodeTest, ADoorThatSlidesSidewaysOpensOverDdsByFittingAndTheProgressNamesTheFit) {
+  // The whole stack (server, simulated world, perception node, bridge) on a
+  // world perception does not explain: perception's "locked" candidate is
+  // left after the pushes along the door's normal, the probes find the
+  // sideways motion, and the fitted candidate opens the door.
+  ScratchDir dir;
+  const RunResult run =
+      Episode({"--world", WriteWorld(MakeUnmodelledWorld("cabinet-slides-sideways", 2), dir.path() + "/side.json"),
+               "--report", dir.path() + "/r"},
+              dir.path());
+  EXPECT_EQ(run.code, 0) << run.out << run.err;
+  v1::Episode episode;
+  convert::ParseJson(ReadText(dir.path() + "/r/episode.json"), &episode, "episode.json");
+  ASSERT_GE(episode.fits_size(), 1) << run.err;
+  EXPECT_EQ(episode.fits(0).model(), "PRISMATIC");
+  // The bridge's progress prints the belief over the fitted candidates too.
+  EXPECT_THAT(run.out + run.err, HasSubstr("belief fit1-prismatic 1.00"));
 }
 
 /// The ids of `vertices`.
