@@ -615,34 +615,43 @@ bool Episode::TrackStill() const {
 bool Episode::NextLockProbe() {
   static const char* const kAxisNames[3] = {"x", "y", "z"};
   const Eigen::Isometry3d& X_WV0 = track_.front();
-  reach::AlwaysReachable everywhere;
-  reach::Reachability& reach = options_.reachability != nullptr ? *options_.reachability : everywhere;
-  double best_cos = std::numeric_limits<double>::infinity();
-  bool found = false;
+  // The untried axes, farthest from every force sent first.
+  struct Axis {
+    double worst;
+    Eigen::Vector3d f;
+    std::string name;
+  };
+  std::vector<Axis> axes;
   for (int a = 0; a < 3; ++a) {
     for (const double sign : {1.0, -1.0}) {
-      const Eigen::Vector3d f = sign * X_WV0.linear().col(a).normalized();
-      const std::string name = Format("{}{}", sign > 0.0 ? "+" : "-", kAxisNames[a]);
-      double worst = -1.0;
-      for (const Eigen::Vector3d& t : tried_) worst = std::max(worst, f.dot(t.normalized()));
-      if (worst > kTriedCosine) continue;
-      if (std::find(lock_refused_.begin(), lock_refused_.end(), name) != lock_refused_.end()) continue;
-      Eigen::Isometry3d X_W_hand = X_WE_;
-      X_W_hand.translation() = x_[action_].translation() + problem_.actions.step * f;
-      std::string why;
-      if (!reach.Check(X_W_hand, &why)) {
-        lock_refused_.push_back(name);
-        continue;
-      }
-      if (worst < best_cos - 1e-9) {
-        best_cos = worst;
-        lock_force_ = f;
-        lock_axis_ = name;
-        found = true;
-      }
+      Axis axis{-1.0, sign * X_WV0.linear().col(a).normalized(), Format("{}{}", sign > 0.0 ? "+" : "-", kAxisNames[a])};
+      for (const Eigen::Vector3d& t : tried_) axis.worst = std::max(axis.worst, axis.f.dot(t.normalized()));
+      if (axis.worst > kTriedCosine) continue;
+      if (std::find(lock_refused_.begin(), lock_refused_.end(), axis.name) != lock_refused_.end()) continue;
+      axes.push_back(std::move(axis));
     }
   }
-  return found;
+  // Cosines equal to 1e-6 keep the frame's order (+x, -x, +y, ...).
+  for (Axis& axis : axes) axis.worst = std::round(axis.worst * 1e6);
+  std::stable_sort(axes.begin(), axes.end(), [](const Axis& l, const Axis& r) { return l.worst < r.worst; });
+  // Asked in that order, and no further than the one chosen: a model that
+  // seeds each query with its last answer (the arm's IK) is left at the pose
+  // about to be commanded.
+  reach::AlwaysReachable everywhere;
+  reach::Reachability& reach = options_.reachability != nullptr ? *options_.reachability : everywhere;
+  for (const Axis& axis : axes) {
+    Eigen::Isometry3d X_W_hand = X_WE_;
+    X_W_hand.translation() = x_[action_].translation() + problem_.actions.step * axis.f;
+    std::string why;
+    if (!reach.Check(X_W_hand, &why)) {
+      lock_refused_.push_back(axis.name);
+      continue;
+    }
+    lock_force_ = axis.f;
+    lock_axis_ = axis.name;
+    return true;
+  }
+  return false;
 }
 
 bool Episode::ProbeBeforeCannotOpen(const std::string& what) {

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 #include <set>
 #include <string>
@@ -239,6 +240,26 @@ TEST(EpisodeTest, AStepBeyondTheArmsReachStopsNamingThePose) {
   EXPECT_THAT(r.reason, HasSubstr("beyond the 0.55 m reach"));
   EXPECT_GE(r.actions, 4);
   EXPECT_LT(r.actions, 7);
+}
+
+TEST(EpisodeTest, ALockProbeTheArmCannotReachIsSkippedAndNamedInTheVerdict) {
+  // The locked cabinet (infeasible at once) with a shoulder 0.2 m behind the
+  // grasp along its frame's x and 0.22 m of reach: the probe along +x (0.25 m
+  // from the shoulder) is refused, the other five (0.15 m, 0.206 m) are sent.
+  const Scenario s = MakeScenario("locked-cabinet", 1);
+  const auto grasp = std::find_if(s.problem.vertices.begin(), s.problem.vertices.end(),
+                                  [&](const Vertex& v) { return v.id == s.problem.goal.vertex; });
+  ASSERT_NE(grasp, s.problem.vertices.end());
+  const Eigen::Vector3d x_axis = grasp->pose.linear().col(0);
+  reach::SphereReachability arm(grasp->pose.translation() - 0.2 * x_axis, 0.22);
+  ExecutiveOptions options;
+  options.reachability = &arm;
+  const EpisodeResult r = RunScenario(s, 1, {}, options);
+  EXPECT_EQ(r.stop, StopReason::kCannotOpen) << Describe(r);
+  EXPECT_THAT(r.reason, HasSubstr("5 probes along the untried axes")) << Describe(r);
+  EXPECT_THAT(r.reason, HasSubstr("out of the arm's reach: +x")) << Describe(r);
+  EXPECT_EQ(r.actions, 5) << Describe(r);
+  for (const StepRecord& step : r.steps) EXPECT_LT(step.force.dot(x_axis), 0.9) << Describe(r);
 }
 
 /// The episode record without the planning times, which are the only
