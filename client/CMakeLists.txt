@@ -23,6 +23,8 @@ target_include_directories(gkplan_client PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(gkplan_client
   PUBLIC gkplan_convert gkplan_proto CLI11::CLI11
   PRIVATE gkplan_warnings)
+# FindRepoFile (cli.cc) looks in the source tree too.
+set_source_files_properties(cli.cc PROPERTIES COMPILE_DEFINITIONS GKPLAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 add_executable(gkplan main.cc)
 target_link_libraries(gkplan PRIVATE gkplan_client gkplan_bullet gkplan_warnings)
@@ -37,7 +39,6 @@ target_link_libraries(gkplan PRIVATE gkplan_client_topics)
 # bridge) and reads the DDS status; in a library of its own, as topics.
 add_library(gkplan_client_episode STATIC episode_commands.cc)
 target_link_libraries(gkplan_client_episode PUBLIC gkplan_client PRIVATE gkplan_dds gkplan_executive gkplan_warnings)
-target_compile_definitions(gkplan_client_episode PRIVATE GKPLAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(gkplan PRIVATE gkplan_client_episode)
 
 # `gkplan study`: the efficiency study (robot_bridge/study, docs/study.md);
@@ -46,7 +47,6 @@ if(GKPLAN_BUILD_PERCEPTION)
   add_library(gkplan_client_study STATIC study_commands.cc)
   target_link_libraries(gkplan_client_study PUBLIC gkplan_client
                         PRIVATE gkplan_study gkplan_executive_remote gkplan_warnings)
-  target_compile_definitions(gkplan_client_study PRIVATE GKPLAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   target_link_libraries(gkplan PRIVATE gkplan_client_study)
   target_compile_definitions(gkplan PRIVATE GKPLAN_HAVE_STUDY)
 endif()

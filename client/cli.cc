@@ -8,8 +8,13 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <vector>
 
 #include "core/util/format.h"
+
+#ifndef GKPLAN_SOURCE_DIR
+#define GKPLAN_SOURCE_DIR ""
+#endif
 
 namespace gkplan::client {
 namespace {
@@ -35,6 +40,22 @@ std::string OneLine(std::string message) {
 std::string DisplayName(const std::string& file) { return file == "-" ? "<stdin>" : file; }
 
 }  // namespace
+
+std::string FindRepoFile(const std::string& relative) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path self_dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  std::vector<fs::path> roots;
+  if (!ec) roots = {self_dir / ".." / "..", self_dir / ".."};
+  roots.push_back(fs::path(GKPLAN_SOURCE_DIR));
+  roots.push_back(fs::current_path());
+  for (const fs::path& root : roots) {
+    if (root.empty()) continue;
+    const fs::path p = fs::weakly_canonical(root / relative, ec);
+    if (!ec && fs::exists(p)) return p.string();
+  }
+  return {};
+}
 
 void AddBackendOptions(CLI::App* command, CliContext& ctx) {
   command->add_option("--server", ctx.backend.servers,

@@ -53,6 +53,12 @@ std::string ReadInput(const std::string& file);
 /// @throws CliError (exit 2) naming the file when it cannot be written.
 void WriteOutput(const std::string& file, const std::string& text);
 
+/// `relative` (a path inside the source tree, e.g.
+/// "deploy/robots/pr2_arm.urdf") next to this binary (build/bin -> the
+/// repository, or one level up), in the source tree it was built from, or
+/// under the current directory; empty when none exists.
+std::string FindRepoFile(const std::string& relative);
+
 /// Parses `file` (`-` = stdin) as the protobuf JSON of `msg`.
 /// @throws CliError (exit 2) naming the file and the parser's message.
 void ReadMessage(const std::string& file, google::protobuf::Message* msg);

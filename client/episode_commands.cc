@@ -39,10 +39,7 @@
 #include "robot_bridge/executive/episode_json.h"
 #include "robot_bridge/executive/executive.h"
 #include "robot_bridge/executive/render.h"
-
-#ifndef GKPLAN_SOURCE_DIR
-#define GKPLAN_SOURCE_DIR ""
-#endif
+#include "robot_bridge/executive/true_candidate.h"
 
 namespace gkplan::client {
 namespace {
@@ -78,21 +75,6 @@ fs::path SelfDir() {
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   return ec ? fs::current_path() : self.parent_path();
-}
-
-/// `relative` (a path inside the source tree) next to the binary (build/bin
-/// -> the repository), in the source tree this was built from, or under the
-/// current directory; empty when none exists.
-std::string FindRepoFile(const std::string& relative) {
-  const std::vector<fs::path> roots = {SelfDir() / ".." / "..", SelfDir() / "..", fs::path(GKPLAN_SOURCE_DIR),
-                                       fs::current_path()};
-  for (const fs::path& root : roots) {
-    if (root.empty()) continue;
-    std::error_code ec;
-    const fs::path p = fs::weakly_canonical(root / relative, ec);
-    if (!ec && fs::exists(p)) return p.string();
-  }
-  return {};
 }
 
 /// One child process: stdout and stderr into `log` (or stdout into a pipe),
@@ -244,30 +226,6 @@ std::string Join(const std::vector<std::string>& parts, const std::string& sep) 
   std::string out;
   for (const std::string& p : parts) out += (out.empty() ? "" : sep) + p;
   return out;
-}
-
-/// The candidate whose first articulated joint (executive::FirstAxis) is the
-/// truth's: both none (locked), or the same kind, axes within
-/// `tolerance.axis_angle` (either sense) and, for revolute joints, the
-/// candidate's axis point within `tolerance.point_distance` of the true axis
-/// line. For candidate sets whose edges are not the truth's (perception's
-/// vertex graph), where executive::TrueCandidate needs the same edges.
-std::string TrueCandidateByAxis(const WorldSpec& world, const Problem& problem,
-                                const executive::TruthTolerance& tolerance = {}) {
-  const std::optional<executive::AxisLine> truth = executive::FirstAxis(world.truth, world.vertices);
-  for (const Mechanism& candidate : problem.candidates) {
-    const std::optional<executive::AxisLine> axis = executive::FirstAxis(candidate, problem.vertices);
-    if (!truth || !axis) {
-      if (!truth && !axis) return candidate.name;
-      continue;
-    }
-    if (truth->revolute != axis->revolute) continue;
-    const Eigen::Vector3d a = truth->axis_W.normalized();
-    if (std::abs(a.dot(axis->axis_W.normalized())) < std::cos(tolerance.axis_angle)) continue;
-    if (truth->revolute && (axis->point_W - truth->point_W).cross(a).norm() > tolerance.point_distance) continue;
-    return candidate.name;
-  }
-  return {};
 }
 
 void Say(const std::string& line) {
@@ -450,7 +408,7 @@ void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
       std::string truth;
       try {
         truth = executive::TrueCandidate(world.truth, problem->vertices, problem->candidates);
-        if (truth.empty()) truth = TrueCandidateByAxis(world, *problem);
+        if (truth.empty()) truth = executive::TrueCandidateByAxis(world, *problem);
       } catch (const InvalidArgument& e) {
         Say(Format("true candidate: cannot compare the truth with the candidates: {}", e.what()));
       }

@@ -27,10 +27,6 @@
 #include "robot_bridge/executive/remote_planner.h"
 #include "robot_bridge/study/study.h"
 
-#ifndef GKPLAN_SOURCE_DIR
-#define GKPLAN_SOURCE_DIR ""
-#endif
-
 extern char** environ;
 
 namespace gkplan::client {
@@ -58,22 +54,6 @@ fs::path SelfExe() {
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   return ec ? fs::path() : self;
-}
-
-/// deploy/robots/pr2_arm.urdf next to the binary (build/bin -> the
-/// repository), in the source tree this was built from, or under the
-/// current directory; empty when none exists.
-std::string FindArmUrdf() {
-  const fs::path self = SelfExe();
-  const std::vector<fs::path> roots = {self.parent_path() / ".." / "..", fs::path(GKPLAN_SOURCE_DIR),
-                                       fs::current_path()};
-  for (const fs::path& root : roots) {
-    if (root.empty()) continue;
-    std::error_code ec;
-    const fs::path p = fs::weakly_canonical(root / "deploy/robots/pr2_arm.urdf", ec);
-    if (!ec && fs::exists(p)) return p.string();
-  }
-  return {};
 }
 
 std::string Duration(double s) {
@@ -199,7 +179,7 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
   for (const std::string& o : a.objects) study::ScenarioOf(o, "--object");
   if (a.trials < 1) throw CliError(kExitBadInput, Format("--trials: {}: expected >= 1", a.trials));
   if (!a.no_arm) {
-    options.robot_urdf = a.robot_urdf.empty() ? FindArmUrdf() : a.robot_urdf;
+    options.robot_urdf = a.robot_urdf.empty() ? FindRepoFile("deploy/robots/pr2_arm.urdf") : a.robot_urdf;
     if (options.robot_urdf.empty()) {
       throw CliError(kExitBadInput, "--robot-urdf: deploy/robots/pr2_arm.urdf not found next to the binary or in the "
                                     "source tree: give the file, or --no-arm");

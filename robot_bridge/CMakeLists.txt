@@ -52,7 +52,8 @@ add_library(gkplan_executive STATIC
   executive/planner.cc
   executive/kinematic_world.cc
   executive/episode_json.cc
-  executive/render.cc)
+  executive/render.cc
+  executive/true_candidate.cc)
 target_include_directories(gkplan_executive PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(gkplan_executive PUBLIC gkplan_core gkplan_convert gkplan_proto gkplan_reachability
                       PRIVATE gkplan_warnings)

@@ -16,6 +16,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "robot_bridge/executive/svg.h"
+
 extern char** environ;
 
 namespace gkplan::executive {
@@ -24,32 +26,8 @@ namespace {
 constexpr double kWidth = 640.0;   // [px]
 constexpr double kHeight = 400.0;  // [px]
 constexpr double kMargin = 50.0;   // [px]
-constexpr std::array<const char*, 8> kColours{"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728",
-                                              "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-std::ostringstream Svg() {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(2);
-  out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kWidth << "\" height=\"" << kHeight
-      << "\" viewBox=\"0 0 " << kWidth << " " << kHeight << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
-      << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  return out;
-}
+std::ostringstream Svg() { return SvgDocument(kWidth, kHeight); }
 
 }  // namespace
 
@@ -66,7 +44,7 @@ std::string RenderBeliefSvg(const EpisodeResult& r) {
   auto px = [&](std::size_t k) { return kMargin + dx * static_cast<double>(k); };
   auto py = [&](double p) { return kMargin + plot_h * (1.0 - p); };
   out << "<text x=\"" << kMargin << "\" y=\"24\" font-size=\"14\">belief per candidate over the steps ("
-      << Escape(r.success ? "success" : "stopped") << ", " << r.actions << " actions, " << r.replans
+      << SvgEscape(r.success ? "success" : "stopped") << ", " << r.actions << " actions, " << r.replans
       << " replans)</text>\n";
   out << "<g class=\"axes\" stroke=\"black\"><line x1=\"" << kMargin << "\" y1=\"" << py(0) << "\" x2=\""
       << kMargin + plot_w << "\" y2=\"" << py(0) << "\"/><line x1=\"" << kMargin << "\" y1=\"" << py(0)
@@ -89,8 +67,8 @@ std::string RenderBeliefSvg(const EpisodeResult& r) {
         << "\" stroke=\"#999\" stroke-dasharray=\"4,3\"/>\n";
   }
   for (std::size_t i = 0; i < n; ++i) {
-    const char* colour = kColours[i % kColours.size()];
-    out << "<polyline class=\"belief\" data-candidate=\"" << Escape(columns.front()[i].first)
+    const char* colour = kSvgColours[i % kSvgColours.size()];
+    out << "<polyline class=\"belief\" data-candidate=\"" << SvgEscape(columns.front()[i].first)
         << "\" fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"2\" points=\"";
     for (std::size_t k = 0; k < columns.size(); ++k) {
       const double p = i < columns[k].size() ? columns[k][i].second : 0.0;
@@ -100,7 +78,7 @@ std::string RenderBeliefSvg(const EpisodeResult& r) {
     const double ly = kMargin + 18.0 * static_cast<double>(i);
     out << "<rect x=\"" << kWidth - kMargin - 110 << "\" y=\"" << ly - 9 << "\" width=\"10\" height=\"10\" fill=\""
         << colour << "\"/><text class=\"legend-name\" x=\"" << kWidth - kMargin - 95 << "\" y=\"" << ly << "\">"
-        << Escape(columns.front()[i].first) << "</text>\n";
+        << SvgEscape(columns.front()[i].first) << "</text>\n";
   }
   out << "</svg>\n";
   return out.str();
@@ -187,12 +165,12 @@ std::string RenderPathSvg(const EpisodeResult& r, const std::optional<AxisLine>&
       const Eigen::Vector2d p1 = px(c + span * u);
       out << "<line x1=\"" << p0.x() << "\" y1=\"" << p0.y() << "\" x2=\"" << p1.x() << "\" y2=\"" << p1.y() << "\"/>";
     }
-    out << "<title>" << Escape(a.label) << "</title></g>\n";
+    out << "<title>" << SvgEscape(a.label) << "</title></g>\n";
   };
   if (true_axis) draw_axis(*true_axis, "true", -1, "#2ca02c", "");
   for (std::size_t k = 0; k < believed_axes.size(); ++k) {
     if (believed_axes[k]) {
-      draw_axis(*believed_axes[k], "believed", static_cast<int>(k), kColours[(k + 1) % kColours.size()],
+      draw_axis(*believed_axes[k], "believed", static_cast<int>(k), kSvgColours[(k + 1) % kSvgColours.size()],
                 " stroke-dasharray=\"5,3\"");
     }
   }

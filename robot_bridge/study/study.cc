@@ -16,6 +16,7 @@
 #include "core/scenarios/scenarios.h"
 #include "core/util/format.h"
 #include "robot_bridge/executive/render.h"
+#include "robot_bridge/executive/true_candidate.h"
 #include "robot_bridge/reach/arm_reachability.h"
 #include "robot_bridge/reach/pr2.h"
 #include "robot_bridge/simworld/world.h"
@@ -102,24 +103,6 @@ std::uint64_t TrialSeed(std::uint64_t seed, int trial) {
   return (z ^ (z >> 31)) % 1000000007ULL;
 }
 
-std::string TrueCandidateByAxis(const WorldSpec& world, const Problem& problem,
-                                const executive::TruthTolerance& tolerance) {
-  const std::optional<executive::AxisLine> truth = executive::FirstAxis(world.truth, world.vertices);
-  for (const Mechanism& candidate : problem.candidates) {
-    const std::optional<executive::AxisLine> axis = executive::FirstAxis(candidate, problem.vertices);
-    if (!truth || !axis) {
-      if (!truth && !axis) return candidate.name;
-      continue;
-    }
-    if (truth->revolute != axis->revolute) continue;
-    const Eigen::Vector3d a = truth->axis_W.normalized();
-    if (std::abs(a.dot(axis->axis_W.normalized())) < std::cos(tolerance.axis_angle)) continue;
-    if (truth->revolute && (axis->point_W - truth->point_W).cross(a).norm() > tolerance.point_distance) continue;
-    return candidate.name;
-  }
-  return {};
-}
-
 Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial) {
   const ObjectEntry& e = Entry(object, "object");
   Trial t;
@@ -138,7 +121,7 @@ Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial) {
     t.observe = std::move(perceived.observe);
     t.warnings = std::move(perceived.warnings);
     t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
-    if (t.true_candidate.empty()) t.true_candidate = TrueCandidateByAxis(t.world, t.problem);
+    if (t.true_candidate.empty()) t.true_candidate = executive::TrueCandidateByAxis(t.world, t.problem);
   } else {
     t.problem = s.problem;
     t.observe = executive::WorldVertexNames(t.world);
@@ -381,57 +364,75 @@ std::vector<std::vector<std::string>> CsvRows(const std::string& csv, const std:
   return rows;
 }
 
-double ParseNumber(const std::string& text, const std::string& path, std::size_t row, const char* column) {
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(text, &used);
-    if (used == text.size()) return v;
-  } catch (const std::exception&) {
+/// One data row of a CSV file being parsed, with what its errors name: the
+/// file, the row (1 = the first after the header) and the column.
+struct CsvRecord {
+  const std::string& path;
+  std::size_t row = 0;  ///< 0-based index among the data rows
+  const std::vector<std::string>& columns;
+  std::vector<std::string> fields;
+
+  const std::string& Text(std::size_t k) const { return fields[k]; }
+  double Number(std::size_t k) const {
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(fields[k], &used);
+      if (used == fields[k].size()) return v;
+    } catch (const std::exception&) {
+    }
+    throw InvalidArgument(
+        Format("{}: row {}: {}: '{}' (expected a number)", path, row + 1, columns[k], fields[k]));
   }
-  throw InvalidArgument(Format("{}: row {}: {}: '{}' (expected a number)", path, row + 1, column, text));
+  bool Bool(std::size_t k) const {
+    if (fields[k] != "true" && fields[k] != "false") {
+      throw InvalidArgument(
+          Format("{}: row {}: {}: '{}' (expected true or false)", path, row + 1, columns[k], fields[k]));
+    }
+    return fields[k] == "true";
+  }
+};
+
+/// The rows of `csv` whose header must be `header`, each made by `make`
+/// from its CsvRecord.
+template <class Row, class Make>
+std::vector<Row> ParseCsv(const std::string& csv, const std::string& path, const char* header, Make make) {
+  const std::vector<std::string> columns = CsvFields(header);
+  std::vector<std::vector<std::string>> rows = CsvRows(csv, path, header, columns.size());
+  std::vector<Row> out;
+  for (std::size_t i = 0; i < rows.size(); ++i) out.push_back(make(CsvRecord{path, i, columns, std::move(rows[i])}));
+  return out;
 }
 
 }  // namespace
 
 std::vector<EpisodeRow> ParseEpisodesCsv(const std::string& csv, const std::string& path) {
-  std::vector<EpisodeRow> out;
-  const auto rows = CsvRows(csv, path, kEpisodesHeader, 8);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& f = rows[i];
+  return ParseCsv<EpisodeRow>(csv, path, kEpisodesHeader, [](const CsvRecord& f) {
     EpisodeRow r;
-    r.object = f[0];
-    r.trial = static_cast<int>(ParseNumber(f[1], path, i, "trial"));
-    r.strategy = f[2];
-    if (f[3] != "true" && f[3] != "false") {
-      throw InvalidArgument(Format("{}: row {}: success: '{}' (expected true or false)", path, i + 1, f[3]));
-    }
-    r.success = f[3] == "true";
-    r.reason = f[4];
-    r.actions = static_cast<int>(ParseNumber(f[5], path, i, "actions"));
-    r.replans = static_cast<int>(ParseNumber(f[6], path, i, "replans"));
-    if (!f[7].empty()) r.final_belief_truth = ParseNumber(f[7], path, i, "final_belief_truth");
-    out.push_back(std::move(r));
-  }
-  return out;
+    r.object = f.Text(0);
+    r.trial = static_cast<int>(f.Number(1));
+    r.strategy = f.Text(2);
+    r.success = f.Bool(3);
+    r.reason = f.Text(4);
+    r.actions = static_cast<int>(f.Number(5));
+    r.replans = static_cast<int>(f.Number(6));
+    if (!f.Text(7).empty()) r.final_belief_truth = f.Number(7);
+    return r;
+  });
 }
 
 std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& path) {
-  std::vector<PlanRow> out;
-  const auto rows = CsvRows(csv, path, kPlansHeader, 8);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& f = rows[i];
+  return ParseCsv<PlanRow>(csv, path, kPlansHeader, [](const CsvRecord& f) {
     PlanRow r;
-    r.object = f[0];
-    r.trial = static_cast<int>(ParseNumber(f[1], path, i, "trial"));
-    r.strategy = f[2];
-    r.replan = static_cast<int>(ParseNumber(f[3], path, i, "replan"));
-    r.planning_ms = ParseNumber(f[4], path, i, "planning_ms");
-    r.expansions = static_cast<std::uint64_t>(ParseNumber(f[5], path, i, "expansions"));
-    r.sim_calls = static_cast<std::uint64_t>(ParseNumber(f[6], path, i, "sim_calls"));
-    r.solution_size = static_cast<std::uint32_t>(ParseNumber(f[7], path, i, "solution_size"));
-    out.push_back(std::move(r));
-  }
-  return out;
+    r.object = f.Text(0);
+    r.trial = static_cast<int>(f.Number(1));
+    r.strategy = f.Text(2);
+    r.replan = static_cast<int>(f.Number(3));
+    r.planning_ms = f.Number(4);
+    r.expansions = static_cast<std::uint64_t>(f.Number(5));
+    r.sim_calls = static_cast<std::uint64_t>(f.Number(6));
+    r.solution_size = static_cast<std::uint32_t>(f.Number(7));
+    return r;
+  });
 }
 
 void WriteStudy(const StudyResult& result, const std::string& dir) {

@@ -59,14 +59,6 @@ struct Trial {
 /// @throws InvalidArgument for an unknown object.
 Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial);
 
-/// The candidate of `problem` whose first articulated joint
-/// (executive::FirstAxis) is the truth's: both none (locked), or the same
-/// kind, axes within `tolerance.axis_angle` (either sense) and, for revolute
-/// joints, within `tolerance.point_distance` of the true axis line. For
-/// perceived candidates, whose vertices and edges are not the world's.
-std::string TrueCandidateByAxis(const WorldSpec& world, const Problem& problem,
-                                const executive::TruthTolerance& tolerance = {});
-
 struct PlanRow {
   std::string object;
   int trial = 0;

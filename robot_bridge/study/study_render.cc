@@ -9,37 +9,16 @@
 #include <set>
 #include <sstream>
 
+#include "robot_bridge/executive/svg.h"
 #include "robot_bridge/study/study.h"
 
 namespace gkplan::study {
 namespace {
 
-constexpr std::array<const char*, 8> kColours{"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728",
-                                              "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
+using executive::kSvgColours;
+using executive::SvgEscape;
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-std::ostringstream Svg(double width, double height) {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(2);
-  out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-      << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
-      << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  return out;
-}
+std::ostringstream Svg(double width, double height) { return executive::SvgDocument(width, height); }
 
 /// A tick step of 1, 2 or 5 times a power of ten giving about 5 ticks up to `top`.
 double TickStep(double top) {
@@ -83,7 +62,7 @@ struct Panel {
 void DrawAxes(std::ostringstream& out, const Panel& p, const std::string& title, const std::string& x_label,
               const std::string& y_label) {
   out << "<text x=\"" << p.left + p.width / 2 << "\" y=\"" << p.top - 12
-      << "\" text-anchor=\"middle\" font-size=\"14\">" << Escape(title) << "</text>\n";
+      << "\" text-anchor=\"middle\" font-size=\"14\">" << SvgEscape(title) << "</text>\n";
   std::vector<double> ticks;
   if (p.log) {
     for (double y = p.y_min; y <= p.y_max * 1.0001; y *= 10.0) ticks.push_back(y);
@@ -102,9 +81,9 @@ void DrawAxes(std::ostringstream& out, const Panel& p, const std::string& title,
       << "<line x1=\"" << p.left << "\" y1=\"" << p.top << "\" x2=\"" << p.left << "\" y2=\"" << p.top + p.height
       << "\" stroke=\"black\"/>\n"
       << "<text x=\"" << p.left + p.width / 2 << "\" y=\"" << p.top + p.height + 34
-      << "\" text-anchor=\"middle\">" << Escape(x_label) << "</text>\n"
+      << "\" text-anchor=\"middle\">" << SvgEscape(x_label) << "</text>\n"
       << "<text transform=\"translate(" << p.left - 44 << "," << p.top + p.height / 2
-      << ") rotate(-90)\" text-anchor=\"middle\">" << Escape(y_label) << "</text>\n";
+      << ") rotate(-90)\" text-anchor=\"middle\">" << SvgEscape(y_label) << "</text>\n";
 }
 
 struct Stat {
@@ -161,16 +140,16 @@ std::string GroupedBars(const StudyResult& r, const std::string& title, const st
   for (std::size_t o = 0; o < objects.size(); ++o) {
     const double x0 = p.left + group * static_cast<double>(o) + bar / 2;
     out << "<text x=\"" << p.left + group * (static_cast<double>(o) + 0.5) << "\" y=\"" << p.top + p.height + 16
-        << "\" text-anchor=\"middle\">" << Escape(objects[o]) << "</text>\n";
+        << "\" text-anchor=\"middle\">" << SvgEscape(objects[o]) << "</text>\n";
     for (std::size_t k = 0; k < strategies.size(); ++k) {
       const auto it = values.find({objects[o], strategies[k]});
       if (it == values.end()) continue;
       const Stat& s = it->second;
       const double x = x0 + bar * static_cast<double>(k);
-      out << "<rect class=\"" << css_class << "\" data-object=\"" << Escape(objects[o]) << "\" data-strategy=\""
-          << Escape(strategies[k]) << "\" data-value=\"" << s.mean << "\" x=\"" << x + 2 << "\" y=\"" << p.Y(s.mean)
+      out << "<rect class=\"" << css_class << "\" data-object=\"" << SvgEscape(objects[o]) << "\" data-strategy=\""
+          << SvgEscape(strategies[k]) << "\" data-value=\"" << s.mean << "\" x=\"" << x + 2 << "\" y=\"" << p.Y(s.mean)
           << "\" width=\"" << bar - 4 << "\" height=\"" << p.Y(0) - p.Y(s.mean) << "\" fill=\""
-          << kColours[k % kColours.size()] << "\"/>\n";
+          << kSvgColours[k % kSvgColours.size()] << "\"/>\n";
       if (whiskers && s.n > 1) {
         const double cx = x + bar / 2;
         out << "<line x1=\"" << cx << "\" y1=\"" << p.Y(std::max(0.0, s.mean - s.sd)) << "\" x2=\"" << cx
@@ -186,8 +165,8 @@ std::string GroupedBars(const StudyResult& r, const std::string& title, const st
   for (std::size_t k = 0; k < strategies.size(); ++k) {
     const double ly = p.top + 18.0 * static_cast<double>(k);
     out << "<rect x=\"" << lx << "\" y=\"" << ly << "\" width=\"12\" height=\"12\" fill=\""
-        << kColours[k % kColours.size()] << "\"/><text x=\"" << lx + 18 << "\" y=\"" << ly + 10 << "\">"
-        << Escape(strategies[k]) << "</text>\n";
+        << kSvgColours[k % kSvgColours.size()] << "\"/><text x=\"" << lx + 18 << "\" y=\"" << ly + 10 << "\">"
+        << SvgEscape(strategies[k]) << "</text>\n";
   }
   out << "</svg>\n";
   return out.str();
@@ -258,17 +237,17 @@ std::string RenderFig6Svg(const StudyResult& r) {
       std::ostringstream points;
       points << std::fixed << std::setprecision(2);
       for (const auto& [k, v] : data) points << p.X(k + shift) << "," << p.Y(StatOf(v).mean) << " ";
-      out << "<polyline class=\"series\" data-object=\"" << Escape(s.object) << "\" data-strategy=\""
-          << Escape(s.strategy) << "\" data-panel=\"" << (panel == 0 ? "ms" : "expansions") << "\" points=\""
-          << points.str() << "\" fill=\"none\" stroke=\"" << kColours[colour % kColours.size()]
+      out << "<polyline class=\"series\" data-object=\"" << SvgEscape(s.object) << "\" data-strategy=\""
+          << SvgEscape(s.strategy) << "\" data-panel=\"" << (panel == 0 ? "ms" : "expansions") << "\" points=\""
+          << points.str() << "\" fill=\"none\" stroke=\"" << kSvgColours[colour % kSvgColours.size()]
           << "\" stroke-width=\"2\"" << (vi ? " stroke-dasharray=\"6,4\"" : "") << "/>\n";
       for (const auto& [k, v] : data) {
         const Stat st = StatOf(v);
         const double x = p.X(k + shift);
         out << "<circle class=\"point\" data-replan=\"" << k << "\" data-n=\"" << st.n << "\" cx=\"" << x
-            << "\" cy=\"" << p.Y(st.mean) << "\" r=\"3\" fill=\"" << kColours[colour % kColours.size()] << "\"/>\n"
+            << "\" cy=\"" << p.Y(st.mean) << "\" r=\"3\" fill=\"" << kSvgColours[colour % kSvgColours.size()] << "\"/>\n"
             << "<line class=\"error\" x1=\"" << x << "\" y1=\"" << p.Y(std::max(0.0, st.mean - st.sd)) << "\" x2=\""
-            << x << "\" y2=\"" << p.Y(st.mean + st.sd) << "\" stroke=\"" << kColours[colour % kColours.size()]
+            << x << "\" y2=\"" << p.Y(st.mean + st.sd) << "\" stroke=\"" << kSvgColours[colour % kSvgColours.size()]
             << "\"/>\n";
       }
     }
@@ -279,9 +258,9 @@ std::string RenderFig6Svg(const StudyResult& r) {
         static_cast<std::size_t>(std::find(objects.begin(), objects.end(), s.object) - objects.begin());
     const double lx = 880.0, ly = 60.0 + 18.0 * static_cast<double>(i);
     out << "<line x1=\"" << lx << "\" y1=\"" << ly << "\" x2=\"" << lx + 16 << "\" y2=\"" << ly << "\" stroke=\""
-        << kColours[colour % kColours.size()] << "\" stroke-width=\"2\""
+        << kSvgColours[colour % kSvgColours.size()] << "\" stroke-width=\"2\""
         << (s.strategy == "value-iteration" ? " stroke-dasharray=\"6,4\"" : "") << "/><text x=\"" << lx + 20
-        << "\" y=\"" << ly + 4 << "\" font-size=\"10\">" << Escape(s.object) << (s.strategy == "gkplan" ? "" : " VI")
+        << "\" y=\"" << ly + 4 << "\" font-size=\"10\">" << SvgEscape(s.object) << (s.strategy == "gkplan" ? "" : " VI")
         << "</text>\n";
   }
   out << "<text x=\"490\" y=\"425\" text-anchor=\"middle\" font-size=\"11\">solid: gkplan (LAO*); dashed: value "
