@@ -1,22 +1,55 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "robot_bridge/executive/true_candidate.h"
 
+#include <algorithm>
 #include <cmath>
-#include <optional>
-
-#include "robot_bridge/executive/render.h"
+#include <set>
 
 namespace gkplan::executive {
 
+std::optional<AxisLine> DoorAxis(const Mechanism& mechanism, const std::vector<Vertex>& vertices) {
+  std::set<std::string> read;  // edges some condition reads: latch handles
+  for (const Edge& e : mechanism.edges) {
+    for (const EdgeMode& mode : e.modes) {
+      for (const Condition& c : mode.when) read.insert(c.edge);
+    }
+  }
+  for (const Edge& e : mechanism.edges) {
+    if (read.count(e.id) > 0) continue;
+    for (const EdgeMode& mode : e.modes) {
+      if (mode.joint.type == JointType::kRigid) continue;
+      const auto from = std::find_if(vertices.begin(), vertices.end(), [&](const Vertex& v) { return v.id == e.from; });
+      if (from == vertices.end()) return std::nullopt;
+      AxisLine a;
+      a.revolute = mode.joint.type == JointType::kRevolute;
+      a.axis_W = (from->pose.linear() * mode.joint.axis).normalized();
+      a.point_W = from->pose * mode.joint.point;
+      a.label = mechanism.name;
+      return a;
+    }
+  }
+  return std::nullopt;
+}
+
+bool IsLatched(const Mechanism& mechanism) {
+  for (const Edge& e : mechanism.edges) {
+    for (const EdgeMode& mode : e.modes) {
+      if (!mode.when.empty()) return true;
+    }
+  }
+  return false;
+}
+
 std::string TrueCandidateByAxis(const WorldSpec& world, const Problem& problem, const TruthTolerance& tolerance) {
-  const std::optional<AxisLine> truth = FirstAxis(world.truth, world.vertices);
+  const std::optional<AxisLine> truth = DoorAxis(world.truth, world.vertices);
+  const bool latched = IsLatched(world.truth);
   for (const Mechanism& candidate : problem.candidates) {
-    const std::optional<AxisLine> axis = FirstAxis(candidate, problem.vertices);
+    const std::optional<AxisLine> axis = DoorAxis(candidate, problem.vertices);
     if (!truth || !axis) {
       if (!truth && !axis) return candidate.name;
       continue;
     }
-    if (truth->revolute != axis->revolute) continue;
+    if (IsLatched(candidate) != latched || truth->revolute != axis->revolute) continue;
     const Eigen::Vector3d a = truth->axis_W.normalized();
     if (std::abs(a.dot(axis->axis_W.normalized())) < std::cos(tolerance.axis_angle)) continue;
     if (truth->revolute && (axis->point_W - truth->point_W).cross(a).norm() > tolerance.point_distance) continue;

@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "robot_bridge/study/strategies.h"
 
+#include <time.h>
+
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <utility>
 
 #include "core/belief/belief.h"
@@ -15,8 +17,6 @@
 
 namespace gkplan::study {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 constexpr std::array<Strategy, 5> kAll{Strategy::kGkplan, Strategy::kValueIteration, Strategy::kMostLikely,
                                        Strategy::kIdentifyFirst, Strategy::kOracle};
@@ -47,7 +47,23 @@ v1::PlanRequest WithBudget(v1::PlanRequest request, std::uint64_t max_expansions
   return request;
 }
 
-double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+/// Plans with `inner`, timed in the calling thread's CPU time.
+class ThreadCpuTimedPlanner final : public executive::Planner {
+ public:
+  explicit ThreadCpuTimedPlanner(executive::Planner& inner) : inner_(inner) {}
+  grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
+    const double start = ThreadCpuMs();
+    const grpc::Status status = inner_.Plan(request, response);
+    response->mutable_stats()->set_planning_ms(ThreadCpuMs() - start);
+    return status;
+  }
+  grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& request, v1::UpdateBeliefResponse* response) override {
+    return inner_.UpdateBelief(request, response);
+  }
+
+ private:
+  executive::Planner& inner_;
+};
 
 /// LAO* or value iteration on the request's own belief MDP.
 class SolverPlanner final : public executive::Planner {
@@ -129,7 +145,7 @@ class IdentifyFirstPlanner final : public executive::Planner {
   IdentifyFirstPlanner(executive::Planner& inner, const StrategyOptions& options) : inner_(inner), options_(options) {}
 
   grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
-    const Clock::time_point start = Clock::now();
+    const double start = ThreadCpuMs();
     const std::vector<double> belief = BeliefOf(request.problem());
     if (belief.empty()) return {grpc::StatusCode::INVALID_ARGUMENT, "problem.candidates: empty"};
     const int best = MostLikely(belief);
@@ -157,7 +173,7 @@ class IdentifyFirstPlanner final : public executive::Planner {
     const ActionEntropy& chosen = table.actions[a];
     if (!(chosen.expected_entropy < Entropy(belief) - 1e-9)) {
       // No action tells the candidates left apart: plan for the most likely.
-      return PlanFor(request, best, response, table.sim_calls, Ms(Clock::now() - start));
+      return PlanFor(request, best, response, table.sim_calls, ThreadCpuMs() - start);
     }
 
     response->Clear();
@@ -195,7 +211,7 @@ class IdentifyFirstPlanner final : public executive::Planner {
     stats->set_expansions(1);  // one belief state, every action tried
     stats->set_sim_calls(table.sim_calls);
     stats->set_solution_size(static_cast<std::uint32_t>(1 + chosen.outcomes.size()));
-    stats->set_planning_ms(Ms(Clock::now() - start));
+    stats->set_planning_ms(ThreadCpuMs() - start);
     return grpc::Status::OK;
   }
 
@@ -265,6 +281,17 @@ std::unique_ptr<executive::Planner> MakeStrategyPlanner(Strategy strategy, execu
       return std::make_unique<OneCandidatePlanner>(inner, options.oracle_candidate, options.max_expansions);
   }
   throw InvalidArgument("strategy: unknown");
+}
+
+double ThreadCpuMs() {
+  timespec t{};
+  // The calling thread's own clock exists on Linux; failing is a broken invariant.
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) != 0) std::abort();
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
+std::unique_ptr<executive::Planner> MakeThreadCpuTimedPlanner(executive::Planner& inner) {
+  return std::make_unique<ThreadCpuTimedPlanner>(inner);
 }
 
 double Entropy(const std::vector<double>& belief) {

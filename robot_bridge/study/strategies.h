@@ -14,7 +14,8 @@
 //                    reached under it); the executive replans when surprised.
 //   identify-first   actions that minimise the expected entropy of the belief
 //                    until one candidate has `identify_threshold`, then plan
-//                    for that one.
+//                    for that one. Its entropy steps run in this process and
+//                    count their thread's CPU time as planning time.
 //   oracle           the true candidate known from the start.
 #pragma once
 
@@ -65,6 +66,19 @@ struct StrategyOptions {
 ///   outside (0, 1].
 std::unique_ptr<executive::Planner> MakeStrategyPlanner(Strategy strategy, executive::Planner& inner,
                                                         const StrategyOptions& options);
+
+/// The CPU time the calling thread has used [ms]
+/// (CLOCK_THREAD_CPUTIME_ID): unlike the wall clock, it does not grow while
+/// the thread waits for a core on a loaded machine.
+double ThreadCpuMs();
+
+/// A Planner around `inner` that sets each plan's `stats.planning_ms` to the
+/// CPU time [ms] the calling thread spent in `inner.Plan` (ThreadCpuMs
+/// before and after). Right for a planner that plans in the calling thread
+/// and starts no threads of its own, as executive::InProcessPlanner does;
+/// not for a remote one (its time is the server's). UpdateBelief goes to
+/// `inner` unchanged. `inner` must outlive the result.
+std::unique_ptr<executive::Planner> MakeThreadCpuTimedPlanner(executive::Planner& inner);
 
 /// Shannon entropy of a belief [nats]; zero entries add nothing.
 double Entropy(const std::vector<double>& belief);

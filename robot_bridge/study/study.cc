@@ -27,15 +27,14 @@ namespace {
 struct ObjectEntry {
   const char* object;
   const char* scenario;
-  CandidateSource source;
 };
 
 constexpr std::array<ObjectEntry, 5> kObjects{{
-    {"cabinet", "cabinet", CandidateSource::kPerceived},
-    {"drawer", "drawer", CandidateSource::kPerceived},
-    {"latched-door", "latched-door", CandidateSource::kScenario},
-    {"fridge", "fridge", CandidateSource::kPerceived},
-    {"maybe-locked", "maybe-locked-cabinet", CandidateSource::kScenario},
+    {"cabinet", "cabinet"},
+    {"drawer", "drawer"},
+    {"latched-door", "latched-door"},
+    {"fridge", "fridge"},
+    {"maybe-locked", "maybe-locked-cabinet"},
 }};
 
 const ObjectEntry& Entry(const std::string& object, const std::string& path) {
@@ -93,8 +92,6 @@ std::vector<std::string> StudyObjects() {
 
 std::string ScenarioOf(const std::string& object, const std::string& path) { return Entry(object, path).scenario; }
 
-CandidateSource SourceOf(const std::string& object) { return Entry(object, "object").source; }
-
 std::uint64_t TrialSeed(std::uint64_t seed, int trial) {
   // SplitMix64 of the seed and the trial: neighbouring seeds share no trials.
   std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(trial) + 1;
@@ -112,21 +109,14 @@ Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial) {
   const Scenario s = MakeScenario(e.scenario, t.seed);
   t.world = MakeWorld(s);
   t.world.camera.noise_seed = t.seed;
-  t.source = e.source;
   t.openable = executive::FirstAxis(t.world.truth, t.world.vertices).has_value();
-  if (e.source == CandidateSource::kPerceived) {
-    const simworld::SimWorld world(t.world);
-    executive::PerceivedProblem perceived = executive::PerceiveProblem(world);
-    t.problem = std::move(perceived.problem);
-    t.observe = std::move(perceived.observe);
-    t.warnings = std::move(perceived.warnings);
-    t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
-    if (t.true_candidate.empty()) t.true_candidate = executive::TrueCandidateByAxis(t.world, t.problem);
-  } else {
-    t.problem = s.problem;
-    t.observe = executive::WorldVertexNames(t.world);
-    t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
-  }
+  const simworld::SimWorld world(t.world);
+  executive::PerceivedProblem perceived = executive::PerceiveProblem(world);
+  t.problem = std::move(perceived.problem);
+  t.observe = std::move(perceived.observe);
+  t.warnings = std::move(perceived.warnings);
+  t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
+  if (t.true_candidate.empty()) t.true_candidate = executive::TrueCandidateByAxis(t.world, t.problem);
   return t;
 }
 
@@ -169,7 +159,8 @@ executive::EpisodeResult RunTrialEpisode(const Trial& trial, Strategy strategy, 
   simworld::SimWorld world(trial.world);
   executive::SimWorldAdapter adapter(world, observe);
   executive::InProcessPlanner in_process;
-  executive::Planner& inner = planner != nullptr ? *planner : in_process;
+  const std::unique_ptr<executive::Planner> timed = MakeThreadCpuTimedPlanner(in_process);
+  executive::Planner& inner = planner != nullptr ? *planner : *timed;
   const std::unique_ptr<executive::Planner> strategy_planner = MakeStrategyPlanner(strategy, inner, so);
 
   executive::ExecutiveOptions exec = options.executive;
@@ -444,7 +435,7 @@ void WriteStudy(const StudyResult& result, const std::string& dir) {
   std::string trials = "object,trial,seed,truth,candidates,true_candidate\n";
   for (const Trial& t : result.trials) {
     trials += Format("{},{},{},{},{},{}\n", t.object, t.trial, t.seed, CsvField(t.world.truth.name),
-                     t.source == CandidateSource::kPerceived ? "perceived" : "scenario", CsvField(t.true_candidate));
+                     "perceived", CsvField(t.true_candidate));
   }
   if (!result.trials.empty()) WriteFile(dir + "/trials.csv", trials);
   WriteFile(dir + "/summary.md", SummaryMarkdown(Summarise(result)));

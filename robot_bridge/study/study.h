@@ -27,12 +27,6 @@ std::vector<std::string> StudyObjects();
 /// @throws InvalidArgument naming `path`, the value and the known objects.
 std::string ScenarioOf(const std::string& object, const std::string& path);
 
-/// Where an object's candidates come from. Perception proposes the axes of
-/// the rectangles it fits, never a latch or a lock, so the latched door and
-/// the maybe-locked cabinet plan with the scenario's own candidate set.
-enum class CandidateSource { kPerceived, kScenario };
-CandidateSource SourceOf(const std::string& object);
-
 /// The seed of trial `trial` of a study run with `seed` (a SplitMix64 mix of
 /// both): it draws the scenario (hinge side, markers) and the camera noise.
 std::uint64_t TrialSeed(std::uint64_t seed, int trial);
@@ -43,8 +37,10 @@ struct Trial {
   int trial = 0;
   std::uint64_t seed = 0;
   WorldSpec world;
-  CandidateSource source = CandidateSource::kPerceived;
-  Problem problem;  ///< perceived from frame 0, or the scenario's
+  /// Perceived from frame 0 (PerceiveProblem), as the robot would: the
+  /// axes of the rectangles, their latched variants when the grasp is on a
+  /// lever, and the all-rigid "locked" candidate.
+  Problem problem;
   /// How the executive observes the world for `problem` (vertex names, X_EG).
   executive::SimWorldAdapterOptions observe;
   /// The candidate of `problem` that is the world's truth; empty when none
@@ -55,7 +51,9 @@ struct Trial {
 };
 
 /// The trial `trial` of `object` with `seed`: the scenario of TrialSeed, its
-/// world (MakeWorld) with camera noise seeded the same, and the problem.
+/// world (MakeWorld) with camera noise seeded the same, and the problem
+/// perceived from its frame 0; the true candidate by executive::TrueCandidate,
+/// else executive::TrueCandidateByAxis.
 /// @throws InvalidArgument for an unknown object.
 Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial);
 
@@ -64,6 +62,10 @@ struct PlanRow {
   int trial = 0;
   std::string strategy;
   int replan = 0;  ///< 0 = the episode's first plan
+  /// [ms] In-process: the CPU time of the thread that planned
+  /// (MakeThreadCpuTimedPlanner); with a remote planner the server's
+  /// reported planning time (its wall clock). identify-first's entropy
+  /// steps add their CPU time in this process.
   double planning_ms = 0.0;
   std::uint64_t expansions = 0;
   std::uint64_t sim_calls = 0;
@@ -96,7 +98,8 @@ struct StudyOptions {
   /// every pose reachable.
   std::string robot_urdf;
   executive::ExecutiveOptions executive;
-  /// Where plans and belief updates go; nullptr = in this process.
+  /// Where plans and belief updates go; nullptr = in this process, each
+  /// plan timed in its thread's CPU time.
   executive::Planner* planner = nullptr;
   /// Called after every episode with the episodes done, the total and the
   /// successes so far (for a progress bar).

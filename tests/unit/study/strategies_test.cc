@@ -3,10 +3,14 @@
 // the bundled scenarios' own candidate sets, with the real in-process planner.
 #include "robot_bridge/study/strategies.h"
 
+#include <time.h>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "core/scenarios/scenarios.h"
 #include "core/util/format.h"
@@ -83,6 +87,70 @@ TEST(StrategiesTest, AnIdentifyThresholdOutsideZeroToOneIsRejected) {
   } catch (const InvalidArgument& e) {
     EXPECT_THAT(e.what(), HasSubstr("identify_threshold: 1.5"));
   }
+}
+
+/// A planner that waits `sleep` and then spins until its thread has used
+/// `spin_ms` of CPU, reporting `reported_ms` as its planning time.
+class Waiting final : public executive::Planner {
+ public:
+  Waiting(std::chrono::milliseconds sleep, double spin_ms) : sleep_(sleep), spin_ms_(spin_ms) {}
+  grpc::Status Plan(const v1::PlanRequest&, v1::PlanResponse* response) override {
+    std::this_thread::sleep_for(sleep_);
+    const double start = ThreadCpuMs();
+    while (ThreadCpuMs() - start < spin_ms_) {
+    }
+    response->mutable_stats()->set_planning_ms(1e6);
+    return grpc::Status::OK;
+  }
+  grpc::Status UpdateBelief(const v1::UpdateBeliefRequest&, v1::UpdateBeliefResponse*) override {
+    return grpc::Status::OK;
+  }
+
+ private:
+  std::chrono::milliseconds sleep_;
+  double spin_ms_;
+};
+
+TEST(StrategiesTest, APlanIsTimedInItsThreadsCpuTimeNotTheWallClock) {
+  constexpr std::chrono::milliseconds kSleep{300};  // waiting: no CPU
+  constexpr double kSpinMs = 40.0;                  // [ms] of CPU the plan uses
+  Waiting waiting(kSleep, kSpinMs);
+  const auto timed = MakeThreadCpuTimedPlanner(waiting);
+  v1::PlanResponse r;
+  const auto start = std::chrono::steady_clock::now();
+  ASSERT_TRUE(timed->Plan(v1::PlanRequest(), &r).ok());
+  const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(r.stats().planning_ms(), kSpinMs);
+  EXPECT_LT(r.stats().planning_ms(), wall_ms - 250.0) << "the sleep was counted";
+  EXPECT_LT(r.stats().planning_ms(), 1e5) << "the inner planner's own figure was kept";
+}
+
+double ProcessCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
+// What makes the thread's CPU time the whole planning time: the in-process
+// planner starts no threads of its own, so the process uses (nearly) no
+// CPU beyond the planning thread's while it plans. A value-iteration plan
+// of the cabinet (thousands of expansions) gives the check some weight.
+TEST(StrategiesTest, TheInProcessPlannerDoesAllItsWorkInTheCallingThread) {
+  Scenario s = MakeScenario("cabinet", 3);
+  s.problem.options.solver = SolverKind::kValueIteration;
+  s.problem.options.max_expansions = 200000;
+  executive::InProcessPlanner in_process;
+  const auto timed = MakeThreadCpuTimedPlanner(in_process);
+  v1::PlanResponse r;
+  const double process_start = ProcessCpuMs();
+  ASSERT_TRUE(timed->Plan(RequestOf(s.problem), &r).ok());
+  const double process_ms = ProcessCpuMs() - process_start;
+  ASSERT_EQ(r.status(), v1::OPTIMAL);
+  EXPECT_GT(r.stats().expansions(), 1000u);
+  EXPECT_GT(r.stats().planning_ms(), 0.0);
+  EXPECT_LE(process_ms, 1.1 * r.stats().planning_ms() + 5.0)
+      << "other threads used CPU while planning: thread " << r.stats().planning_ms() << " ms, process " << process_ms
+      << " ms";
 }
 
 // Value iteration is the reference LAO* must match: the same expected cost on

@@ -3,12 +3,14 @@
 // every strategy, whole episodes on the simulated world (Bullet truth, the
 // synthetic camera, the real perception pipeline and marker detector), the
 // in-process planner, every commanded pose checked by the PR2 arm's IK. The
-// latched door is left out: its plans take about 0.7 s each today.
+// latched door's episodes are left out (its plans take seconds each today);
+// its trials' candidates are checked.
 #include "robot_bridge/study/study.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -149,6 +151,45 @@ TEST_F(ShortStudyTest, TheSameSeedGivesTheSameTrials) {
       EXPECT_EQ(t.world.truth.name, a.world.truth.name);
     }
   }
+}
+
+TEST_F(ShortStudyTest, EveryTrialPlansWithPerceptionsCandidatesAndTheLockedOne) {
+  for (const Trial& t : result().trials) {
+    ASSERT_FALSE(t.problem.candidates.empty()) << t.object << " trial " << t.trial;
+    EXPECT_EQ(t.observe.grasp_vertex, "grasp") << t.object << ": perception's vertex names";
+    EXPECT_TRUE(std::any_of(t.problem.candidates.begin(), t.problem.candidates.end(),
+                            [](const Mechanism& m) { return m.name == "locked"; }))
+        << t.object << " trial " << t.trial;
+    EXPECT_FALSE(t.true_candidate.empty()) << t.object << " trial " << t.trial << ": truth " << t.world.truth.name;
+    EXPECT_EQ(t.true_candidate == "locked", !t.openable) << t.object << " trial " << t.trial;
+  }
+}
+
+// The latched door's candidates are perception's too: latched variants of the
+// door's axes (the grasp is on a lever), and its truth is a latched one.
+TEST(StudyTest, TheLatchedDoorsTrueCandidateIsAPerceivedLatchedOne) {
+  for (int k = 0; k < 2; ++k) {
+    const Trial t = MakeTrial("latched-door", kSeed, k);
+    EXPECT_EQ(t.true_candidate.rfind("latched-", 0), 0u) << "trial " << k << ": '" << t.true_candidate << "'";
+    EXPECT_TRUE(t.openable);
+  }
+}
+
+TEST(StudyTest, AMaybeLockedCabinetThatIsLockedHasLockedAsItsTrueCandidate) {
+  int locked = 0;
+  for (int k = 0; k < 12 && locked == 0; ++k) {
+    const Trial t = MakeTrial("maybe-locked", kSeed, k);
+    if (t.openable) continue;
+    ++locked;
+    EXPECT_EQ(t.true_candidate, "locked") << "trial " << k;
+    // Success for a locked truth is stopping with CANNOT_OPEN, nothing else.
+    executive::EpisodeResult r;
+    r.stop = executive::StopReason::kCannotOpen;
+    EXPECT_TRUE(StudySuccess(t, r));
+    r.stop = executive::StopReason::kUnexplained;
+    EXPECT_FALSE(StudySuccess(t, r));
+  }
+  EXPECT_EQ(locked, 1) << "no locked truth in 12 trials of seed " << kSeed;
 }
 
 TEST(StudyTest, AnUnknownObjectIsRejectedWithTheKnownOnes) {
