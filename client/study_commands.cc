@@ -218,6 +218,14 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
   const Clock::time_point start = Clock::now();
   if (!a.stack) {
     options.progress = [&](int done, int total, int successes) { bar.Update(done, total, successes); };
+    // The records so far after every trial: an interrupted run keeps them.
+    options.trial_done = [&](const study::StudyResult& so_far) {
+      try {
+        study::WriteStudyRecords(so_far, a.out);
+      } catch (const std::runtime_error& e) {
+        throw CliError(kExitBadInput, Format("--out: {}", e.what()));
+      }
+    };
     result = study::RunStudy(options);
   } else {
     const int total = static_cast<int>(a.objects.size()) * a.trials;

@@ -230,6 +230,7 @@ StudyResult RunStudy(const StudyOptions& options) {
         if (options.progress) options.progress(done, total, successes);
       }
       out.trials.push_back(std::move(trial));
+      if (options.trial_done) options.trial_done(out);
     }
   }
   return out;
@@ -427,6 +428,13 @@ std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& pa
 }
 
 void WriteStudy(const StudyResult& result, const std::string& dir) {
+  WriteStudyRecords(result, dir);
+  executive::WriteSvgAndPng(RenderFig6Svg(result), dir + "/fig6.svg", dir + "/fig6.png");
+  executive::WriteSvgAndPng(RenderActionsSvg(result), dir + "/actions.svg", dir + "/actions.png");
+  executive::WriteSvgAndPng(RenderSuccessSvg(result), dir + "/success.svg", dir + "/success.png");
+}
+
+void WriteStudyRecords(const StudyResult& result, const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error(Format("{}: cannot create: {}", dir, ec.message()));
@@ -439,9 +447,6 @@ void WriteStudy(const StudyResult& result, const std::string& dir) {
   }
   if (!result.trials.empty()) WriteFile(dir + "/trials.csv", trials);
   WriteFile(dir + "/summary.md", SummaryMarkdown(Summarise(result)));
-  executive::WriteSvgAndPng(RenderFig6Svg(result), dir + "/fig6.svg", dir + "/fig6.png");
-  executive::WriteSvgAndPng(RenderActionsSvg(result), dir + "/actions.svg", dir + "/actions.png");
-  executive::WriteSvgAndPng(RenderSuccessSvg(result), dir + "/success.svg", dir + "/success.png");
 }
 
 }  // namespace gkplan::study

@@ -84,6 +84,8 @@ struct EpisodeRow {
   std::optional<double> final_belief_truth;
 };
 
+struct StudyResult;
+
 struct StudyOptions {
   std::vector<std::string> objects;
   int trials = 25;
@@ -104,6 +106,10 @@ struct StudyOptions {
   /// Called after every episode with the episodes done, the total and the
   /// successes so far (for a progress bar).
   std::function<void(int done, int total, int successes)> progress;
+  /// Called after every trial (all its strategies' episodes) with the
+  /// records so far, e.g. to write them (WriteStudyRecords), so that an
+  /// interrupted run keeps what it did.
+  std::function<void(const StudyResult& so_far)> trial_done;
 };
 
 struct StudyResult {
@@ -175,5 +181,9 @@ std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& pa
 /// has trials), DIR/summary.md and the figures DIR/{fig6,actions,success}.{svg,png}.
 /// @throws std::runtime_error naming the file that cannot be written.
 void WriteStudy(const StudyResult& result, const std::string& dir);
+
+/// WriteStudy without the figures: the CSV files and summary.md only.
+/// @throws std::runtime_error naming the file that cannot be written.
+void WriteStudyRecords(const StudyResult& result, const std::string& dir);
 
 }  // namespace gkplan::study

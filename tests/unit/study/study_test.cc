@@ -50,6 +50,7 @@ class ShortStudyTest : public ::testing::Test {
     o.trials = kTrials;
     o.seed = kSeed;
     o.robot_urdf = GKPLAN_PR2_ARM_URDF;
+    o.trial_done = [](const StudyResult& so_far) { trials_done_.push_back(so_far.episodes.size()); };
     result_ = new StudyResult(RunStudy(o));
     dir_ = new std::string((std::filesystem::temp_directory_path() / Format("gkplan-study-{}", ::getpid())).string());
     WriteStudy(*result_, *dir_);
@@ -66,7 +67,12 @@ class ShortStudyTest : public ::testing::Test {
  private:
   static StudyResult* result_;
   static std::string* dir_;
+
+ protected:
+  /// The episodes recorded at each trial_done call.
+  static std::vector<std::size_t> trials_done_;
 };
+std::vector<std::size_t> ShortStudyTest::trials_done_;
 StudyResult* ShortStudyTest::result_ = nullptr;
 std::string* ShortStudyTest::dir_ = nullptr;
 
@@ -89,6 +95,13 @@ TEST_F(ShortStudyTest, EveryStrategyRecordsEveryEpisodeAndItsPlans) {
   for (const EpisodeRow& e : result().episodes) {
     const int made = per_episode[{e.object, e.trial, e.strategy}];
     EXPECT_EQ(made, e.replans + 1) << e.object << " " << e.trial << " " << e.strategy;
+  }
+}
+
+TEST_F(ShortStudyTest, TheRecordsSoFarAreHandedOverAfterEveryTrial) {
+  ASSERT_EQ(trials_done_.size(), 3u * kTrials);
+  for (std::size_t k = 0; k < trials_done_.size(); ++k) {
+    EXPECT_EQ(trials_done_[k], (k + 1) * AllStrategies().size()) << "after trial " << k;
   }
 }
 
