@@ -16,6 +16,7 @@
 #include "core/scenarios/scenarios.h"
 #include "core/util/format.h"
 #include "robot_bridge/executive/render.h"
+#include "robot_bridge/executive/true_candidate.h"
 #include "robot_bridge/reach/arm_reachability.h"
 #include "robot_bridge/reach/pr2.h"
 #include "robot_bridge/simworld/world.h"
@@ -26,15 +27,14 @@ namespace {
 struct ObjectEntry {
   const char* object;
   const char* scenario;
-  CandidateSource source;
 };
 
 constexpr std::array<ObjectEntry, 5> kObjects{{
-    {"cabinet", "cabinet", CandidateSource::kPerceived},
-    {"drawer", "drawer", CandidateSource::kPerceived},
-    {"latched-door", "latched-door", CandidateSource::kScenario},
-    {"fridge", "fridge", CandidateSource::kPerceived},
-    {"maybe-locked", "maybe-locked-cabinet", CandidateSource::kScenario},
+    {"cabinet", "cabinet"},
+    {"drawer", "drawer"},
+    {"latched-door", "latched-door"},
+    {"fridge", "fridge"},
+    {"maybe-locked", "maybe-locked-cabinet"},
 }};
 
 const ObjectEntry& Entry(const std::string& object, const std::string& path) {
@@ -92,32 +92,12 @@ std::vector<std::string> StudyObjects() {
 
 std::string ScenarioOf(const std::string& object, const std::string& path) { return Entry(object, path).scenario; }
 
-CandidateSource SourceOf(const std::string& object) { return Entry(object, "object").source; }
-
 std::uint64_t TrialSeed(std::uint64_t seed, int trial) {
   // SplitMix64 of the seed and the trial: neighbouring seeds share no trials.
   std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(trial) + 1;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return (z ^ (z >> 31)) % 1000000007ULL;
-}
-
-std::string TrueCandidateByAxis(const WorldSpec& world, const Problem& problem,
-                                const executive::TruthTolerance& tolerance) {
-  const std::optional<executive::AxisLine> truth = executive::FirstAxis(world.truth, world.vertices);
-  for (const Mechanism& candidate : problem.candidates) {
-    const std::optional<executive::AxisLine> axis = executive::FirstAxis(candidate, problem.vertices);
-    if (!truth || !axis) {
-      if (!truth && !axis) return candidate.name;
-      continue;
-    }
-    if (truth->revolute != axis->revolute) continue;
-    const Eigen::Vector3d a = truth->axis_W.normalized();
-    if (std::abs(a.dot(axis->axis_W.normalized())) < std::cos(tolerance.axis_angle)) continue;
-    if (truth->revolute && (axis->point_W - truth->point_W).cross(a).norm() > tolerance.point_distance) continue;
-    return candidate.name;
-  }
-  return {};
 }
 
 Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial) {
@@ -129,21 +109,14 @@ Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial) {
   const Scenario s = MakeScenario(e.scenario, t.seed);
   t.world = MakeWorld(s);
   t.world.camera.noise_seed = t.seed;
-  t.source = e.source;
   t.openable = executive::FirstAxis(t.world.truth, t.world.vertices).has_value();
-  if (e.source == CandidateSource::kPerceived) {
-    const simworld::SimWorld world(t.world);
-    executive::PerceivedProblem perceived = executive::PerceiveProblem(world);
-    t.problem = std::move(perceived.problem);
-    t.observe = std::move(perceived.observe);
-    t.warnings = std::move(perceived.warnings);
-    t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
-    if (t.true_candidate.empty()) t.true_candidate = TrueCandidateByAxis(t.world, t.problem);
-  } else {
-    t.problem = s.problem;
-    t.observe = executive::WorldVertexNames(t.world);
-    t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
-  }
+  const simworld::SimWorld world(t.world);
+  executive::PerceivedProblem perceived = executive::PerceiveProblem(world);
+  t.problem = std::move(perceived.problem);
+  t.observe = std::move(perceived.observe);
+  t.warnings = std::move(perceived.warnings);
+  t.true_candidate = executive::TrueCandidate(t.world.truth, t.problem.vertices, t.problem.candidates);
+  if (t.true_candidate.empty()) t.true_candidate = executive::TrueCandidateByAxis(t.world, t.problem);
   return t;
 }
 
@@ -186,7 +159,8 @@ executive::EpisodeResult RunTrialEpisode(const Trial& trial, Strategy strategy, 
   simworld::SimWorld world(trial.world);
   executive::SimWorldAdapter adapter(world, observe);
   executive::InProcessPlanner in_process;
-  executive::Planner& inner = planner != nullptr ? *planner : in_process;
+  const std::unique_ptr<executive::Planner> timed = MakeThreadCpuTimedPlanner(in_process);
+  executive::Planner& inner = planner != nullptr ? *planner : *timed;
   const std::unique_ptr<executive::Planner> strategy_planner = MakeStrategyPlanner(strategy, inner, so);
 
   executive::ExecutiveOptions exec = options.executive;
@@ -256,6 +230,7 @@ StudyResult RunStudy(const StudyOptions& options) {
         if (options.progress) options.progress(done, total, successes);
       }
       out.trials.push_back(std::move(trial));
+      if (options.trial_done) options.trial_done(out);
     }
   }
   return out;
@@ -381,60 +356,85 @@ std::vector<std::vector<std::string>> CsvRows(const std::string& csv, const std:
   return rows;
 }
 
-double ParseNumber(const std::string& text, const std::string& path, std::size_t row, const char* column) {
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(text, &used);
-    if (used == text.size()) return v;
-  } catch (const std::exception&) {
+/// One data row of a CSV file being parsed, with what its errors name: the
+/// file, the row (1 = the first after the header) and the column.
+struct CsvRecord {
+  const std::string& path;
+  std::size_t row = 0;  ///< 0-based index among the data rows
+  const std::vector<std::string>& columns;
+  std::vector<std::string> fields;
+
+  const std::string& Text(std::size_t k) const { return fields[k]; }
+  double Number(std::size_t k) const {
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(fields[k], &used);
+      if (used == fields[k].size()) return v;
+    } catch (const std::exception&) {
+    }
+    throw InvalidArgument(
+        Format("{}: row {}: {}: '{}' (expected a number)", path, row + 1, columns[k], fields[k]));
   }
-  throw InvalidArgument(Format("{}: row {}: {}: '{}' (expected a number)", path, row + 1, column, text));
+  bool Bool(std::size_t k) const {
+    if (fields[k] != "true" && fields[k] != "false") {
+      throw InvalidArgument(
+          Format("{}: row {}: {}: '{}' (expected true or false)", path, row + 1, columns[k], fields[k]));
+    }
+    return fields[k] == "true";
+  }
+};
+
+/// The rows of `csv` whose header must be `header`, each made by `make`
+/// from its CsvRecord.
+template <class Row, class Make>
+std::vector<Row> ParseCsv(const std::string& csv, const std::string& path, const char* header, Make make) {
+  const std::vector<std::string> columns = CsvFields(header);
+  std::vector<std::vector<std::string>> rows = CsvRows(csv, path, header, columns.size());
+  std::vector<Row> out;
+  for (std::size_t i = 0; i < rows.size(); ++i) out.push_back(make(CsvRecord{path, i, columns, std::move(rows[i])}));
+  return out;
 }
 
 }  // namespace
 
 std::vector<EpisodeRow> ParseEpisodesCsv(const std::string& csv, const std::string& path) {
-  std::vector<EpisodeRow> out;
-  const auto rows = CsvRows(csv, path, kEpisodesHeader, 8);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& f = rows[i];
+  return ParseCsv<EpisodeRow>(csv, path, kEpisodesHeader, [](const CsvRecord& f) {
     EpisodeRow r;
-    r.object = f[0];
-    r.trial = static_cast<int>(ParseNumber(f[1], path, i, "trial"));
-    r.strategy = f[2];
-    if (f[3] != "true" && f[3] != "false") {
-      throw InvalidArgument(Format("{}: row {}: success: '{}' (expected true or false)", path, i + 1, f[3]));
-    }
-    r.success = f[3] == "true";
-    r.reason = f[4];
-    r.actions = static_cast<int>(ParseNumber(f[5], path, i, "actions"));
-    r.replans = static_cast<int>(ParseNumber(f[6], path, i, "replans"));
-    if (!f[7].empty()) r.final_belief_truth = ParseNumber(f[7], path, i, "final_belief_truth");
-    out.push_back(std::move(r));
-  }
-  return out;
+    r.object = f.Text(0);
+    r.trial = static_cast<int>(f.Number(1));
+    r.strategy = f.Text(2);
+    r.success = f.Bool(3);
+    r.reason = f.Text(4);
+    r.actions = static_cast<int>(f.Number(5));
+    r.replans = static_cast<int>(f.Number(6));
+    if (!f.Text(7).empty()) r.final_belief_truth = f.Number(7);
+    return r;
+  });
 }
 
 std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& path) {
-  std::vector<PlanRow> out;
-  const auto rows = CsvRows(csv, path, kPlansHeader, 8);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& f = rows[i];
+  return ParseCsv<PlanRow>(csv, path, kPlansHeader, [](const CsvRecord& f) {
     PlanRow r;
-    r.object = f[0];
-    r.trial = static_cast<int>(ParseNumber(f[1], path, i, "trial"));
-    r.strategy = f[2];
-    r.replan = static_cast<int>(ParseNumber(f[3], path, i, "replan"));
-    r.planning_ms = ParseNumber(f[4], path, i, "planning_ms");
-    r.expansions = static_cast<std::uint64_t>(ParseNumber(f[5], path, i, "expansions"));
-    r.sim_calls = static_cast<std::uint64_t>(ParseNumber(f[6], path, i, "sim_calls"));
-    r.solution_size = static_cast<std::uint32_t>(ParseNumber(f[7], path, i, "solution_size"));
-    out.push_back(std::move(r));
-  }
-  return out;
+    r.object = f.Text(0);
+    r.trial = static_cast<int>(f.Number(1));
+    r.strategy = f.Text(2);
+    r.replan = static_cast<int>(f.Number(3));
+    r.planning_ms = f.Number(4);
+    r.expansions = static_cast<std::uint64_t>(f.Number(5));
+    r.sim_calls = static_cast<std::uint64_t>(f.Number(6));
+    r.solution_size = static_cast<std::uint32_t>(f.Number(7));
+    return r;
+  });
 }
 
 void WriteStudy(const StudyResult& result, const std::string& dir) {
+  WriteStudyRecords(result, dir);
+  executive::WriteSvgAndPng(RenderFig6Svg(result), dir + "/fig6.svg", dir + "/fig6.png");
+  executive::WriteSvgAndPng(RenderActionsSvg(result), dir + "/actions.svg", dir + "/actions.png");
+  executive::WriteSvgAndPng(RenderSuccessSvg(result), dir + "/success.svg", dir + "/success.png");
+}
+
+void WriteStudyRecords(const StudyResult& result, const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error(Format("{}: cannot create: {}", dir, ec.message()));
@@ -443,13 +443,10 @@ void WriteStudy(const StudyResult& result, const std::string& dir) {
   std::string trials = "object,trial,seed,truth,candidates,true_candidate\n";
   for (const Trial& t : result.trials) {
     trials += Format("{},{},{},{},{},{}\n", t.object, t.trial, t.seed, CsvField(t.world.truth.name),
-                     t.source == CandidateSource::kPerceived ? "perceived" : "scenario", CsvField(t.true_candidate));
+                     "perceived", CsvField(t.true_candidate));
   }
   if (!result.trials.empty()) WriteFile(dir + "/trials.csv", trials);
   WriteFile(dir + "/summary.md", SummaryMarkdown(Summarise(result)));
-  executive::WriteSvgAndPng(RenderFig6Svg(result), dir + "/fig6.svg", dir + "/fig6.png");
-  executive::WriteSvgAndPng(RenderActionsSvg(result), dir + "/actions.svg", dir + "/actions.png");
-  executive::WriteSvgAndPng(RenderSuccessSvg(result), dir + "/success.svg", dir + "/success.png");
 }
 
 }  // namespace gkplan::study

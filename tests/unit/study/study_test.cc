@@ -3,12 +3,14 @@
 // every strategy, whole episodes on the simulated world (Bullet truth, the
 // synthetic camera, the real perception pipeline and marker detector), the
 // in-process planner, every commanded pose checked by the PR2 arm's IK. The
-// latched door is left out: its plans take about 0.7 s each today.
+// latched door's episodes are left out (its plans take seconds each today);
+// its trials' candidates are checked.
 #include "robot_bridge/study/study.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -48,6 +50,7 @@ class ShortStudyTest : public ::testing::Test {
     o.trials = kTrials;
     o.seed = kSeed;
     o.robot_urdf = GKPLAN_PR2_ARM_URDF;
+    o.trial_done = [](const StudyResult& so_far) { trials_done_.push_back(so_far.episodes.size()); };
     result_ = new StudyResult(RunStudy(o));
     dir_ = new std::string((std::filesystem::temp_directory_path() / Format("gkplan-study-{}", ::getpid())).string());
     WriteStudy(*result_, *dir_);
@@ -64,7 +67,12 @@ class ShortStudyTest : public ::testing::Test {
  private:
   static StudyResult* result_;
   static std::string* dir_;
+
+ protected:
+  /// The episodes recorded at each trial_done call.
+  static std::vector<std::size_t> trials_done_;
 };
+std::vector<std::size_t> ShortStudyTest::trials_done_;
 StudyResult* ShortStudyTest::result_ = nullptr;
 std::string* ShortStudyTest::dir_ = nullptr;
 
@@ -87,6 +95,13 @@ TEST_F(ShortStudyTest, EveryStrategyRecordsEveryEpisodeAndItsPlans) {
   for (const EpisodeRow& e : result().episodes) {
     const int made = per_episode[{e.object, e.trial, e.strategy}];
     EXPECT_EQ(made, e.replans + 1) << e.object << " " << e.trial << " " << e.strategy;
+  }
+}
+
+TEST_F(ShortStudyTest, TheRecordsSoFarAreHandedOverAfterEveryTrial) {
+  ASSERT_EQ(trials_done_.size(), 3u * kTrials);
+  for (std::size_t k = 0; k < trials_done_.size(); ++k) {
+    EXPECT_EQ(trials_done_[k], (k + 1) * AllStrategies().size()) << "after trial " << k;
   }
 }
 
@@ -149,6 +164,45 @@ TEST_F(ShortStudyTest, TheSameSeedGivesTheSameTrials) {
       EXPECT_EQ(t.world.truth.name, a.world.truth.name);
     }
   }
+}
+
+TEST_F(ShortStudyTest, EveryTrialPlansWithPerceptionsCandidatesAndTheLockedOne) {
+  for (const Trial& t : result().trials) {
+    ASSERT_FALSE(t.problem.candidates.empty()) << t.object << " trial " << t.trial;
+    EXPECT_EQ(t.observe.grasp_vertex, "grasp") << t.object << ": perception's vertex names";
+    EXPECT_TRUE(std::any_of(t.problem.candidates.begin(), t.problem.candidates.end(),
+                            [](const Mechanism& m) { return m.name == "locked"; }))
+        << t.object << " trial " << t.trial;
+    EXPECT_FALSE(t.true_candidate.empty()) << t.object << " trial " << t.trial << ": truth " << t.world.truth.name;
+    EXPECT_EQ(t.true_candidate == "locked", !t.openable) << t.object << " trial " << t.trial;
+  }
+}
+
+// The latched door's candidates are perception's too: latched variants of the
+// door's axes (the grasp is on a lever), and its truth is a latched one.
+TEST(StudyTest, TheLatchedDoorsTrueCandidateIsAPerceivedLatchedOne) {
+  for (int k = 0; k < 2; ++k) {
+    const Trial t = MakeTrial("latched-door", kSeed, k);
+    EXPECT_EQ(t.true_candidate.rfind("latched-", 0), 0u) << "trial " << k << ": '" << t.true_candidate << "'";
+    EXPECT_TRUE(t.openable);
+  }
+}
+
+TEST(StudyTest, AMaybeLockedCabinetThatIsLockedHasLockedAsItsTrueCandidate) {
+  int locked = 0;
+  for (int k = 0; k < 12 && locked == 0; ++k) {
+    const Trial t = MakeTrial("maybe-locked", kSeed, k);
+    if (t.openable) continue;
+    ++locked;
+    EXPECT_EQ(t.true_candidate, "locked") << "trial " << k;
+    // Success for a locked truth is stopping with CANNOT_OPEN, nothing else.
+    executive::EpisodeResult r;
+    r.stop = executive::StopReason::kCannotOpen;
+    EXPECT_TRUE(StudySuccess(t, r));
+    r.stop = executive::StopReason::kUnexplained;
+    EXPECT_FALSE(StudySuccess(t, r));
+  }
+  EXPECT_EQ(locked, 1) << "no locked truth in 12 trials of seed " << kSeed;
 }
 
 TEST(StudyTest, AnUnknownObjectIsRejectedWithTheKnownOnes) {
