@@ -266,7 +266,7 @@ void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
   std::string urdf = args.robot_urdf;
   if (urdf.empty() && !args.no_arm) urdf = FindRepoFile("deploy/robots/pr2_arm.urdf");
   const std::uint32_t domain =
-      args.domain >= 0 ? static_cast<std::uint32_t>(args.domain) : 1 + static_cast<std::uint32_t>(::getpid() % 231);
+      args.domain >= 0 ? static_cast<std::uint32_t>(args.domain) : dds::ReserveDomainId(1);
 
   const std::string server_bin = args.servers.empty() ? Binary(args, "gkplan-server") : "";
   const std::string simworld_bin = Binary(args, "gkplan-simworld");

@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "robot_bridge/dds/participant.h"
 
+#include <fcntl.h>
 #include <spdlog/sinks/stdout_sinks.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <charconv>
@@ -31,6 +34,29 @@ std::uint32_t DefaultDomainId() {
   const auto [ptr, ec] = std::from_chars(text, end, id);
   if (ec != std::errc() || ptr != end || id > kMaxDomainId) return 0;
   return id;
+}
+
+std::uint32_t ReserveDomainId(std::uint32_t first) {
+  if (first > kMaxDomainId) {
+    throw std::runtime_error(fmt::format("ReserveDomainId: first {}: expected at most {}", first, kMaxDomainId));
+  }
+  static std::mutex mutex;
+  const std::lock_guard<std::mutex> lock(mutex);
+  const std::uint32_t n = kMaxDomainId - first + 1;
+  const std::uint32_t start = static_cast<std::uint32_t>(::getpid()) % n;
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  for (std::uint32_t k = 0; k < n; ++k) {
+    const std::uint32_t id = first + (start + k) % n;
+    const std::string path = (dir / fmt::format("gkplan-dds-domain-{}.lock", id)).string();
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
+    // Held (on purpose never closed) until the process ends. A second call
+    // in this process opens its own description, which the lock refuses.
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return id;
+    ::close(fd);
+  }
+  throw std::runtime_error(fmt::format("ReserveDomainId: every domain id in [{}, {}] is held by another process", first,
+                             kMaxDomainId));
 }
 
 namespace internal {

@@ -39,6 +39,16 @@ struct ParticipantOptions {
 /// that gkplan and ROS 2 nodes started in one shell meet in one domain.
 std::uint32_t DefaultDomainId();
 
+/// A domain id in [first, kMaxDomainId] that no other caller of this function
+/// on the machine holds: each id is reserved by an exclusive lock
+/// (flock) on `<temp dir>/gkplan-dds-domain-<id>.lock`, kept until the
+/// process exits, however it exits (the kernel drops the lock). The search
+/// starts at an offset taken from the process id. Each call returns a
+/// different id. For processes that start a private DDS system (tests,
+/// `gkplan episode`) and must not hear another one running beside them.
+/// @throws std::runtime_error when every id in the range is held, or first > kMaxDomainId.
+std::uint32_t ReserveDomainId(std::uint32_t first = 1);
+
 namespace internal {
 struct ParticipantState;
 }  // namespace internal

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "tests/e2e/process.h"
 
+#include "robot_bridge/dds/participant.h"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -124,9 +126,9 @@ void WriteText(const std::string& path, const std::string& text) {
 }
 
 std::uint32_t FreshDomain() {
-  static std::atomic<std::uint32_t> counter{0};
-  // 100..231: away from 0 and the low ids people use by hand.
-  return 100 + static_cast<std::uint32_t>((::getpid() * 7 + counter++) % 132);
+  // 100..232: away from 0 and the low ids people use by hand; reserved, so
+  // tests that ctest runs side by side never share a domain.
+  return dds::ReserveDomainId(100);
 }
 
 }  // namespace gkplan::e2e

@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -124,6 +127,44 @@ TEST_F(ParticipantTest, DdsErrorNamesTheCallAndTheReturnCode) {
   const DdsError error("dds_create_topic(rt/gkplan/candidates)", -3);
   EXPECT_STREQ(error.what(), "dds_create_topic(rt/gkplan/candidates): Bad Parameter (-3)");
   EXPECT_EQ(error.retcode(), -3);
+}
+
+TEST(ReserveDomainId, EachCallHoldsADifferentIdInTheRange) {
+  const std::uint32_t a = ReserveDomainId(200);
+  const std::uint32_t b = ReserveDomainId(200);
+  EXPECT_NE(a, b);
+  for (std::uint32_t id : {a, b}) {
+    EXPECT_GE(id, 200u);
+    EXPECT_LE(id, kMaxDomainId);
+  }
+}
+
+TEST(ReserveDomainId, AnotherProcessNeverGetsAnIdThisOneHolds) {
+  const std::uint32_t a = ReserveDomainId(200);
+  const std::uint32_t b = ReserveDomainId(200);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // The child reserves as many ids as it can: none may be the parent's.
+    int status = 0;
+    for (int k = 0; k < 40; ++k) {
+      try {
+        const std::uint32_t id = ReserveDomainId(200);
+        if (id == a || id == b) status = 1;
+      } catch (const std::runtime_error&) {
+        break;  // the range is exhausted
+      }
+    }
+    ::_exit(status);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "the child was given an id the parent holds";
+}
+
+TEST(ReserveDomainId, AFirstIdAboveTheMaximumIsRefused) {
+  EXPECT_THROW(ReserveDomainId(kMaxDomainId + 1), std::runtime_error);
 }
 
 }  // namespace

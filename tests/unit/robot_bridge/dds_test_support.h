@@ -20,8 +20,12 @@ namespace gkplan::testing {
 /// assert on time, this only keeps a broken build from hanging.
 inline constexpr std::chrono::seconds kPatience{20};
 
-/// 10..209 from this process's id. Domain ids must be <= 232.
-inline std::uint32_t TestDomainId() { return 10 + static_cast<std::uint32_t>(getpid()) % 200; }
+/// This process's domain, 10..232, reserved (dds::ReserveDomainId) so that
+/// tests ctest runs side by side never share one.
+inline std::uint32_t TestDomainId() {
+  static const std::uint32_t id = dds::ReserveDomainId(10);
+  return id;
+}
 
 /// CYCLONEDDS_URI as the tests set it.
 inline std::string LoopbackUri() { return std::string("file://") + GKPLAN_DDS_LOOPBACK_CONFIG; }

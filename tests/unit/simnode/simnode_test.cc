@@ -44,7 +44,10 @@ constexpr double kSmallStep = 0.02;  // [m]
 constexpr double kPerStep = 0.005;   // [m] agreement with the kinematic SIM per small step
 
 /// A second domain for this process, never TestDomainId().
-std::uint32_t OtherDomainId() { return 10 + (static_cast<std::uint32_t>(getpid()) + 100) % 200; }
+std::uint32_t OtherDomainId() {
+  static const std::uint32_t id = gkplan::dds::ReserveDomainId(10);
+  return id;
+}
 
 /// gkplan-simworld running in the background (killed if a test ends first).
 class Node : public gkplan::testing::BackgroundProcess {
