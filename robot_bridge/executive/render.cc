@@ -84,8 +84,10 @@ std::string RenderBeliefSvg(const EpisodeResult& r) {
   return out.str();
 }
 
-std::optional<AxisLine> FirstAxis(const Mechanism& mechanism, const std::vector<Vertex>& vertices) {
+std::optional<AxisLine> FirstAxis(const Mechanism& mechanism, const std::vector<Vertex>& vertices,
+                                  const std::set<std::string>& skip) {
   for (const Edge& e : mechanism.edges) {
+    if (skip.count(e.id) > 0) continue;
     for (const EdgeMode& mode : e.modes) {
       if (mode.joint.type == JointType::kRigid) continue;
       const auto from = std::find_if(vertices.begin(), vertices.end(), [&](const Vertex& v) { return v.id == e.from; });

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <optional>
+#include <set>
 #include <string>
 
 #include <vector>
@@ -38,9 +39,11 @@ std::string RenderPathSvg(const EpisodeResult& result, const std::optional<AxisL
                           const std::vector<std::optional<AxisLine>>& believed_axes);
 
 /// The axis of the first articulated joint (first non-rigid mode of the first
-/// edge that has one) of `mechanism`, in W, from `vertices` (the poses its
-/// joints' frames are read from); empty when every edge is rigid.
-std::optional<AxisLine> FirstAxis(const Mechanism& mechanism, const std::vector<Vertex>& vertices);
+/// edge that has one, passing over the edges named in `skip`) of `mechanism`,
+/// in W, from `vertices` (the poses its joints' frames are read from); empty
+/// when every such edge is rigid.
+std::optional<AxisLine> FirstAxis(const Mechanism& mechanism, const std::vector<Vertex>& vertices,
+                                  const std::set<std::string>& skip = {});
 
 /// FirstAxis of the most likely candidate of every plan of `result`
 /// (PlanRecord::believed), looked up by name in `problem.candidates`.

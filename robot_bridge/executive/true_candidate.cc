@@ -14,21 +14,7 @@ std::optional<AxisLine> DoorAxis(const Mechanism& mechanism, const std::vector<V
       for (const Condition& c : mode.when) read.insert(c.edge);
     }
   }
-  for (const Edge& e : mechanism.edges) {
-    if (read.count(e.id) > 0) continue;
-    for (const EdgeMode& mode : e.modes) {
-      if (mode.joint.type == JointType::kRigid) continue;
-      const auto from = std::find_if(vertices.begin(), vertices.end(), [&](const Vertex& v) { return v.id == e.from; });
-      if (from == vertices.end()) return std::nullopt;
-      AxisLine a;
-      a.revolute = mode.joint.type == JointType::kRevolute;
-      a.axis_W = (from->pose.linear() * mode.joint.axis).normalized();
-      a.point_W = from->pose * mode.joint.point;
-      a.label = mechanism.name;
-      return a;
-    }
-  }
-  return std::nullopt;
+  return FirstAxis(mechanism, vertices, read);
 }
 
 bool IsLatched(const Mechanism& mechanism) {
