@@ -239,6 +239,15 @@ bool BeliefMdp::IsGoal(const State& x) const {
   return q.angularDistance(qt) <= goal.orientation_tolerance + 1e-9;
 }
 
+double BeliefMdp::CalcDistanceToGo(const State& x) const {
+  const Goal& goal = problem_.goal;
+  const Eigen::Vector3d& p = x[goal_vertex_].translation();
+  const double to_go = goal.kind == Goal::Kind::kDisplacement
+                           ? goal.displacement - (p - travel_goal_.anchor).norm()
+                           : (p - goal.target.translation()).norm() - goal.position_tolerance;
+  return std::max(0.0, to_go);
+}
+
 double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
   const Goal& goal = problem_.goal;
   const Eigen::Vector3d& p = x[goal_vertex_].translation();

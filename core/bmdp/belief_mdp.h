@@ -64,6 +64,11 @@ class BeliefMdp {
   bool SameMovable(const State& a, const State& b) const;
 
   bool IsGoal(const State& x) const;
+  /// [m] How far the goal vertex still is from satisfying the goal in
+  /// straight line (0 once it does): the displacement still missing, or the
+  /// distance to the target beyond its position tolerance. The solvers break
+  /// ties between equally good actions with it.
+  double CalcDistanceToGo(const State& x) const;
   /// Admissible estimate of the cost to go from ⟨x, mask⟩: Σ b(θ) h_θ over S.
   /// h_θ is the dead-end cost when the goal is out of reach under θ; for a
   /// single-joint θ, ⌈travel / (step × best rate)⌉ × per_action + per_meter ×

@@ -7,8 +7,7 @@
 
 namespace gkplan {
 namespace {
-// Ties between actions (and with giving up) go to the earlier one, so LAO*
-// and value iteration pick the same policy when values agree.
+// Q values within this are a tie (SearchGraph::Backup).
 constexpr double kTie = 1e-12;
 constexpr std::size_t kInitialSlots = 1024;
 
@@ -95,6 +94,7 @@ std::uint32_t SearchGraph::GetOrCreateInCell(std::uint32_t cell, CandidateMask m
   node.goal = mdp_.IsGoal(x);
   node.hopeless = !node.goal && mdp_.Hopeless(mask);
   node.value = node.goal ? 0.0 : mdp_.EvalHeuristic(x, mask);
+  node.to_go = mdp_.CalcDistanceToGo(x);
   nodes_.push_back(node);
   ++stats_.states_generated;
   if (2 * nodes_.size() > node_slots_.size()) GrowNodes();
@@ -159,17 +159,35 @@ double SearchGraph::QValue(const SearchAction& action) const {
   return q;
 }
 
+double SearchGraph::ExpectedToGo(const SearchAction& action) const {
+  double to_go = 0.0;
+  for (std::uint32_t k = action.arcs_begin; k < action.arcs_end; ++k) {
+    to_go += arcs_[k].probability * nodes_[arcs_[k].child].to_go;
+  }
+  return to_go;
+}
+
 double SearchGraph::Backup(std::uint32_t n, bool* best_changed) {
   ++stats_.backups;
   SearchNode& node = nodes_[n];
   if (node.goal || node.hopeless || !node.expanded) return 0.0;
   double best_q = mdp_.problem().options.dead_end_cost;
   std::int64_t best = -1;
+  double best_to_go = -1.0;  // of `best`, computed on the first tie
   for (std::uint32_t a = node.actions_begin; a < node.actions_end; ++a) {
     const double q = QValue(actions_[a]);
     if (q < best_q - kTie) {
       best_q = q;
       best = a;
+      best_to_go = -1.0;
+    } else if (best >= 0 && q <= best_q + kTie) {
+      if (best_to_go < 0.0) best_to_go = ExpectedToGo(actions_[best]);
+      const double to_go = ExpectedToGo(actions_[a]);
+      if (to_go < best_to_go) {
+        best_q = q;
+        best = a;
+        best_to_go = to_go;
+      }
     }
   }
   const double residual = std::abs(best_q - node.value);

@@ -30,6 +30,9 @@ struct SearchNode {
   std::uint32_t cell = 0;
   CandidateMask mask = 0;
   double value = 0.0;
+  /// [m] BeliefMdp::CalcDistanceToGo of its state: of two actions with equal
+  /// Q, the one whose successors are nearer the goal is the better bet.
+  double to_go = 0.0;
   bool goal = false;
   bool hopeless = false;  ///< the goal is out of reach under every candidate in mask
   bool expanded = false;
@@ -49,12 +52,20 @@ class SearchGraph {
   /// Generates every non-no-op action's successor groups (Algorithm 2).
   void Expand(std::uint32_t n);
   /// Bellman backup with the give-up option at dead_end_cost; returns |ΔV|.
+  /// Of actions whose Q agree within 1e-12 the best is the one whose
+  /// successors are nearest the goal (ExpectedToGo), then the earlier; giving
+  /// up wins its ties. Both solvers back up with it, so they pick the same
+  /// policy when their values agree, and the search follows the tied actions
+  /// most likely to keep their value first (with 200 directions most of a
+  /// state's actions tie on the heuristic's whole-action count).
   /// Sets *best_changed when the best action changed (it is left alone
   /// otherwise), since a new best action can lead to states the last
   /// traversal did not see even when no value moved.
   double Backup(std::uint32_t n, bool* best_changed = nullptr);
   /// Q(n, a) for an entry of actions().
   double QValue(const SearchAction& action) const;
+  /// [m] The expected distance to go of an entry of actions()' successors.
+  double ExpectedToGo(const SearchAction& action) const;
 
   /// The policy reachable from node `root` under the best actions, numbered
   /// breadth-first from 0, and whether it contains a goal node.
