@@ -155,6 +155,31 @@ TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
   EXPECT_LT(lao_expansions, vi_expansions);
 }
 
+TEST(Heuristic, LaoStarPicksValueIterationsPolicyOnRandomStateDependentProblems) {
+  // The tie rule (nearest successors, then the earlier action) is part of
+  // the backup both solvers share: on latches, locks and chains LAO* must
+  // return value iteration's policy node for node.
+  int compared = 0;
+  for (std::uint64_t seed = 0; seed < 48; ++seed) {
+    Kind kind{};
+    const Problem p = RandomStateDependentProblem(seed, &kind);
+    const BeliefMdp mdp(p);
+    SearchGraph graph(mdp);
+    const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(20000));
+    if (vi.status == PlanStatus::kBudgetExhausted) continue;  // too large for the reference
+    graph.ForgetExpansions();
+    const PlanResult lao = SolveLaoStar(graph, Termination());
+    ASSERT_EQ(lao.policy.nodes.size(), vi.policy.nodes.size()) << "seed " << seed;
+    for (std::size_t i = 0; i < lao.policy.nodes.size(); ++i) {
+      EXPECT_EQ(lao.policy.nodes[i].action, vi.policy.nodes[i].action) << "seed " << seed << ", node " << i;
+      EXPECT_EQ(lao.policy.nodes[i].outcomes.size(), vi.policy.nodes[i].outcomes.size())
+          << "seed " << seed << ", node " << i;
+      if (lao.policy.nodes[i].action >= 0) ++compared;
+    }
+  }
+  EXPECT_GT(compared, 50);
+}
+
 TEST(Heuristic, LatchedDoorHingeOnTheHandleSideIsADeadEndFromTheStartAtThirtyCentimetres) {
   // The hinge on the handle's side swings the lever's end by at most about
   // 0.25 m: over the relaxed joints (latch released, any lever angle) no

@@ -5,10 +5,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <random>
+#include <vector>
 
 #include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
+#include "core/scenarios/scenarios.h"
 #include "core/solvers/solvers.h"
 #include "checked_plan.h"
 #include "test_problems.h"
@@ -129,6 +132,72 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
   // The set must exercise real planning, not only trivially infeasible problems.
   EXPECT_GT(reached_goal, 100);
   EXPECT_LT(static_cast<double>(lao_expansions), 0.6 * static_cast<double>(vi_expansions));
+}
+
+TEST(LaoStar, PicksValueIterationsActionAtEveryPolicyNodeOnRandomSmallProblems) {
+  // Both solvers back up with one tie rule (nearest successors, then the
+  // earlier action), so on one MDP they must return the same policy, not
+  // only the same cost.
+  int compared = 0;
+  for (std::uint64_t seed = 0; seed < 120; ++seed) {
+    const Problem p = RandomProblem(seed);
+    const BeliefMdp mdp(p);
+    SearchGraph graph(mdp);
+    const PlanResult vi = SolveValueIteration(graph, Termination());
+    graph.ForgetExpansions();
+    const PlanResult lao = SolveLaoStar(graph, Termination());
+    ASSERT_EQ(lao.policy.nodes.size(), vi.policy.nodes.size()) << "seed " << seed;
+    for (std::size_t i = 0; i < lao.policy.nodes.size(); ++i) {
+      EXPECT_EQ(lao.policy.nodes[i].action, vi.policy.nodes[i].action) << "seed " << seed << ", node " << i;
+      if (lao.policy.nodes[i].action >= 0) ++compared;
+    }
+  }
+  EXPECT_GT(compared, 200);
+}
+
+TEST(LaoStar, TiedActionsGoToTheOneWhoseSuccessorIsNearerTheGoal) {
+  // 0.08 m of a slide along x: a push of 0.9 along x moves 0.045 m, one of 1
+  // moves 0.05 m, and either reaches the goal in two pushes (Q = 2 both).
+  // The full push leaves 0.03 m to go against 0.035 m: it wins the tie in
+  // whichever order the two are listed, under both solvers.
+  const Eigen::Vector3d partial(0.9, std::sqrt(1.0 - 0.81), 0.0);
+  const Eigen::Vector3d full = Eigen::Vector3d::UnitX();
+  for (const bool full_first : {false, true}) {
+    Problem p = testing::SlideProblem(0, 0.5);
+    p.goal.displacement = 0.08;
+    p.actions.forces = full_first ? std::vector<Eigen::Vector3d>{full, partial} : std::vector<Eigen::Vector3d>{partial, full};
+    const int full_index = full_first ? 0 : 1;
+    for (const SolverKind solver : {SolverKind::kLaoStar, SolverKind::kValueIteration}) {
+      p.options.solver = solver;
+      const PlanResult r = testing::PlanChecked(p);
+      ASSERT_EQ(r.status, PlanStatus::kOptimal);
+      EXPECT_DOUBLE_EQ(r.expected_cost, 2.0);
+      EXPECT_EQ(r.policy.nodes[0].action, full_index) << "full push listed " << (full_first ? "first" : "second");
+    }
+  }
+}
+
+TEST(LaoStar, SingleJointWithTwoHundredDirectionsExpandsLittleBeyondItsPolicy) {
+  // Regression: with 200 directions most actions of a state tie on the
+  // heuristic's whole-action count, and the earliest tied action was
+  // followed first; it often fell one push short, so each of the cabinet's
+  // hinges took 40–83 expansions for a policy of 7 inner nodes.
+  const Problem cabinet = MakeScenario("cabinet", 0).problem;
+  int planned = 0;
+  for (const Mechanism& m : cabinet.candidates) {
+    Problem p = cabinet;
+    p.candidates = {m};
+    p.belief.clear();
+    p.actions.forces.clear();
+    p.actions.sphere_samples = 200;
+    const PlanResult r = testing::PlanChecked(p);
+    if (r.status != PlanStatus::kOptimal) continue;  // a hinge whose swing falls short
+    ++planned;
+    int inner = 0;
+    for (const PolicyNode& node : r.policy.nodes) inner += !node.goal && !node.dead_end ? 1 : 0;
+    EXPECT_LE(r.stats.expansions, 2u * static_cast<std::uint64_t>(inner)) << m.name;
+  }
+  EXPECT_GE(planned, 3);
 }
 
 TEST(LaoStar, PlanWithEitherSolverGivesTheSameCostOnTheCabinetLikeSlide) {
