@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <algorithm>
+#include <atomic>
 #include <numeric>
 
 #include "core/util/format.h"
@@ -100,6 +101,8 @@ State VertexTable::start_state() const {
 
 GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const std::string& path)
     : name_(mechanism.name), num_vertices_(vertices.size()) {
+  static std::atomic<std::uint64_t> next_uid{1};
+  uid_ = next_uid.fetch_add(1, std::memory_order_relaxed);
   fixed_.reserve(num_vertices_);
   for (const Vertex& v : vertices.vertices()) fixed_.push_back(v.fixed ? 1 : 0);
   if (mechanism.edges.empty()) {

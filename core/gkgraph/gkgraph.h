@@ -68,6 +68,10 @@ class GkGraph {
   const std::vector<char>& fixed() const { return fixed_; }
   /// True when some edge has more than one mode (the G in GK).
   bool state_dependent() const { return state_dependent_; }
+  /// A number no other graph built in this process has (a copy shares its
+  /// original's): graphs are immutable, so it names their content, which an
+  /// address does not (a graph freed and another built in its place).
+  std::uint64_t uid() const { return uid_; }
 
   /// Joint coordinate q of edge `e` in state `x` for the joint `joint`, measured
   /// from the edge reference: metres (prismatic) or radians (revolute, in
@@ -100,6 +104,7 @@ class GkGraph {
   std::vector<char> fixed_;
   bool state_dependent_ = false;
   std::optional<BodyTree> static_tree_;
+  std::uint64_t uid_ = 0;
 };
 
 /// Two states are equal when every position agrees within `position_tolerance`

@@ -8,7 +8,9 @@
 // one step, a force across it not at all (paper Fig. 2).
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 
 #include "core/sim/simulator.h"
 
@@ -90,6 +92,22 @@ ChainJoint MakeChainJoint(const GkGraph& graph, const BodyTree& tree, int g, con
   return cj;
 }
 
+// The chain of joint groups from the world body to `vertex` in `tree`, leaf first.
+void BuildChain(const GkGraph& graph, const BodyTree& tree, int vertex, const State& x,
+                std::vector<ChainJoint>* chain) {
+  chain->clear();
+  for (int body = tree.body_of_vertex[vertex]; tree.parent_group[body] >= 0;) {
+    const int g = tree.parent_group[body];
+    chain->push_back(MakeChainJoint(graph, tree, g, x));
+    body = tree.groups[g].parent_body;
+  }
+}
+
+// Bit-identical states (the inputs of a SIM call).
+bool SameBits(const State& a, const State& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Eigen::Isometry3d)) == 0;
+}
+
 class KinematicSimulator final : public Simulator {
  public:
   KinematicSimulator(double step, double max_substep) : step_(step), max_substep_(max_substep) {}
@@ -135,14 +153,61 @@ class KinematicSimulator final : public Simulator {
     thread_local std::vector<int> tree_modes;
     thread_local std::vector<ChainJoint> chain;
     thread_local std::vector<char> blocked;
+    // The first sub-step of a state-dependent mechanism (its modes, tree and
+    // chain at x) is the same for every action from x: the planner simulates
+    // all of a state's actions, candidate by candidate, in a row, so it is
+    // kept per graph for the next call with the same vertex and bit-identical x.
+    struct FirstStep {
+      std::uint64_t graph = 0;  // GkGraph::uid; 0 = empty
+      int vertex = -1;
+      State x;
+      std::vector<int> modes;
+      BodyTreeResult tree;
+      std::vector<ChainJoint> chain;
+    };
+    thread_local std::array<FirstStep, 4> first_steps;
+    thread_local std::size_t next_first_step = 0;
     chain.clear();
+    const BodyTree* built = nullptr;  // the state-dependent tree in use
 
     for (int s = 0; s < substeps; ++s) {
       const BodyTree* tree = fixed_tree;
       // The tree (and the chain, whose ranges are tracked as the joints move)
       // carries over from the last sub-step unless a mode changed.
       bool same_tree = fixed_tree != nullptr && s > 0;
-      if (tree == nullptr) {
+      bool chain_ready = false;  // the first sub-step's chain came with its tree
+      if (tree == nullptr && s == 0) {
+        FirstStep* first = nullptr;
+        for (FirstStep& entry : first_steps) {
+          if (entry.graph == graph.uid()) first = &entry;
+        }
+        if (first == nullptr) {
+          first = &first_steps[next_first_step];
+          next_first_step = (next_first_step + 1) % first_steps.size();
+          first->graph = 0;
+        }
+        if (first->graph == 0 || first->vertex != vertex || !SameBits(first->x, x)) {
+          first->graph = 0;  // until the entry below is complete
+          graph.ActiveModesInto(y, &first->modes);
+          graph.BuildBodyTreeInto(y, first->modes, &first->tree);
+          first->chain.clear();
+          if (first->tree.error == TreeError::kNone) BuildChain(graph, first->tree.tree, vertex, y, &first->chain);
+          first->x = x;
+          first->vertex = vertex;
+          first->graph = graph.uid();
+        }
+        const std::vector<int>& first_modes = first->modes;
+        if (used_modes != nullptr) {
+          for (std::size_t e = 0; e < first_modes.size(); ++e) used_modes[e] |= std::uint64_t{1} << (first_modes[e] + 1);
+        }
+        // A state whose bodies do not form a tree cannot be moved
+        // consistently: it stays where it is.
+        if (first->tree.error != TreeError::kNone) break;
+        tree_modes = first_modes;
+        chain = first->chain;
+        built = tree = &first->tree.tree;
+        chain_ready = true;
+      } else if (tree == nullptr) {
         graph.ActiveModesInto(y, &modes);
         if (used_modes != nullptr) {
           for (std::size_t e = 0; e < modes.size(); ++e) used_modes[e] |= std::uint64_t{1} << (modes[e] + 1);
@@ -151,25 +216,19 @@ class KinematicSimulator final : public Simulator {
         // tree's own joints: parallel edges stay parallel (a rotation about
         // the group axis keeps every member's angle to it and its axis line's
         // distance from it), so rebuilding would give the same tree.
-        same_tree = s > 0 && modes == tree_modes;
+        same_tree = modes == tree_modes;
         if (!same_tree) {
           graph.BuildBodyTreeInto(y, modes, &dynamic);
           tree_modes = modes;
-          // A state whose bodies do not form a tree cannot be moved
-          // consistently: it stays where it is.
           if (dynamic.error != TreeError::kNone) break;
+          built = &dynamic.tree;
         }
-        tree = &dynamic.tree;
+        tree = built;
       }
 
-      if (!same_tree) {
-        chain.clear();
-        for (int body = tree->body_of_vertex[vertex]; tree->parent_group[body] >= 0;) {
-          const int g = tree->parent_group[body];
-          chain.push_back(MakeChainJoint(graph, *tree, g, y));
-          body = tree->groups[g].parent_body;
-        }
-      } else {
+      if (!chain_ready && !same_tree) {
+        BuildChain(graph, *tree, vertex, y, &chain);
+      } else if (!chain_ready) {
         // Same tree: the ranges were tracked as the joints moved; only the
         // world axes of joints carried by moving parents need refreshing.
         for (ChainJoint& cj : chain) {
