@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
@@ -212,6 +213,70 @@ TEST(KinematicSim, MarkerNoiseDoesNotLockParallelHingeEdges) {
   const State y = Simulate(s.problem, s.truth, Eigen::Vector3d(1, 0, 0));
   const double moved = (y[grasp].translation() - s.problem.vertices[grasp].pose.translation()).norm();
   EXPECT_GT(moved, 0.03);
+}
+
+}  // namespace
+}  // namespace gkplan
+
+namespace gkplan {
+namespace {
+
+bool SameBitsForTest(const State& a, const State& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t v = 0; v < a.size(); ++v) {
+    if (a[v].matrix() != b[v].matrix()) return false;
+  }
+  return true;
+}
+
+TEST(KinematicSim, StateDependentOutcomeDoesNotDependOnTheCallsBeforeIt) {
+  // The first sub-step of a state-dependent mechanism is kept per graph for
+  // the next call from the same state. Outcomes must be those of a call with
+  // nothing kept: from other states and graphs in between, after a graph is
+  // destroyed and another (with other modes) built, likely at its address.
+  const Scenario s = MakeScenario("latched-door", 0);
+  const Problem& p = s.problem;
+  const std::vector<Eigen::Vector3d> forces = ResolveForces(p.actions);
+  std::vector<State> starts{BeliefMdp(p).start()};
+  for (int k = 0; k < 3; ++k) starts.push_back(Simulate(p, 0, forces[static_cast<std::size_t>(k)]));
+  std::vector<State> reference;  // each (candidate, start, force) from a fresh order
+  for (std::size_t c = 0; c < p.candidates.size(); ++c) {
+    for (const State& x : starts) {
+      for (const Eigen::Vector3d& f : forces) {
+        const BeliefMdp fresh(p);  // new graphs: nothing kept matches them
+        reference.push_back(fresh.simulator().Step(fresh.graphs()[c], x, fresh.action_vertex(), f));
+      }
+    }
+  }
+  const BeliefMdp mdp(p);
+  std::size_t i = 0;
+  for (std::size_t c = 0; c < p.candidates.size(); ++c) {
+    for (const State& x : starts) {
+      for (const Eigen::Vector3d& f : forces) {
+        // Another candidate and another state in between.
+        mdp.simulator().Step(mdp.graphs()[(c + 1) % p.candidates.size()], starts[0], mdp.action_vertex(), f);
+        const State y = mdp.simulator().Step(mdp.graphs()[c], x, mdp.action_vertex(), f);
+        EXPECT_TRUE(SameBitsForTest(y, reference[i])) << "candidate " << c << ", call " << i;
+        ++i;
+      }
+    }
+  }
+  // A graph with the latch removed, built where the last one was freed.
+  Problem unlatched = p;
+  for (Mechanism& m : unlatched.candidates) {
+    for (Edge& e : m.edges) {
+      if (e.modes.size() > 1) e.modes = {e.modes.back()};
+    }
+  }
+  {
+    const BeliefMdp a(p);
+    a.simulator().Step(a.graphs()[0], starts[0], a.action_vertex(), forces[0]);
+  }
+  const BeliefMdp b(unlatched);
+  const State y = b.simulator().Step(b.graphs()[0], starts[0], b.action_vertex(), forces[0]);
+  const BeliefMdp b_again(unlatched);
+  b_again.simulator().Step(b_again.graphs()[0], starts[1], b_again.action_vertex(), forces[1]);
+  EXPECT_TRUE(SameBitsForTest(y, b_again.simulator().Step(b_again.graphs()[0], starts[0], b_again.action_vertex(), forces[0])));
 }
 
 }  // namespace
