@@ -7,6 +7,10 @@
 // --report-every S adds one line per S seconds of the measured time
 // (requests, errors, p50/p99 of the calls that ended in it) and, with
 // --server-pid, the server's resident memory sampled at its end.
+// --paired (with --server) measures the service's own cost: each client
+// sends the request in-process and to the server in turn (the order
+// alternating) and reports the p50 of the per-pair differences, so a load
+// that varies slowly on a shared machine slows both halves of a pair alike.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -32,6 +36,7 @@ struct BenchArgs {
   double warmup_s = 1.0;
   double report_every_s = 0.0;
   int server_pid = 0;
+  bool paired = false;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -79,6 +84,72 @@ struct Sample {
   const char* error;  ///< nullptr when OK
 };
 
+/// --paired: `concurrency` clients, each alternating one in-process call and
+/// one call to the server (which goes first alternates too).
+void RunPaired(const Load& load, const BenchArgs& args, CliContext& ctx) {
+  const std::unique_ptr<PlannerBackend> local = MakeInProcessBackend(ctx.backend);
+  ClientOptions options = ClientOptionsFrom(ctx.backend);
+  options.max_attempts = 1;
+  options.cancel = nullptr;
+  const std::unique_ptr<PlannerBackend> remote = MakeRemoteBackend(std::move(options));
+  const auto to_duration = [](double s) {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+  };
+  const Clock::time_point begin = Clock::now() + to_duration(args.warmup_s);
+  const Clock::time_point end = begin + to_duration(args.duration_s);
+  std::mutex mu;
+  std::vector<double> local_ms, remote_ms, overhead_ms;
+  std::map<std::string, std::uint64_t> errors;
+  {
+    std::vector<std::jthread> clients;
+    for (unsigned i = 0; i < args.concurrency; ++i) {
+      clients.emplace_back([&, i] {
+        std::vector<double> my_local, my_remote, my_overhead;
+        std::map<std::string, std::uint64_t> my_errors;
+        const auto timed = [&](PlannerBackend& backend, double* ms) {
+          const Clock::time_point start = Clock::now();
+          const grpc::Status status = load.Send(backend);
+          *ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+          if (!status.ok()) ++my_errors[StatusCodeName(status.error_code())];
+          return status.ok();
+        };
+        for (std::uint64_t n = i;; ++n) {
+          const Clock::time_point start = Clock::now();
+          if (start >= end || ctx.cancel.load()) break;
+          double a = 0.0, b = 0.0;
+          bool ok = false;
+          if (n % 2 == 0) {
+            ok = timed(*local, &a) & timed(*remote, &b);
+          } else {
+            ok = timed(*remote, &b) & timed(*local, &a);
+          }
+          if (start < begin || !ok) continue;
+          my_local.push_back(a);
+          my_remote.push_back(b);
+          my_overhead.push_back(b - a);
+        }
+        std::lock_guard lock(mu);
+        local_ms.insert(local_ms.end(), my_local.begin(), my_local.end());
+        remote_ms.insert(remote_ms.end(), my_remote.begin(), my_remote.end());
+        overhead_ms.insert(overhead_ms.end(), my_overhead.begin(), my_overhead.end());
+        for (const auto& [code, n] : my_errors) errors[code] += n;
+      });
+    }
+  }
+  for (auto* v : {&local_ms, &remote_ms, &overhead_ms}) std::sort(v->begin(), v->end());
+  std::printf("target=%s rpc=%s concurrency=%u duration_s=%.2f paired\n", ctx.backend.servers.front().c_str(),
+              args.rpc.c_str(), args.concurrency, args.duration_s);
+  std::printf("pairs=%zu\n", overhead_ms.size());
+  std::printf("in_process_ms p50=%.3f p90=%.3f\n", Quantile(local_ms, 0.50), Quantile(local_ms, 0.90));
+  std::printf("server_ms p50=%.3f p90=%.3f\n", Quantile(remote_ms, 0.50), Quantile(remote_ms, 0.90));
+  std::printf("overhead_ms p10=%.3f p50=%.3f p90=%.3f\n", Quantile(overhead_ms, 0.10), Quantile(overhead_ms, 0.50),
+              Quantile(overhead_ms, 0.90));
+  for (const auto& [code, n] : errors) {
+    std::printf("error %s=%llu\n", code.c_str(), static_cast<unsigned long long>(n));
+  }
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 long ResidentKib(int pid) {
@@ -120,9 +191,17 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
   command->add_option("--server-pid", args->server_pid,
                       "With --report-every: also print this process's resident memory (/proc/PID/status VmRSS)")
       ->check(CLI::PositiveNumber);
+  command->add_flag("--paired", args->paired,
+                    "With --server: each call also runs in-process, in turn; prints the p50 of the "
+                    "per-pair latency differences (the service's own cost)");
   AddBackendOptions(command, ctx);
   command->callback([&ctx, args] {
     const Load load(args->rpc, args->request);
+    if (args->paired) {
+      if (ctx.backend.servers.empty()) throw CLI::ValidationError("--paired", "needs --server ADDR");
+      RunPaired(load, *args, ctx);
+      return;
+    }
     std::unique_ptr<PlannerBackend> backend;
     if (ctx.backend.servers.empty()) {
       backend = MakeInProcessBackend(ctx.backend);

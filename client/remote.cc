@@ -136,8 +136,9 @@ PlannerClient::PlannerClient(ClientOptions options) : options_(std::move(options
   }
 }
 
-template <typename Request, typename Response, typename Start>
-grpc::Status PlannerClient::Invoke(const Request& request, Response* response, Start start) {
+template <typename Request, typename Response, typename Start, typename Blocking>
+grpc::Status PlannerClient::Invoke(const Request& request, Response* response, Start start,
+                                   Blocking blocking) {
   const bool has_deadline = options_.timeout.count() > 0;
   const Clock::time_point deadline = Clock::now() + options_.timeout;
   const std::size_t n = stubs_.size();
@@ -164,11 +165,17 @@ grpc::Status PlannerClient::Invoke(const Request& request, Response* response, S
     if (has_deadline) context.set_deadline(deadline);
     if (!options_.token.empty()) context.AddMetadata("authorization", "Bearer " + options_.token);
     response->Clear();
-    Completion completion;
-    start(*stubs_[index], &context, &request, response,
-          [&completion](grpc::Status s) { completion.Done(std::move(s)); });
     bool cancelled_here = false;
-    status = completion.Wait(context, options_.cancel, &cancelled_here);
+    if (options_.cancel == nullptr) {
+      // Nothing to watch while waiting: the blocking call, whose thread
+      // receives the answer itself instead of being woken by gRPC's.
+      status = blocking(*stubs_[index], &context, request, response);
+    } else {
+      Completion completion;
+      start(*stubs_[index], &context, &request, response,
+            [&completion](grpc::Status s) { completion.Done(std::move(s)); });
+      status = completion.Wait(context, options_.cancel, &cancelled_here);
+    }
     // CANCELLED that this client did not ask for: the server dropped the call
     // unanswered (a call it had not yet started when it shut down), or a
     // proxy did; gkplan-server itself answers CANCELLED only to a client that
@@ -189,7 +196,9 @@ grpc::Status PlannerClient::Plan(const v1::PlanRequest& request, v1::PlanRespons
                    const v1::PlanRequest* req, v1::PlanResponse* resp,
                    std::function<void(grpc::Status)> done) {
                   stub.async()->Plan(context, req, resp, std::move(done));
-                });
+                },
+                [](v1::Planner::Stub& stub, grpc::ClientContext* context, const v1::PlanRequest& req,
+                   v1::PlanResponse* resp) { return stub.Plan(context, req, resp); });
 }
 
 grpc::Status PlannerClient::UpdateBelief(const v1::UpdateBeliefRequest& request,
@@ -199,7 +208,9 @@ grpc::Status PlannerClient::UpdateBelief(const v1::UpdateBeliefRequest& request,
                    const v1::UpdateBeliefRequest* req, v1::UpdateBeliefResponse* resp,
                    std::function<void(grpc::Status)> done) {
                   stub.async()->UpdateBelief(context, req, resp, std::move(done));
-                });
+                },
+                [](v1::Planner::Stub& stub, grpc::ClientContext* context, const v1::UpdateBeliefRequest& req,
+                   v1::UpdateBeliefResponse* resp) { return stub.UpdateBelief(context, req, resp); });
 }
 
 grpc::Status PlannerClient::Simulate(const v1::SimulateRequest& request,
@@ -209,7 +220,9 @@ grpc::Status PlannerClient::Simulate(const v1::SimulateRequest& request,
                    const v1::SimulateRequest* req, v1::SimulateResponse* resp,
                    std::function<void(grpc::Status)> done) {
                   stub.async()->Simulate(context, req, resp, std::move(done));
-                });
+                },
+                [](v1::Planner::Stub& stub, grpc::ClientContext* context, const v1::SimulateRequest& req,
+                   v1::SimulateResponse* resp) { return stub.Simulate(context, req, resp); });
 }
 
 std::string ReadTokenFile(const std::string& path) {

@@ -74,8 +74,11 @@ class PlannerClient {
   const ClientOptions& options() const { return options_; }
 
  private:
-  template <typename Request, typename Response, typename Start>
-  grpc::Status Invoke(const Request& request, Response* response, Start start);
+  /// `start` begins the call on the callback API (used when a cancel flag is
+  /// watched); `blocking` makes it on the blocking API, whose calling thread
+  /// polls for the answer itself: one thread wake-up less per call.
+  template <typename Request, typename Response, typename Start, typename Blocking>
+  grpc::Status Invoke(const Request& request, Response* response, Start start, Blocking blocking);
 
   ClientOptions options_;
   std::vector<std::unique_ptr<v1::Planner::Stub>> stubs_;  ///< one per server

@@ -9,6 +9,7 @@ set(GKPLAN_BENCHMARKS
   "perception_bench|gkplan_perception,gkplan_simcamera"
   "core_bench|gkplan_core"
   "bullet_bench|gkplan_bullet"
+  "service_bench|gkplan_convert"
 )
 
 foreach(entry IN LISTS GKPLAN_BENCHMARKS)
@@ -25,6 +26,6 @@ foreach(entry IN LISTS GKPLAN_BENCHMARKS)
   if(have_all AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc)
     add_executable(${name} ${name}.cc)
     target_link_libraries(${name} PRIVATE ${libs} benchmark::benchmark gkplan_warnings)
-    target_compile_definitions(${name} PRIVATE GKPLAN_TEST_DATA="${GKPLAN_TEST_DATA}")
+    target_compile_definitions(${name} PRIVATE GKPLAN_TEST_DATA="${GKPLAN_TEST_DATA}" GKPLAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   endif()
 endforeach()

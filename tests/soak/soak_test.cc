@@ -72,5 +72,40 @@ TEST(Soak, SixtyFourClientsGetNoErrorsAndTheServerMemoryStaysFlat) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+// `--paired` (docs/benchmarks.md, "The service's own cost"): every pair is
+// one in-process call and one through the server, so both halves run the
+// same request, and only answered pairs count.
+TEST(Soak, PairedBenchTimesEachCallInProcessAndThroughTheServer) {
+  ServerProcess server;
+  const ProcessResult bench =
+      RunProcess({GKPLAN_CLI_BIN, "bench-server", "--paired", "--server", server.address(), "--request",
+                  GKPLAN_SOAK_REQUEST, "--duration", "2", "--warmup", "0.2"});
+  ASSERT_EQ(bench.exit_code, 0) << bench.output;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(bench.output, m, std::regex(R"(pairs=(\d+))"))) << bench.output;
+  EXPECT_GT(std::stol(m[1]), 0) << bench.output;
+  ASSERT_TRUE(std::regex_search(bench.output, m, std::regex(R"(in_process_ms p50=(\S+) p90=(\S+))")))
+      << bench.output;
+  EXPECT_GT(std::stod(m[1]), 0.0);
+  EXPECT_LE(std::stod(m[1]), std::stod(m[2]));
+  ASSERT_TRUE(std::regex_search(bench.output, m, std::regex(R"(server_ms p50=(\S+) p90=(\S+))"))) << bench.output;
+  EXPECT_GT(std::stod(m[1]), 0.0);
+  ASSERT_TRUE(std::regex_search(bench.output, m, std::regex(R"(overhead_ms p10=(\S+) p50=(\S+) p90=(\S+))")))
+      << bench.output;
+  EXPECT_LE(std::stod(m[1]), std::stod(m[2]));
+  EXPECT_LE(std::stod(m[2]), std::stod(m[3]));
+  EXPECT_EQ(bench.output.find("error "), std::string::npos) << bench.output;
+  EXPECT_EQ(server.Stop(), 0);
+  EXPECT_NE(server.log().find("rpc=Plan"), std::string::npos) << "the server answered the pairs' second halves";
+}
+
+TEST(Soak, PairedBenchWithoutAServerIsRefused) {
+  const ProcessResult bench =
+      RunProcess({GKPLAN_CLI_BIN, "bench-server", "--paired", "--request", GKPLAN_SOAK_REQUEST, "--duration", "1"});
+  EXPECT_NE(bench.exit_code, 0);
+  EXPECT_NE(bench.output.find("--paired"), std::string::npos) << bench.output;
+  EXPECT_NE(bench.output.find("needs --server"), std::string::npos) << bench.output;
+}
+
 }  // namespace
 }  // namespace gkplan::testing
