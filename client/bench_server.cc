@@ -37,6 +37,7 @@ struct BenchArgs {
   double report_every_s = 0.0;
   int server_pid = 0;
   bool paired = false;
+  bool callback_api = false;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -91,6 +92,7 @@ void RunPaired(const Load& load, const BenchArgs& args, CliContext& ctx) {
   ClientOptions options = ClientOptionsFrom(ctx.backend);
   options.max_attempts = 1;
   options.cancel = nullptr;
+  options.blocking_calls = !args.callback_api;
   const std::unique_ptr<PlannerBackend> remote = MakeRemoteBackend(std::move(options));
   const auto to_duration = [](double s) {
     return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
@@ -137,8 +139,8 @@ void RunPaired(const Load& load, const BenchArgs& args, CliContext& ctx) {
     }
   }
   for (auto* v : {&local_ms, &remote_ms, &overhead_ms}) std::sort(v->begin(), v->end());
-  std::printf("target=%s rpc=%s concurrency=%u duration_s=%.2f paired\n", ctx.backend.servers.front().c_str(),
-              args.rpc.c_str(), args.concurrency, args.duration_s);
+  std::printf("target=%s rpc=%s concurrency=%u duration_s=%.2f paired api=%s\n", ctx.backend.servers.front().c_str(),
+              args.rpc.c_str(), args.concurrency, args.duration_s, args.callback_api ? "callback" : "blocking");
   std::printf("pairs=%zu\n", overhead_ms.size());
   std::printf("in_process_ms p50=%.3f p90=%.3f\n", Quantile(local_ms, 0.50), Quantile(local_ms, 0.90));
   std::printf("server_ms p50=%.3f p90=%.3f\n", Quantile(remote_ms, 0.50), Quantile(remote_ms, 0.90));
@@ -194,6 +196,9 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
   command->add_flag("--paired", args->paired,
                     "With --server: each call also runs in-process, in turn; prints the p50 of the "
                     "per-pair latency differences (the service's own cost)");
+  command->add_flag("--callback-api", args->callback_api,
+                    "With --server: send on gRPC's callback API instead of the blocking one (to measure "
+                    "the hand-off it adds)");
   AddBackendOptions(command, ctx);
   command->callback([&ctx, args] {
     const Load load(args->rpc, args->request);
@@ -209,6 +214,7 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
       ClientOptions options = ClientOptionsFrom(ctx.backend);
       options.max_attempts = 1;
       options.cancel = nullptr;
+      options.blocking_calls = !args->callback_api;
       backend = MakeRemoteBackend(std::move(options));
     }
 

@@ -166,7 +166,7 @@ grpc::Status PlannerClient::Invoke(const Request& request, Response* response, S
     if (!options_.token.empty()) context.AddMetadata("authorization", "Bearer " + options_.token);
     response->Clear();
     bool cancelled_here = false;
-    if (options_.cancel == nullptr) {
+    if (options_.cancel == nullptr && options_.blocking_calls) {
       // Nothing to watch while waiting: the blocking call, whose thread
       // receives the answer itself instead of being woken by gRPC's.
       status = blocking(*stubs_[index], &context, request, response);

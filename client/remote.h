@@ -52,6 +52,11 @@ struct ClientOptions {
   /// Set from any thread to cancel the running request (CANCELLED); must
   /// outlive the client. nullptr = not cancellable.
   const std::atomic<bool>* cancel = nullptr;
+  /// Without `cancel`, calls use gRPC's blocking API, whose calling thread
+  /// receives the answer itself; false = the callback API, whose answer
+  /// arrives on gRPC's thread and wakes the caller (one hand-off more; kept
+  /// to measure the difference, `gkplan bench-server --callback-api`).
+  bool blocking_calls = true;
 };
 
 /// Thread-safe: one client may serve many threads at once. Failed calls are
