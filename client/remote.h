@@ -52,6 +52,11 @@ struct ClientOptions {
   /// Set from any thread to cancel the running request (CANCELLED); must
   /// outlive the client. nullptr = not cancellable.
   const std::atomic<bool>* cancel = nullptr;
+  /// Without `cancel`, calls use gRPC's blocking API, whose calling thread
+  /// receives the answer itself; false = the callback API, whose answer
+  /// arrives on gRPC's thread and wakes the caller (one hand-off more; kept
+  /// to measure the difference, `gkplan bench-server --callback-api`).
+  bool blocking_calls = true;
 };
 
 /// Thread-safe: one client may serve many threads at once. Failed calls are
@@ -74,8 +79,11 @@ class PlannerClient {
   const ClientOptions& options() const { return options_; }
 
  private:
-  template <typename Request, typename Response, typename Start>
-  grpc::Status Invoke(const Request& request, Response* response, Start start);
+  /// `start` begins the call on the callback API (used when a cancel flag is
+  /// watched); `blocking` makes it on the blocking API, whose calling thread
+  /// polls for the answer itself: one thread wake-up less per call.
+  template <typename Request, typename Response, typename Start, typename Blocking>
+  grpc::Status Invoke(const Request& request, Response* response, Start start, Blocking blocking);
 
   ClientOptions options_;
   std::vector<std::unique_ptr<v1::Planner::Stub>> stubs_;  ///< one per server
