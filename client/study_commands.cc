@@ -48,6 +48,8 @@ struct StudyArgs {
   bool stack = false;
   bool quiet = false;
   std::vector<std::string> from;
+  std::vector<int> only_trials;
+  bool episodes_json = false;
 };
 
 fs::path SelfExe() {
@@ -172,6 +174,24 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
   options.seed = a.seed;
   options.max_expansions = a.max_expansions;
   options.vi_max_expansions = a.vi_max_expansions;
+  options.only_trials = a.only_trials;
+  for (int k : a.only_trials) {
+    if (k < 0 || k >= a.trials) {
+      throw CliError(kExitBadInput, Format("--only-trial: {}: expected a trial number in [0, {}) (--trials)", k,
+                                           a.trials));
+    }
+  }
+  if (a.episodes_json && !a.stack) {
+    // Every episode's whole record, as `gkplan episode` writes it.
+    options.episode_done = [&a](const study::Trial& trial, study::Strategy s, const executive::EpisodeResult& r) {
+      const std::string dir = a.out + "/episodes";
+      std::error_code ec;
+      fs::create_directories(dir, ec);
+      if (ec) throw CliError(kExitBadInput, Format("--out: {}: cannot create: {}", dir, ec.message()));
+      WriteOutput(Format("{}/{}-{}-{}.json", dir, trial.object, trial.trial, study::ToString(s)),
+                  executive::EpisodeToJson(r));
+    };
+  }
   if (!a.strategies.empty()) {
     options.strategies.clear();
     for (const std::string& s : a.strategies) options.strategies.push_back(study::ParseStrategy(s, "--strategies"));
@@ -228,10 +248,14 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
     };
     result = study::RunStudy(options);
   } else {
-    const int total = static_cast<int>(a.objects.size()) * a.trials;
+    const int total = static_cast<int>(a.objects.size()) *
+                      (a.only_trials.empty() ? a.trials : static_cast<int>(a.only_trials.size()));
     int done = 0, successes = 0;
     for (const std::string& object : a.objects) {
       for (int k = 0; k < a.trials && !ctx.cancel.load(); ++k) {
+        if (!a.only_trials.empty() && std::find(a.only_trials.begin(), a.only_trials.end(), k) == a.only_trials.end()) {
+          continue;
+        }
         study::Trial trial = study::MakeTrial(object, a.seed, k);
         executive::EpisodeResult r = RunStackEpisode(trial, a.out, ctx, options.robot_urdf);
         result.episodes.push_back(study::MakeEpisodeRow(trial, study::Strategy::kGkplan, r));
@@ -281,6 +305,12 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
                     "gkplan only, each episode as `gkplan episode` runs it: server, simworld, perception and bridge "
                     "over DDS");
   command->add_flag("--quiet", args->quiet, "no progress bar");
+  command->add_option("--only-trial", args->only_trials,
+                      "run only these trial numbers of the --trials drawn (repeat or comma-separate)")
+      ->delimiter(',');
+  command->add_flag("--episodes-json", args->episodes_json,
+                    "also write every episode's whole record (steps, plans, beliefs) as "
+                    "DIR/episodes/<object>-<trial>-<strategy>.json");
   command->add_option("--from", args->from,
                       "run nothing: read DIR/episodes.csv and DIR/plans.csv of earlier runs (repeatable) and write "
                       "their summary and figures, together, into --out");

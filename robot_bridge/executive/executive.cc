@@ -229,6 +229,11 @@ class Episode {
   std::vector<std::string> lock_probed_;   ///< the axes probed, in order
   std::vector<std::string> lock_refused_;  ///< the axes the reach check refused
   int lock_repeats_ = 0;
+  /// [m] Added to a displacement goal in every plan request once a policy's
+  /// goal node was reached in prediction but not in the observation: the
+  /// predicted displacement less the seen one, plus the planner's
+  /// state_tolerance (at most one step). 0 until then.
+  double goal_margin_ = 0.0;
 };
 
 BeliefEntries Episode::Entries(const std::vector<double>& b) const {
@@ -283,7 +288,12 @@ Problem Episode::ProblemAt(const State& x) const {
   p.belief = belief_;
   // The displacement is the episode's: measured from where the goal vertex
   // was at the start, not from the state this request plans from.
-  if (p.goal.kind == Goal::Kind::kDisplacement) p.goal.origin = p0_;
+  if (p.goal.kind == Goal::Kind::kDisplacement) {
+    p.goal.origin = p0_;
+    // After a goal predicted but not seen, plans ask for the shortfall more
+    // (docs/executive.md, "Falling short of a predicted goal").
+    p.goal.displacement += goal_margin_;
+  }
   return p;
 }
 
@@ -310,6 +320,22 @@ bool Episode::MakePlan(const std::string& why) {
          Format("{}: Plan failed: {}: {}", transient ? "planning service unreachable" : "planner error",
                 convert::StatusCodeName(status.error_code()), status.error_message()));
     return false;
+  }
+  if (goal_margin_ > 0.0 && (response.status() == v1::INFEASIBLE || response.policy().nodes_size() == 0 ||
+                             response.policy().nodes(0).dead_end())) {
+    // The margin made the goal unreachable under every candidate (a drawer
+    // whose travel ends at the goal): plan for the goal itself.
+    goal_margin_ = 0.0;
+    *request.mutable_problem() = convert::ToProto(ProblemAt(x_));
+    response.Clear();
+    const grpc::Status again = planner_.Plan(request, &response);
+    if (!again.ok()) {
+      const bool transient = IsTransient(again.error_code());
+      Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,
+           Format("{}: Plan failed: {}: {}", transient ? "planning service unreachable" : "planner error",
+                  convert::StatusCodeName(again.error_code()), again.error_message()));
+      return false;
+    }
   }
   PlanRecord record;
   record.step = static_cast<int>(result_.steps.size());
@@ -883,6 +909,16 @@ void Episode::Loop() {
       } else if (node->goal()) {
         why = Format("policy end: goal predicted, displacement seen {} of {}", Metres(Displacement()),
                      Metres(d_goal));
+        if (problem_.goal.kind == Goal::Kind::kDisplacement) {
+          // The world fell short of the prediction (a compliant hand lags its
+          // set point): the next plans ask for that much more, so that they
+          // do not again stop a hair short of the goal.
+          const double predicted = (NodeState(node_)[goal_].translation() - p0_).norm();
+          const double shortfall = std::max(0.0, predicted - Displacement());
+          goal_margin_ = std::max(goal_margin_, std::min(problem_.actions.step,
+                                                         shortfall + problem_.options.state_tolerance));
+          why += Format(" (predicted {}; plans now ask for {} more)", Metres(predicted), Metres(goal_margin_));
+        }
       } else {
         why = "policy end: frontier node (the plan's budget ran out there)";
       }

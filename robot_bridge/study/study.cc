@@ -214,15 +214,29 @@ StudyResult RunStudy(const StudyOptions& options) {
   for (std::size_t i = 0; i < options.objects.size(); ++i) Entry(options.objects[i], Format("objects[{}]", i));
   if (options.trials < 1) throw InvalidArgument(Format("trials: {} (expected >= 1)", options.trials));
   if (options.strategies.empty()) throw InvalidArgument("strategies: empty (expected at least one strategy)");
+  for (std::size_t i = 0; i < options.only_trials.size(); ++i) {
+    const int k = options.only_trials[i];
+    if (k < 0 || k >= options.trials) {
+      throw InvalidArgument(Format("only_trials[{}]: {} (expected in [0, {}))", i, k, options.trials));
+    }
+  }
+  auto selected = [&](int k) {
+    return options.only_trials.empty() ||
+           std::find(options.only_trials.begin(), options.only_trials.end(), k) != options.only_trials.end();
+  };
+  int trials = 0;
+  for (int k = 0; k < options.trials; ++k) trials += selected(k) ? 1 : 0;
   StudyResult out;
-  const int total = static_cast<int>(options.objects.size() * options.strategies.size()) * options.trials;
+  const int total = static_cast<int>(options.objects.size() * options.strategies.size()) * trials;
   int done = 0;
   int successes = 0;
   for (const std::string& object : options.objects) {
     for (int k = 0; k < options.trials; ++k) {
+      if (!selected(k)) continue;
       Trial trial = MakeTrial(object, options.seed, k);
       for (Strategy s : options.strategies) {
         const executive::EpisodeResult r = RunTrialEpisode(trial, s, options, options.planner);
+        if (options.episode_done) options.episode_done(trial, s, r);
         out.episodes.push_back(MakeEpisodeRow(trial, s, r));
         for (PlanRow& p : MakePlanRows(trial, s, r)) out.plans.push_back(std::move(p));
         ++done;

@@ -110,6 +110,11 @@ struct StudyOptions {
   /// records so far, e.g. to write them (WriteStudyRecords), so that an
   /// interrupted run keeps what it did.
   std::function<void(const StudyResult& so_far)> trial_done;
+  /// Called after every episode with its trial, strategy and whole record
+  /// (e.g. to write its episode.json); may be empty.
+  std::function<void(const Trial& trial, Strategy strategy, const executive::EpisodeResult& result)> episode_done;
+  /// Only these trial numbers (each in [0, trials)); empty = every trial.
+  std::vector<int> only_trials;
 };
 
 struct StudyResult {

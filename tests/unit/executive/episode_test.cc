@@ -361,5 +361,98 @@ TEST(EpisodeTest, TheStepBudgetStopsTheEpisodeSayingHowFarItGot) {
   EXPECT_EQ(r.actions, 2);
 }
 
+/// The kinematic world behind a hand that lags its set point: every command
+/// moves the object `fraction` of the commanded step.
+class LaggingWorld final : public World {
+ public:
+  LaggingWorld(KinematicWorld inner, double fraction) : inner_(std::move(inner)), fraction_(fraction) {}
+  WorldObservation Observe() override { return inner_.Observe(); }
+  WorldObservation Execute(const EeCommand& command) override {
+    EeCommand lagging = command;
+    lagging.step *= fraction_;
+    return inner_.Execute(lagging);
+  }
+
+ private:
+  KinematicWorld inner_;
+  double fraction_;
+};
+
+/// The in-process planner, keeping every request's displacement goal [m].
+class GoalRecordingPlanner final : public Planner {
+ public:
+  grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
+    displacements.push_back(request.problem().goal().displacement());
+    return inner_.Plan(request, response);
+  }
+  grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& request, v1::UpdateBeliefResponse* response) override {
+    return inner_.UpdateBelief(request, response);
+  }
+  std::vector<double> displacements;
+
+ private:
+  InProcessPlanner inner_;
+};
+
+TEST(EpisodeTest, AfterFallingShortOfAPredictedGoalPlansAskForTheShortfallMore) {
+  // A hand that lags (the simulated world's compliant grip) ends the
+  // policy a few millimetres short of the goal its last node predicted; a
+  // replan for the bare goal could pick an action that again reaches it only
+  // in prediction (the latched door then replanned twice).
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const Scenario s = MakeScenario("drawer", seed);
+    KinematicWorldOptions world_options;
+    world_options.seed = seed;
+    LaggingWorld world(MakeScenarioWorld(s, world_options), 0.95);
+    GoalRecordingPlanner planner;
+    const EpisodeResult r = RunEpisode(s.problem, world, planner);
+    ASSERT_TRUE(r.success) << "seed " << seed << ": " << Describe(r);
+    ASSERT_EQ(planner.displacements.size(), r.plans.size());
+    const double goal = s.problem.goal.displacement;
+    EXPECT_DOUBLE_EQ(planner.displacements.front(), goal) << "the first plan asks for the goal itself";
+    int short_of_goal = 0;
+    for (std::size_t k = 1; k < r.plans.size(); ++k) {
+      if (r.plans[k].why.find("goal predicted") != std::string::npos) {
+        ++short_of_goal;
+        EXPECT_THAT(r.plans[k].why, HasSubstr("plans now ask for"));
+      }
+      if (short_of_goal > 0) {
+        // The shortfall plus the planner's 1 mm cells, at most one step.
+        EXPECT_GT(planner.displacements[k], goal + s.problem.options.state_tolerance) << "plan " << k;
+        EXPECT_LE(planner.displacements[k], goal + s.problem.actions.step + 1e-12) << "plan " << k;
+      } else {
+        EXPECT_DOUBLE_EQ(planner.displacements[k], goal) << "plan " << k;
+      }
+    }
+    EXPECT_EQ(short_of_goal, 1) << "seed " << seed << ": " << Describe(r);
+  }
+}
+
+TEST(EpisodeTest, AGoalMarginTheMechanismCannotReachFallsBackToTheGoalItself) {
+  // The drawer's travel ends 2 mm beyond the goal: after falling short, a
+  // margin of the shortfall would make every candidate a dead end; the
+  // executive plans for the goal itself instead of stopping with cannot open.
+  Scenario s = MakeScenario("drawer", 1);
+  for (Mechanism& m : s.problem.candidates) {
+    for (Edge& e : m.edges) {
+      for (EdgeMode& mode : e.modes) {
+        Joint& j = mode.joint;
+        if (j.type == JointType::kPrismatic) j.upper = std::min(j.upper, s.problem.goal.displacement + 0.002);
+      }
+    }
+  }
+  KinematicWorldOptions world_options;
+  world_options.seed = 1;
+  LaggingWorld world(MakeScenarioWorld(s, world_options), 0.8);
+  GoalRecordingPlanner planner;
+  const EpisodeResult r = RunEpisode(s.problem, world, planner);
+  EXPECT_TRUE(r.success) << Describe(r);
+  // It did fall short of a predicted goal, and the margin was dropped for the goal itself.
+  EXPECT_TRUE(std::any_of(r.plans.begin(), r.plans.end(),
+                          [](const PlanRecord& p) { return p.why.find("goal predicted") != std::string::npos; }))
+      << Describe(r);
+  EXPECT_DOUBLE_EQ(planner.displacements.back(), s.problem.goal.displacement) << Describe(r);
+}
+
 }  // namespace
 }  // namespace gkplan::executive
