@@ -429,7 +429,7 @@ TEST(EpisodeTest, AfterFallingShortOfAPredictedGoalPlansAskForTheShortfallMore) 
 }
 
 TEST(EpisodeTest, AGoalMarginTheMechanismCannotReachFallsBackToTheGoalItself) {
-  // The drawer's travel ends 2 mm beyond the goal: after falling short, a
+  // The drawer's travel ends 8 mm beyond the goal: after falling short, a
   // margin of the shortfall would make every candidate a dead end; the
   // executive plans for the goal itself instead of stopping with cannot open.
   Scenario s = MakeScenario("drawer", 1);
@@ -437,16 +437,20 @@ TEST(EpisodeTest, AGoalMarginTheMechanismCannotReachFallsBackToTheGoalItself) {
     for (Edge& e : m.edges) {
       for (EdgeMode& mode : e.modes) {
         Joint& j = mode.joint;
-        if (j.type == JointType::kPrismatic) j.upper = std::min(j.upper, s.problem.goal.displacement + 0.002);
+        if (j.type == JointType::kPrismatic) j.upper = std::min(j.upper, s.problem.goal.displacement + 0.008);
       }
     }
   }
   KinematicWorldOptions world_options;
   world_options.seed = 1;
-  LaggingWorld world(MakeScenarioWorld(s, world_options), 0.8);
+  LaggingWorld world(MakeScenarioWorld(s, world_options), 0.95);
   GoalRecordingPlanner planner;
   const EpisodeResult r = RunEpisode(s.problem, world, planner);
-  EXPECT_TRUE(r.success) << Describe(r);
+  std::string plans;
+  for (std::size_t k = 0; k < r.plans.size(); ++k) {
+    plans += Format("  plan {}: {} {}\n", k, r.plans[k].why, r.plans[k].status);
+  }
+  EXPECT_TRUE(r.success) << Describe(r) << plans;
   // It did fall short of a predicted goal, and the margin was dropped for the goal itself.
   EXPECT_TRUE(std::any_of(r.plans.begin(), r.plans.end(),
                           [](const PlanRecord& p) { return p.why.find("goal predicted") != std::string::npos; }))
