@@ -16,6 +16,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "core/util/format.h"
 
@@ -51,6 +52,9 @@ class ShortStudyTest : public ::testing::Test {
     o.seed = kSeed;
     o.robot_urdf = GKPLAN_PR2_ARM_URDF;
     o.trial_done = [](const StudyResult& so_far) { trials_done_.push_back(so_far.episodes.size()); };
+    o.episode_done = [](const Trial& trial, Strategy s, const executive::EpisodeResult& r) {
+      episodes_done_.push_back({trial.object, trial.trial, ToString(s), r.actions});
+    };
     result_ = new StudyResult(RunStudy(o));
     dir_ = new std::string((std::filesystem::temp_directory_path() / Format("gkplan-study-{}", ::getpid())).string());
     WriteStudy(*result_, *dir_);
@@ -71,8 +75,11 @@ class ShortStudyTest : public ::testing::Test {
  protected:
   /// The episodes recorded at each trial_done call.
   static std::vector<std::size_t> trials_done_;
+  /// object, trial, strategy and actions of every episode_done call.
+  static std::vector<std::tuple<std::string, int, std::string, int>> episodes_done_;
 };
 std::vector<std::size_t> ShortStudyTest::trials_done_;
+std::vector<std::tuple<std::string, int, std::string, int>> ShortStudyTest::episodes_done_;
 StudyResult* ShortStudyTest::result_ = nullptr;
 std::string* ShortStudyTest::dir_ = nullptr;
 
@@ -102,6 +109,14 @@ TEST_F(ShortStudyTest, TheRecordsSoFarAreHandedOverAfterEveryTrial) {
   ASSERT_EQ(trials_done_.size(), 3u * kTrials);
   for (std::size_t k = 0; k < trials_done_.size(); ++k) {
     EXPECT_EQ(trials_done_[k], (k + 1) * AllStrategies().size()) << "after trial " << k;
+  }
+}
+
+TEST_F(ShortStudyTest, EveryEpisodesWholeRecordIsHandedOverInTheOrderOfTheRows) {
+  ASSERT_EQ(episodes_done_.size(), result().episodes.size());
+  for (std::size_t k = 0; k < episodes_done_.size(); ++k) {
+    const EpisodeRow& e = result().episodes[k];
+    EXPECT_EQ(episodes_done_[k], std::make_tuple(e.object, e.trial, e.strategy, e.actions)) << "episode " << k;
   }
 }
 
@@ -214,6 +229,35 @@ TEST(StudyTest, AnUnknownObjectIsRejectedWithTheKnownOnes) {
   } catch (const InvalidArgument& e) {
     EXPECT_THAT(e.what(), HasSubstr("objects[0]: unknown object 'wardrobe'"));
     EXPECT_THAT(e.what(), HasSubstr("cabinet, drawer, latched-door, fridge, maybe-locked"));
+  }
+}
+
+TEST(StudyTest, OnlyTheChosenTrialsRunWithTheTrialsTheyWouldHaveHad) {
+  StudyOptions o;
+  o.objects = {"cabinet"};
+  o.trials = 3;
+  o.seed = kSeed;
+  o.strategies = {Strategy::kOracle};
+  o.only_trials = {2};
+  const StudyResult r = RunStudy(o);
+  ASSERT_EQ(r.trials.size(), 1u);
+  EXPECT_EQ(r.trials[0].trial, 2);
+  EXPECT_EQ(r.trials[0].seed, TrialSeed(kSeed, 2));
+  ASSERT_EQ(r.episodes.size(), 1u);
+  EXPECT_EQ(r.episodes[0].trial, 2);
+  EXPECT_TRUE(r.episodes[0].success) << r.episodes[0].reason;
+}
+
+TEST(StudyTest, AChosenTrialOutsideTheTrialsIsRejectedNamingIt) {
+  StudyOptions o;
+  o.objects = {"cabinet"};
+  o.trials = 3;
+  o.only_trials = {1, 3};
+  try {
+    RunStudy(o);
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("only_trials[1]: 3 (expected in [0, 3))"));
   }
 }
 
