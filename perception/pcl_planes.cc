@@ -43,26 +43,54 @@ bool Ransac(const Cloud::ConstPtr& cloud, const pcl::IndicesPtr& indices, double
   return true;
 }
 
-/// Least-squares plane of the unprojected pixels of `mask`, facing the camera.
-Eigen::Vector4d RefitPlane(const cv::Mat& mask, const cv::Mat& depth, const Intrinsics& K,
-                           const Eigen::Vector4d& fallback) {
+/// One connected piece of a round's labels: its area, its bounding box and
+/// the first and second moments of its unprojected pixels on the even rows
+/// and columns, from which its least-squares plane follows.
+struct Piece {
+  int area = 0;  ///< [px]
+  int u0 = 0, v0 = 0, u1 = -1, v1 = -1;  ///< [px] bounding box, inclusive
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
   double count = 0.0;
-  for (int v = 0; v < mask.rows; v += 2) {
-    const uint8_t* m = mask.ptr<uint8_t>(v);
+};
+
+/// The pieces of `labels` (CV_32S, 0 = none, 1..n-1 the components), all in
+/// one pass over the image, so that a round costs one scan whatever the
+/// number of its pieces.
+std::vector<Piece> MeasurePieces(const cv::Mat& labels, int n, const cv::Mat& depth, const Intrinsics& K) {
+  std::vector<Piece> pieces(static_cast<std::size_t>(n));
+  for (int v = 0; v < labels.rows; ++v) {
+    const int32_t* l = labels.ptr<int32_t>(v);
     const uint16_t* d = depth.ptr<uint16_t>(v);
-    for (int u = 0; u < mask.cols; u += 2) {
-      if (!m[u] || !d[u]) continue;
-      const Eigen::Vector3d p = K.Unproject(u, v, d[u] * K.depth_scale);
-      sum += p;
-      outer += p * p.transpose();
-      count += 1.0;
+    const bool even_row = v % 2 == 0;
+    for (int u = 0; u < labels.cols; ++u) {
+      if (!l[u]) continue;
+      Piece& p = pieces[static_cast<std::size_t>(l[u])];
+      if (p.area++ == 0) {
+        p.u0 = p.u1 = u;
+        p.v0 = v;
+      }
+      p.u0 = std::min(p.u0, u);
+      p.u1 = std::max(p.u1, u);
+      p.v1 = v;
+      // The refit's sample: every other pixel in u and v with a reading.
+      if (even_row && u % 2 == 0 && d[u]) {
+        const Eigen::Vector3d q = K.Unproject(u, v, d[u] * K.depth_scale);
+        p.sum += q;
+        p.outer += q * q.transpose();
+        p.count += 1.0;
+      }
     }
   }
-  if (count < 10.0) return fallback;
-  const Eigen::Vector3d mean = sum / count;
-  const Eigen::Matrix3d cov = outer / count - mean * mean.transpose();
+  return pieces;
+}
+
+/// Least-squares plane of a piece's sampled pixels, facing the camera;
+/// `fallback` when it has too few.
+Eigen::Vector4d RefitPlane(const Piece& piece, const Eigen::Vector4d& fallback) {
+  if (piece.count < 10.0) return fallback;
+  const Eigen::Vector3d mean = piece.sum / piece.count;
+  const Eigen::Matrix3d cov = piece.outer / piece.count - mean * mean.transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
   Eigen::Vector3d n = es.eigenvectors().col(0);
   double d = -n.dot(mean);
@@ -227,16 +255,21 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
     }
     remaining = next;
 
-    cv::Mat labels, stats, centroids;
-    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    // Components without OpenCV's statistics: those visit every pixel,
+    // background included, and cost several times the labelling itself.
+    cv::Mat labels;
+    const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+    const std::vector<Piece> pieces = MeasurePieces(labels, n, depth, K);
     for (int label = 1; label < n; ++label) {
-      const int area = stats.at<int>(label, cv::CC_STAT_AREA);
-      if (area < options.min_segment_pixels) continue;
+      const Piece& piece = pieces[static_cast<std::size_t>(label)];
+      if (piece.area < options.min_segment_pixels) continue;
       PlaneSegment s;
-      s.mask = (labels == label);
-      s.pixels = area;
+      s.mask = cv::Mat::zeros(depth.size(), CV_8UC1);
+      const cv::Rect box(piece.u0, piece.v0, piece.u1 - piece.u0 + 1, piece.v1 - piece.v0 + 1);
+      cv::Mat(s.mask, box).setTo(255, cv::Mat(labels, box) == label);
+      s.pixels = piece.area;
       s.plane = round;
-      s.coefficients = RefitPlane(s.mask, depth, K, c);
+      s.coefficients = RefitPlane(piece, c);
       segments.push_back(std::move(s));
     }
   }
