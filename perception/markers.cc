@@ -225,6 +225,25 @@ apriltag_detector_t* CachedDetector(const MarkerOptions& options) {
   return detector;
 }
 
+/// libapriltag's pose of `det` (found in `region`) from the image alone, in
+/// our marker frame.
+Eigen::Isometry3d ImagePose(apriltag_detection_t* det, double tag_size, const Intrinsics& K, const cv::Rect& region) {
+  apriltag_detection_info_t info{det, tag_size, K.fx, K.fy, K.cx - region.x, K.cy - region.y};
+  apriltag_pose_t pose{nullptr, nullptr};
+  estimate_tag_pose(&info, &pose);
+  Eigen::Matrix3d R;
+  for (int row = 0; row < 3; ++row) {
+    for (int c = 0; c < 3; ++c) R(row, c) = MATD_EL(pose.R, row, c);
+  }
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R * kFlip;
+  X.translation() = Eigen::Vector3d(MATD_EL(pose.t, 0, 0), MATD_EL(pose.t, 1, 0), MATD_EL(pose.t, 2, 0));
+  // libapriltag 3.3 does not export matd_destroy; a matd_t is one calloc'd block.
+  std::free(pose.R);
+  std::free(pose.t);
+  return X;
+}
+
 /// Detects in `region` of `gray` (the whole image when empty) and appends to
 /// `out` in full-image pixels. libapriltag searches the region in place (its
 /// image is a view with the full image's stride); the pose uses the camera's
@@ -249,20 +268,13 @@ void DetectIn(const cv::Mat& gray, const cv::Rect& region, apriltag_detector_t* 
     m.center = Eigen::Vector2d(det->c[0], det->c[1]) + offset;
     for (int k = 0; k < 4; ++k) m.corners[k] = Eigen::Vector2d(det->p[k][0], det->p[k][1]) + offset;
     if (K) {
-      apriltag_detection_info_t info{det, options.tag_size, K->fx, K->fy, K->cx - r.x, K->cy - r.y};
-      apriltag_pose_t pose{nullptr, nullptr};
-      estimate_tag_pose(&info, &pose);
-      Eigen::Matrix3d R;
-      for (int row = 0; row < 3; ++row) {
-        for (int c = 0; c < 3; ++c) R(row, c) = MATD_EL(pose.R, row, c);
-      }
+      // The depth refinement, when it succeeds, replaces the whole pose
+      // (position, normal and in-plane direction), so libapriltag's own
+      // estimate (two orthogonal iterations, a quarter of a tracked frame's
+      // time) is only computed for the tags it cannot refine.
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-      X.linear() = R * kFlip;
-      X.translation() = Eigen::Vector3d(MATD_EL(pose.t, 0, 0), MATD_EL(pose.t, 1, 0), MATD_EL(pose.t, 2, 0));
-      // libapriltag 3.3 does not export matd_destroy; a matd_t is one calloc'd block.
-      std::free(pose.R);
-      std::free(pose.t);
       if (depth && !depth->empty()) m.depth_refined = RefineWithDepth(m, *depth, *K, options, &X);
+      if (!m.depth_refined) X = ImagePose(det, options.tag_size, *K, r);
       m.X_CM = X;
     }
     out->push_back(std::move(m));
