@@ -10,7 +10,8 @@
 namespace gkplan::perception {
 namespace {
 
-double Quantile(std::vector<double> values, double q) {
+/// The q-quantile of `values` (`values` is reordered).
+double Quantile(std::vector<double>& values, double q) {
   const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(values.size() - 1));
   std::nth_element(values.begin(), values.begin() + k, values.end());
   return values[static_cast<std::size_t>(k)];
@@ -33,10 +34,13 @@ Box2 Hypothesis(const std::vector<Eigen::Vector2d>& pts, double angle, double to
   }
   Box2 b;
   b.angle = angle;
-  b.lo_x = Quantile(xs, 0.02);
-  b.hi_x = Quantile(xs, 0.98);
-  b.lo_y = Quantile(ys, 0.02);
-  b.hi_y = Quantile(ys, 0.98);
+  // The quantiles reorder a copy; the support below pairs xs[i] with ys[i].
+  std::vector<double> order(xs);
+  b.lo_x = Quantile(order, 0.02);
+  b.hi_x = Quantile(order, 0.98);
+  order = ys;
+  b.lo_y = Quantile(order, 0.02);
+  b.hi_y = Quantile(order, 0.98);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const double dx = std::min(std::abs(xs[i] - b.lo_x), std::abs(xs[i] - b.hi_x));
     const double dy = std::min(std::abs(ys[i] - b.lo_y), std::abs(ys[i] - b.hi_y));
@@ -70,8 +74,12 @@ std::vector<Rectangle> FitRectangles(const std::vector<PlaneSegment>& segments, 
     const double d = seg.coefficients[3];
     if (seg.mask.empty() || !(n.norm() > 0.5)) continue;
 
+    // Traced inside the segment's bounding box: the same contours in the
+    // same order, without copying and scanning the whole frame.
+    const cv::Rect box = cv::boundingRect(seg.mask);
+    if (box.empty()) continue;
     std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(seg.mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    cv::findContours(cv::Mat(seg.mask, box), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, box.tl());
     if (contours.empty()) continue;
     const auto& contour = *std::max_element(contours.begin(), contours.end(), [](const auto& a, const auto& b) {
       return a.size() < b.size();
