@@ -62,24 +62,36 @@ std::vector<Piece> MeasurePieces(const cv::Mat& labels, int n, const cv::Mat& de
   for (int v = 0; v < labels.rows; ++v) {
     const int32_t* l = labels.ptr<int32_t>(v);
     const uint16_t* d = depth.ptr<uint16_t>(v);
-    const bool even_row = v % 2 == 0;
-    for (int u = 0; u < labels.cols; ++u) {
-      if (!l[u]) continue;
-      Piece& p = pieces[static_cast<std::size_t>(l[u])];
-      if (p.area++ == 0) {
-        p.u0 = p.u1 = u;
+    // Row by row, run by run: a run of one label costs one update of its
+    // piece, and its pixels are still visited in the order of the image.
+    for (int u = 0; u < labels.cols;) {
+      const int32_t label = l[u];
+      if (!label) {
+        ++u;
+        continue;
+      }
+      int end = u + 1;
+      while (end < labels.cols && l[end] == label) ++end;
+      Piece& p = pieces[static_cast<std::size_t>(label)];
+      if (p.area == 0) {
+        p.u0 = u;
         p.v0 = v;
       }
+      p.area += end - u;
       p.u0 = std::min(p.u0, u);
-      p.u1 = std::max(p.u1, u);
+      p.u1 = std::max(p.u1, end - 1);
       p.v1 = v;
       // The refit's sample: every other pixel in u and v with a reading.
-      if (even_row && u % 2 == 0 && d[u]) {
-        const Eigen::Vector3d q = K.Unproject(u, v, d[u] * K.depth_scale);
-        p.sum += q;
-        p.outer += q * q.transpose();
-        p.count += 1.0;
+      if (v % 2 == 0) {
+        for (int x = u + (u & 1); x < end; x += 2) {
+          if (!d[x]) continue;
+          const Eigen::Vector3d q = K.Unproject(x, v, d[x] * K.depth_scale);
+          p.sum += q;
+          p.outer += q * q.transpose();
+          p.count += 1.0;
+        }
       }
+      u = end;
     }
   }
   return pieces;
