@@ -266,6 +266,7 @@ std::vector<PlaneSegment> SegmentPlanes(const cv::Mat& depth, const Intrinsics& 
       if (!used[i] && !taken.at<uint8_t>(px)) next->push_back(i);
     }
     remaining = next;
+    if (cv::countNonZero(mask) == 0) continue;  // a plane of scattered points: the opening left nothing
 
     // Components without OpenCV's statistics: those visit every pixel,
     // background included, and cost several times the labelling itself.
