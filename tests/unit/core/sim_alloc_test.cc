@@ -5,9 +5,12 @@
 // operator new to count heap allocations, so it holds only these tests.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <utility>
+#include <vector>
 
 #include "core/bmdp/belief_mdp.h"
 #include "core/scenarios/scenarios.h"
@@ -21,13 +24,30 @@ std::atomic<long> g_allocations{0};
 // knowing that this operator new is malloc.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 
+// Every unaligned form is replaced, not only the plain one: a form left out
+// (std::stable_sort's buffer comes from the nothrow one) would come from the
+// library's or AddressSanitizer's allocator and reach the free() below, which
+// ASan reports as alloc-dealloc-mismatch (found by the asan-ci preset), and
+// its allocations would not be counted.
 void* operator new(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
+void* operator new[](std::size_t size) { return ::operator new(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(size == 0 ? 1 : size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t& tag) noexcept {
+  return ::operator new(size, tag);
+}
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace gkplan {
 namespace {
@@ -51,6 +71,20 @@ long AllocationsOfSimCalls(const BeliefMdp& mdp, int count) {
   const long before = g_allocations.load();
   for (int k = 0; k < count; ++k) round();
   return g_allocations.load() - before;
+}
+
+// The counter sees the nothrow and array forms too (std::stable_sort takes
+// its buffer with the nothrow one); under AddressSanitizer this test is the
+// regression for the alloc-dealloc-mismatch of a form left unreplaced.
+TEST(SimAllocations, TheCounterSeesTheNothrowAndArrayForms) {
+  const long before = g_allocations.load();
+  void* raw = ::operator new(16, std::nothrow);
+  int* array = new int[4];
+  std::vector<std::pair<double, int>> v(64, {1.0, 0});
+  std::stable_sort(v.begin(), v.end());
+  EXPECT_GE(g_allocations.load() - before, 4);  // raw, array, v, the sort's buffer
+  delete[] array;
+  ::operator delete(raw, std::nothrow);
 }
 
 TEST(SimAllocations, StaticTreeScenariosSimulateWithoutAllocating) {
