@@ -78,12 +78,13 @@ long AllocationsOfSimCalls(const BeliefMdp& mdp, int count) {
 // regression for the alloc-dealloc-mismatch of a form left unreplaced.
 TEST(SimAllocations, TheCounterSeesTheNothrowAndArrayForms) {
   const long before = g_allocations.load();
+  // Called directly, not as new-expressions, which the optimiser may elide.
   void* raw = ::operator new(16, std::nothrow);
-  int* array = new int[4];
+  void* array = ::operator new[](16);
   std::vector<std::pair<double, int>> v(64, {1.0, 0});
   std::stable_sort(v.begin(), v.end());
   EXPECT_GE(g_allocations.load() - before, 4);  // raw, array, v, the sort's buffer
-  delete[] array;
+  ::operator delete[](array);
   ::operator delete(raw, std::nothrow);
 }
 
