@@ -398,8 +398,11 @@ TEST(EpisodeTest, AfterFallingShortOfAPredictedGoalPlansAskForTheShortfallMore) 
   // A hand that lags (the simulated world's compliant grip) ends the
   // policy a few millimetres short of the goal its last node predicted; a
   // replan for the bare goal could pick an action that again reaches it only
-  // in prediction (the latched door then replanned twice).
-  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+  // in prediction (the latched door then replanned twice). Which seeds
+  // fall short depends on the tied actions the planner picks, so the test
+  // takes six and asks that some fall short, each at most once.
+  int episodes_short = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     const Scenario s = MakeScenario("drawer", seed);
     KinematicWorldOptions world_options;
     world_options.seed = seed;
@@ -424,8 +427,11 @@ TEST(EpisodeTest, AfterFallingShortOfAPredictedGoalPlansAskForTheShortfallMore) 
         EXPECT_DOUBLE_EQ(planner.displacements[k], goal) << "plan " << k;
       }
     }
-    EXPECT_EQ(short_of_goal, 1) << "seed " << seed << ": " << Describe(r);
+    EXPECT_LE(short_of_goal, 1) << "seed " << seed << ": fell short again after asking for the shortfall: "
+                                << Describe(r);
+    if (short_of_goal > 0) ++episodes_short;
   }
+  EXPECT_GE(episodes_short, 2) << "the lagging hand should end some policies short of the goal";
 }
 
 TEST(EpisodeTest, AGoalMarginTheMechanismCannotReachFallsBackToTheGoalItself) {
