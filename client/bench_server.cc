@@ -70,6 +70,11 @@ class Load {
   v1::SimulateRequest simulate_;
 };
 
+/// `s` seconds as a Clock duration.
+Clock::duration ToDuration(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
 /// Latency [ms] at quantile q of sorted samples (nearest rank).
 double Quantile(const std::vector<double>& sorted, double q) {
   if (sorted.empty()) return 0.0;
@@ -94,11 +99,8 @@ void RunPaired(const Load& load, const BenchArgs& args, CliContext& ctx) {
   options.cancel = nullptr;
   options.blocking_calls = !args.callback_api;
   const std::unique_ptr<PlannerBackend> remote = MakeRemoteBackend(std::move(options));
-  const auto to_duration = [](double s) {
-    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
-  };
-  const Clock::time_point begin = Clock::now() + to_duration(args.warmup_s);
-  const Clock::time_point end = begin + to_duration(args.duration_s);
+  const Clock::time_point begin = Clock::now() + ToDuration(args.warmup_s);
+  const Clock::time_point end = begin + ToDuration(args.duration_s);
   std::mutex mu;
   std::vector<double> local_ms, remote_ms, overhead_ms;
   std::map<std::string, std::uint64_t> errors;
@@ -218,11 +220,8 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
       backend = MakeRemoteBackend(std::move(options));
     }
 
-    const auto to_duration = [](double s) {
-      return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
-    };
-    const Clock::time_point begin = Clock::now() + to_duration(args->warmup_s);
-    const Clock::time_point end = begin + to_duration(args->duration_s);
+    const Clock::time_point begin = Clock::now() + ToDuration(args->warmup_s);
+    const Clock::time_point end = begin + ToDuration(args->duration_s);
     std::mutex mu;
     std::vector<double> latencies_ms;
     std::map<std::string, std::uint64_t> errors;
@@ -234,7 +233,7 @@ void RegisterBenchServerCommand(CLI::App& app, CliContext& ctx) {
       if (report && args->server_pid > 0) {
         monitor = std::jthread([&, pid = args->server_pid](std::stop_token stop) {
           for (std::size_t k = 1;; ++k) {
-            const Clock::time_point at = begin + to_duration(args->report_every_s * static_cast<double>(k));
+            const Clock::time_point at = begin + ToDuration(args->report_every_s * static_cast<double>(k));
             if (at > end + std::chrono::milliseconds(1)) break;
             while (Clock::now() < at) {
               if (stop.stop_requested() && at > end) return;

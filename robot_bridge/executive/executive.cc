@@ -136,6 +136,9 @@ class Episode {
 
   /// Plans from x_ with belief_; false (and the episode stopped) on failure.
   bool MakePlan(const std::string& why);
+  /// Stops the episode on a failed `rpc` call: planner unavailable when the
+  /// status is transient, else planner error.
+  void StopOnPlannerFailure(const char* rpc, const grpc::Status& status);
   /// Stops when the fresh plan cannot be followed; false then.
   bool CheckFreshPlan();
   const v1::PolicyNode& Node(std::uint32_t id) const { return plan_.policy().nodes(node_index_.at(id)); }
@@ -308,6 +311,13 @@ void Episode::StopCannotOpen(const std::vector<double>& b, const std::string& wh
   Stop(StopReason::kCannotOpen, Format("cannot open: {} (candidates left: {})", what, Names(b)));
 }
 
+void Episode::StopOnPlannerFailure(const char* rpc, const grpc::Status& status) {
+  const bool transient = IsTransient(status.error_code());
+  Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,
+       Format("{}: {} failed: {}: {}", transient ? "planning service unreachable" : "planner error", rpc,
+              convert::StatusCodeName(status.error_code()), status.error_message()));
+}
+
 bool Episode::MakePlan(const std::string& why) {
   v1::PlanRequest request;
   *request.mutable_problem() = convert::ToProto(ProblemAt(x_));
@@ -315,10 +325,7 @@ bool Episode::MakePlan(const std::string& why) {
   v1::PlanResponse response;
   const grpc::Status status = planner_.Plan(request, &response);
   if (!status.ok()) {
-    const bool transient = IsTransient(status.error_code());
-    Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,
-         Format("{}: Plan failed: {}: {}", transient ? "planning service unreachable" : "planner error",
-                convert::StatusCodeName(status.error_code()), status.error_message()));
+    StopOnPlannerFailure("Plan", status);
     return false;
   }
   if (goal_margin_ > 0.0 && (response.status() == v1::INFEASIBLE || response.policy().nodes_size() == 0 ||
@@ -330,10 +337,7 @@ bool Episode::MakePlan(const std::string& why) {
     response.Clear();
     const grpc::Status again = planner_.Plan(request, &response);
     if (!again.ok()) {
-      const bool transient = IsTransient(again.error_code());
-      Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,
-           Format("{}: Plan failed: {}: {}", transient ? "planning service unreachable" : "planner error",
-                  convert::StatusCodeName(again.error_code()), again.error_message()));
+      StopOnPlannerFailure("Plan", again);
       return false;
     }
   }
@@ -468,10 +472,7 @@ Episode::Update Episode::UpdateBelief(const State& x_prev, const Eigen::Vector3d
   v1::UpdateBeliefResponse response;
   const grpc::Status status = planner_.UpdateBelief(request, &response);
   if (!status.ok()) {
-    const bool transient = IsTransient(status.error_code());
-    Stop(transient ? StopReason::kPlannerUnavailable : StopReason::kPlannerError,
-         Format("{}: UpdateBelief failed: {}: {}", transient ? "planning service unreachable" : "planner error",
-                convert::StatusCodeName(status.error_code()), status.error_message()));
+    StopOnPlannerFailure("UpdateBelief", status);
     return Update::kStopped;
   }
   if (!response.explained()) {
