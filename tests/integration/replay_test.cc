@@ -79,7 +79,10 @@ TEST(Replay, RecordedPairsGetTheRecordedAnswers) {
   const int pairs = static_cast<int>(RecordedNames().size());
   EXPECT_EQ(pairs, kRecordedPairs) << "pairs in " << GKPLAN_RECORDED_DIR
                                    << " (update kRecordedPairs along with record.sh)";
-  ServerProcess server;
+  // Every recorded plan is bounded by its expansion cap (the test above), so
+  // the server's clock budget must not cut one: at a sanitizer's speed value
+  // iteration on the fridge takes longer than the default 10 s.
+  ServerProcess server({"--default-budget-ms", "600000"});
   const ProcessResult result =
       RunProcess({GKPLAN_CLI_BIN, "replay", GKPLAN_RECORDED_DIR, "--server", server.address()});
   EXPECT_EQ(result.exit_code, 0) << result.output;

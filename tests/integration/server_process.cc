@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -222,6 +223,25 @@ int UnusedPort() {
   getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
   close(fd);
   return ntohs(addr.sin_port);
+}
+
+double TimeScale() {
+  static const double scale = [] {
+    const char* env = std::getenv("GKPLAN_TEST_TIME_SCALE");
+    if (env == nullptr || *env == '\0') return 1.0;
+    char* end = nullptr;
+    const double value = std::strtod(env, &end);
+    if (end == env || *end != '\0' || !std::isfinite(value) || value < 1.0) {
+      std::fprintf(stderr, "GKPLAN_TEST_TIME_SCALE: \"%s\", expected a number >= 1\n", env);
+      std::abort();
+    }
+    return value;
+  }();
+  return scale;
+}
+
+std::chrono::milliseconds Scaled(std::chrono::milliseconds base) {
+  return std::chrono::milliseconds(std::llround(static_cast<double>(base.count()) * TimeScale()));
 }
 
 }  // namespace gkplan::testing

@@ -4,6 +4,7 @@
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -85,5 +86,16 @@ ProcessResult RunServerExpectingExit(const std::vector<std::string>& args);
 
 /// A loopback port nothing listens on (bound, then released).
 int UnusedPort();
+
+/// How many times slower than a release build this build's processes run:
+/// GKPLAN_TEST_TIME_SCALE from the environment (the sanitizer test presets
+/// set it; an instrumented server answers 3-10 times slower), else 1.
+/// Tests multiply the deadlines they mean as "short but enough" by it; a
+/// value that is not a finite number >= 1 is a configuration error and
+/// aborts the test binary with a message naming it.
+double TimeScale();
+
+/// `base` times TimeScale(), rounded to whole milliseconds.
+std::chrono::milliseconds Scaled(std::chrono::milliseconds base);
 
 }  // namespace gkplan::testing

@@ -229,7 +229,10 @@ TEST(Service, DeadlineAnswersBudgetExhaustedLikeTheInProcessCli) {
   ServerProcess server({"--workers", "1", "--default-budget-ms", "600000"});
   const v1::PlanRequest request = UnfinishableValueIteration();
   ClientOptions options = Options(server);
-  options.timeout = std::chrono::milliseconds(300);
+  // 300 ms in a release build; the search stops 10 % before it, which under
+  // a sanitizer is too little time to answer, hence the scale.
+  options.timeout = Scaled(std::chrono::milliseconds(300));
+  const std::string timeout_s = std::to_string(static_cast<double>(options.timeout.count()) / 1000.0);
   PlannerClient client(options);
   v1::PlanResponse response;
   const grpc::Status status = client.Plan(request, &response);
@@ -242,7 +245,7 @@ TEST(Service, DeadlineAnswersBudgetExhaustedLikeTheInProcessCli) {
   WriteFile(dir.File("request.json"), convert::ToJson(request));
   const auto cli_plan = [&](const std::vector<std::string>& extra, const std::string& out) {
     std::vector<std::string> command = {GKPLAN_CLI_BIN, "plan", "--request", dir.File("request.json"),
-                                        "--timeout", "0.3", "--out", dir.File(out)};
+                                        "--timeout", timeout_s, "--out", dir.File(out)};
     command.insert(command.end(), extra.begin(), extra.end());
     const ProcessResult result = RunProcess(command);
     EXPECT_EQ(result.exit_code, 0) << out << ": " << result.output;
@@ -250,9 +253,9 @@ TEST(Service, DeadlineAnswersBudgetExhaustedLikeTheInProcessCli) {
     if (result.exit_code == 0) convert::ParseJson(ReadFile(dir.File(out)), &answer, out);
     return answer;
   };
-  ExpectBestPolicySoFar(cli_plan({}, "in-process.json"), "gkplan plan --timeout 0.3");
+  ExpectBestPolicySoFar(cli_plan({}, "in-process.json"), "gkplan plan --timeout " + timeout_s);
   ExpectBestPolicySoFar(cli_plan({"--server", server.address()}, "remote.json"),
-                        "gkplan plan --server --timeout 0.3");
+                        "gkplan plan --server --timeout " + timeout_s);
   EXPECT_EQ(server.Stop(), 0);
   EXPECT_NE(server.log().find("rpc=Plan id=unfinishable"), std::string::npos) << server.log();
   EXPECT_EQ(server.log().find("DEADLINE_EXCEEDED"), std::string::npos) << server.log();
