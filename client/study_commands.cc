@@ -50,6 +50,8 @@ struct StudyArgs {
   std::vector<std::string> from;
   std::vector<int> only_trials;
   bool episodes_json = false;
+  bool model = false;
+  double locked_prior = perception::PipelineOptions{}.locked_prior;
 };
 
 fs::path SelfExe() {
@@ -175,6 +177,16 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
   options.max_expansions = a.max_expansions;
   options.vi_max_expansions = a.vi_max_expansions;
   options.only_trials = a.only_trials;
+  options.model = a.model;
+  if (!(a.locked_prior >= 0.0 && a.locked_prior < 1.0)) {
+    throw CliError(kExitBadInput, Format("--locked-prior: {}: expected 0 <= p < 1", a.locked_prior));
+  }
+  if (a.stack && a.locked_prior != perception::PipelineOptions{}.locked_prior) {
+    throw CliError(kExitBadInput, "--locked-prior: not with --stack (the perception node perceives there, with its "
+                                  "own --locked-prior)");
+  }
+  options.locked_prior = a.locked_prior;
+  if (a.model && a.stack) throw CliError(kExitBadInput, "--model: runs in this process; not with --stack");
   for (int k : a.only_trials) {
     if (k < 0 || k >= a.trials) {
       throw CliError(kExitBadInput, Format("--only-trial: {}: expected a trial number in [0, {}) (--trials)", k,
@@ -273,9 +285,11 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
     throw CliError(kExitBadInput, Format("--out: {}", e.what()));
   }
   std::cout << study::SummaryMarkdown(study::Summarise(result));
-  std::cout << Format("{} episodes in {}; wrote {}/episodes.csv, plans.csv, trials.csv, summary.md, fig6.png, "
-                      "actions.png, success.png\n",
-                      result.episodes.size(), Duration(seconds), a.out);
+  if (!result.model.empty()) std::cout << "\n" << study::ModelMarkdown(study::SummariseModel(result.model));
+  std::cout << Format("{} episodes in {}; wrote {}/episodes.csv, plans.csv, trials.csv, summary.md, paired.md, "
+                      "by-truth.md{}, fig6.png, actions.png, success.png\n",
+                      result.episodes.size(), Duration(seconds), a.out,
+                      result.model.empty() ? "" : ", model.csv, model.md");
 }
 
 }  // namespace
@@ -311,6 +325,12 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
   command->add_flag("--episodes-json", args->episodes_json,
                     "also write every episode's whole record (steps, plans, beliefs) as "
                     "DIR/episodes/<object>-<trial>-<strategy>.json");
+  command->add_option("--locked-prior", args->locked_prior,
+                      "perception's prior on the all-rigid 'locked' candidate, in [0, 1); the others share the rest")
+      ->capture_default_str();
+  command->add_flag("--model", args->model,
+                    "also run every candidate of every trial as the truth in the planner's own model (kinematic SIM, "
+                    "no noise, no arm): the exact expected actions under the prior, DIR/model.csv and model.md");
   command->add_option("--from", args->from,
                       "run nothing: read DIR/episodes.csv and DIR/plans.csv of earlier runs (repeatable) and write "
                       "their summary and figures, together, into --out");

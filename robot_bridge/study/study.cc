@@ -15,6 +15,7 @@
 
 #include "core/scenarios/scenarios.h"
 #include "core/util/format.h"
+#include "robot_bridge/executive/kinematic_world.h"
 #include "robot_bridge/executive/render.h"
 #include "robot_bridge/executive/true_candidate.h"
 #include "robot_bridge/reach/arm_reachability.h"
@@ -76,6 +77,24 @@ std::string Number(double x, int precision) {
   return out.str();
 }
 
+/// Standard error of the mean of `v` (0 for fewer than two values).
+double StandardError(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  const double m = Mean(v);
+  double ss = 0.0;
+  for (double x : v) ss += (x - m) * (x - m);
+  return std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
+}
+
+/// The options of `strategy`'s planner in a study run with `options`.
+StrategyOptions StrategyOptionsOf(Strategy strategy, const StudyOptions& options) {
+  StrategyOptions so;
+  so.max_expansions = strategy == Strategy::kValueIteration ? options.vi_max_expansions : options.max_expansions;
+  so.position_sigma = options.executive.position_sigma;
+  so.orientation_sigma = options.executive.orientation_sigma;
+  return so;
+}
+
 void WriteFile(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
@@ -100,7 +119,7 @@ std::uint64_t TrialSeed(std::uint64_t seed, int trial) {
   return (z ^ (z >> 31)) % 1000000007ULL;
 }
 
-Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial) {
+Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial, const executive::PerceiveOptions& perceive) {
   const ObjectEntry& e = Entry(object, "object");
   Trial t;
   t.object = object;
@@ -111,7 +130,7 @@ Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial) {
   t.world.camera.noise_seed = t.seed;
   t.openable = executive::FirstAxis(t.world.truth, t.world.vertices).has_value();
   const simworld::SimWorld world(t.world);
-  executive::PerceivedProblem perceived = executive::PerceiveProblem(world);
+  executive::PerceivedProblem perceived = executive::PerceiveProblem(world, perceive);
   t.problem = std::move(perceived.problem);
   t.observe = std::move(perceived.observe);
   t.warnings = std::move(perceived.warnings);
@@ -136,10 +155,7 @@ executive::EpisodeResult RunTrialEpisode(const Trial& trial, Strategy strategy, 
   }
   Problem problem = trial.problem;
   executive::SimWorldAdapterOptions observe = trial.observe;
-  StrategyOptions so;
-  so.max_expansions = strategy == Strategy::kValueIteration ? options.vi_max_expansions : options.max_expansions;
-  so.position_sigma = options.executive.position_sigma;
-  so.orientation_sigma = options.executive.orientation_sigma;
+  StrategyOptions so = StrategyOptionsOf(strategy, options);
   if (strategy == Strategy::kOracle) {
     const auto it = std::find_if(problem.candidates.begin(), problem.candidates.end(),
                                  [&](const Mechanism& m) { return m.name == trial.true_candidate; });
@@ -184,6 +200,46 @@ executive::EpisodeResult RunTrialEpisode(const Trial& trial, Strategy strategy, 
   return r;
 }
 
+std::vector<ModelRow> RunModelEpisodes(const Trial& trial, Strategy strategy, const StudyOptions& options,
+                                       executive::Planner* planner) {
+  const Problem& problem = trial.problem;
+  const std::size_t n = problem.candidates.size();
+  std::vector<double> prior = problem.belief;
+  if (prior.empty()) prior.assign(n, n > 0 ? 1.0 / static_cast<double>(n) : 0.0);
+  const std::string& hand = problem.actions.vertex.empty() ? problem.goal.vertex : problem.actions.vertex;
+  std::vector<ModelRow> rows;
+  for (std::size_t c = 0; c < n; ++c) {
+    const Mechanism& truth = problem.candidates[c];
+    executive::KinematicWorldOptions world_options;
+    world_options.position_noise = 0.0;
+    executive::KinematicWorld world(problem.vertices, truth, hand, world_options);
+    StrategyOptions so = StrategyOptionsOf(strategy, options);
+    if (strategy == Strategy::kOracle) so.oracle_candidate = static_cast<int>(c);
+    executive::InProcessPlanner in_process;
+    executive::Planner& inner = planner != nullptr ? *planner : in_process;
+    const std::unique_ptr<executive::Planner> strategy_planner = MakeStrategyPlanner(strategy, inner, so);
+    executive::ExecutiveOptions exec = options.executive;
+    exec.request_id = Format("{}-{}-{}-model-{}", trial.object, trial.trial, ToString(strategy), truth.name);
+    exec.reachability = nullptr;
+    const executive::EpisodeResult r = executive::RunEpisode(problem, world, *strategy_planner, exec);
+    ModelRow row;
+    row.object = trial.object;
+    row.trial = trial.trial;
+    row.strategy = ToString(strategy);
+    row.candidate = truth.name;
+    row.prior = prior[c];
+    row.truth = truth.name == trial.true_candidate;
+    const bool openable = executive::FirstAxis(truth, problem.vertices).has_value();
+    row.success = openable ? r.success : r.stop == executive::StopReason::kCannotOpen;
+    row.reason = r.reason;
+    if (!r.plans.empty()) row.plan_expected_cost = r.plans[0].expected_cost;
+    row.actions = r.actions;
+    row.replans = r.replans;
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
 EpisodeRow MakeEpisodeRow(const Trial& trial, Strategy strategy, const executive::EpisodeResult& result) {
   EpisodeRow row;
   row.object = trial.object;
@@ -224,6 +280,11 @@ StudyResult RunStudy(const StudyOptions& options) {
     return options.only_trials.empty() ||
            std::find(options.only_trials.begin(), options.only_trials.end(), k) != options.only_trials.end();
   };
+  if (!(options.locked_prior >= 0.0 && options.locked_prior < 1.0)) {
+    throw InvalidArgument(Format("locked_prior: {} (expected 0 <= p < 1)", options.locked_prior));
+  }
+  executive::PerceiveOptions perceive;
+  perceive.pipeline.locked_prior = options.locked_prior;
   int trials = 0;
   for (int k = 0; k < options.trials; ++k) trials += selected(k) ? 1 : 0;
   StudyResult out;
@@ -233,12 +294,15 @@ StudyResult RunStudy(const StudyOptions& options) {
   for (const std::string& object : options.objects) {
     for (int k = 0; k < options.trials; ++k) {
       if (!selected(k)) continue;
-      Trial trial = MakeTrial(object, options.seed, k);
+      Trial trial = MakeTrial(object, options.seed, k, perceive);
       for (Strategy s : options.strategies) {
         const executive::EpisodeResult r = RunTrialEpisode(trial, s, options, options.planner);
         if (options.episode_done) options.episode_done(trial, s, r);
         out.episodes.push_back(MakeEpisodeRow(trial, s, r));
         for (PlanRow& p : MakePlanRows(trial, s, r)) out.plans.push_back(std::move(p));
+        if (options.model) {
+          for (ModelRow& m : RunModelEpisodes(trial, s, options, options.planner)) out.model.push_back(std::move(m));
+        }
         ++done;
         successes += out.episodes.back().success ? 1 : 0;
         if (options.progress) options.progress(done, total, successes);
@@ -265,6 +329,16 @@ std::string PlansCsv(const std::vector<PlanRow>& rows) {
   for (const PlanRow& r : rows) {
     out += Format("{},{},{},{},{},{},{},{}\n", CsvField(r.object), r.trial, CsvField(r.strategy), r.replan,
                   Number(r.planning_ms, 3), r.expansions, r.sim_calls, r.solution_size);
+  }
+  return out;
+}
+
+std::string ModelCsv(const std::vector<ModelRow>& rows) {
+  std::string out = std::string(kModelHeader) + "\n";
+  for (const ModelRow& r : rows) {
+    out += Format("{},{},{},{},{},{},{},{},{},{},{}\n", CsvField(r.object), r.trial, CsvField(r.strategy),
+                  CsvField(r.candidate), Number(r.prior, 6), r.truth ? "true" : "false", r.success ? "true" : "false",
+                  CsvField(r.reason), r.actions, r.replans, Number(r.plan_expected_cost, 6));
   }
   return out;
 }
@@ -318,6 +392,159 @@ std::string SummaryMarkdown(const std::vector<Summary>& summary) {
                   Number(100.0 * s.success_rate, 0), Number(s.mean_actions, 2), Number(s.p90_actions, 1),
                   Number(s.mean_replans, 2), Number(s.mean_planning_ms, 2), Number(s.p90_planning_ms, 2),
                   Number(s.mean_expansions, 0));
+  }
+  return out;
+}
+
+std::vector<Paired> SummarisePaired(const std::vector<EpisodeRow>& episodes, const std::string& baseline) {
+  std::map<std::pair<std::string, int>, const EpisodeRow*> base;
+  for (const EpisodeRow& e : episodes) {
+    if (e.strategy == baseline) base[{e.object, e.trial}] = &e;
+  }
+  std::vector<Paired> out;
+  std::map<std::pair<std::string, std::string>, std::array<std::vector<double>, 3>> values;  // strategy, baseline, diff
+  for (const EpisodeRow& e : episodes) {
+    if (e.strategy == baseline) continue;
+    const auto it = base.find({e.object, e.trial});
+    if (it == base.end()) continue;
+    const auto key = std::make_pair(e.object, e.strategy);
+    if (values.find(key) == values.end()) {
+      Paired p;
+      p.object = e.object;
+      p.strategy = e.strategy;
+      p.baseline = baseline;
+      out.push_back(p);
+    }
+    std::array<std::vector<double>, 3>& v = values[key];
+    if (!e.success || !it->second->success) continue;
+    v[0].push_back(e.actions);
+    v[1].push_back(it->second->actions);
+    v[2].push_back(e.actions - it->second->actions);
+  }
+  for (Paired& p : out) {
+    const std::array<std::vector<double>, 3>& v = values[{p.object, p.strategy}];
+    p.trials = static_cast<int>(v[2].size());
+    p.mean_actions = Mean(v[0]);
+    p.se_actions = StandardError(v[0]);
+    p.baseline_mean_actions = Mean(v[1]);
+    p.baseline_se_actions = StandardError(v[1]);
+    p.mean_difference = Mean(v[2]);
+    p.se_difference = StandardError(v[2]);
+    for (double d : v[2]) {
+      if (d < 0) {
+        ++p.fewer;
+      } else if (d > 0) {
+        ++p.more;
+      } else {
+        ++p.same;
+      }
+    }
+  }
+  return out;
+}
+
+std::string PairedMarkdown(const std::vector<Paired>& paired) {
+  std::string out =
+      "| object | strategy | vs | trials (both succeeded) | actions (mean ± s.e.) | vs's actions (mean ± s.e.) | "
+      "difference (mean ± s.e.) | fewer | same | more |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const Paired& p : paired) {
+    out += Format("| {} | {} | {} | {} | {} ± {} | {} ± {} | {}{} ± {} | {} | {} | {} |\n", p.object, p.strategy,
+                  p.baseline, p.trials, Number(p.mean_actions, 3), Number(p.se_actions, 3),
+                  Number(p.baseline_mean_actions, 3), Number(p.baseline_se_actions, 3),
+                  p.mean_difference > 0 ? "+" : "", Number(p.mean_difference, 3), Number(p.se_difference, 3), p.fewer,
+                  p.same, p.more);
+  }
+  return out;
+}
+
+std::string ByTruthMarkdown(const StudyResult& result) {
+  std::map<std::pair<std::string, int>, std::string> truth;
+  for (const Trial& t : result.trials) truth[{t.object, t.trial}] = t.true_candidate.empty() ? "(none)" : t.true_candidate;
+  // object -> truth -> strategy -> (episodes, successes, actions of the successes)
+  std::vector<std::string> strategies;
+  std::map<std::string, std::map<std::string, std::map<std::string, std::vector<double>>>> actions;
+  std::map<std::string, std::map<std::string, std::map<std::string, int>>> episodes;
+  for (const EpisodeRow& e : result.episodes) {
+    const auto it = truth.find({e.object, e.trial});
+    if (it == truth.end()) continue;
+    if (std::find(strategies.begin(), strategies.end(), e.strategy) == strategies.end()) {
+      strategies.push_back(e.strategy);
+    }
+    ++episodes[e.object][it->second][e.strategy];
+    if (e.success) actions[e.object][it->second][e.strategy].push_back(e.actions);
+  }
+  std::string out = "| object | true candidate | trials |";
+  for (const std::string& s : strategies) out += " " + s + " |";
+  out += "\n|---|---|---|";
+  for (std::size_t k = 0; k < strategies.size(); ++k) out += "---|";
+  out += "\n";
+  for (const auto& [object, truths] : episodes) {
+    for (const auto& [name, by_strategy] : truths) {
+      int trials = 0;
+      for (const auto& [s, count] : by_strategy) trials = std::max(trials, count);
+      out += Format("| {} | {} | {} |", object, name, trials);
+      for (const std::string& s : strategies) {
+        const auto found = by_strategy.find(s);
+        if (found == by_strategy.end()) {
+          out += " |";
+          continue;
+        }
+        const std::vector<double>& a = actions[object][name][s];
+        out += Format(" {} ({} of {}) |", a.empty() ? std::string("-") : Number(Mean(a), 2), a.size(), found->second);
+      }
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+std::vector<ModelSummary> SummariseModel(const std::vector<ModelRow>& rows) {
+  std::vector<ModelSummary> out;
+  // (object, strategy) -> trial -> (Σ prior × actions, Σ prior × success, Σ prior, truth's actions)
+  struct PerTrial {
+    double actions = 0.0, success = 0.0, prior = 0.0, plan_cost = 0.0;
+    std::optional<int> truth_actions;
+  };
+  std::map<std::pair<std::string, std::string>, std::map<int, PerTrial>> trials;
+  for (const ModelRow& r : rows) {
+    const auto key = std::make_pair(r.object, r.strategy);
+    if (trials.find(key) == trials.end()) out.push_back({r.object, r.strategy});
+    PerTrial& t = trials[key][r.trial];
+    t.actions += r.prior * r.actions;
+    t.success += r.prior * (r.success ? 1.0 : 0.0);
+    t.prior += r.prior;
+    t.plan_cost = r.plan_expected_cost;
+    if (r.truth) t.truth_actions = r.actions;
+  }
+  for (ModelSummary& s : out) {
+    std::vector<double> expected, success, truth, plan_cost;
+    for (const auto& [k, t] : trials[{s.object, s.strategy}]) {
+      plan_cost.push_back(t.plan_cost);
+      expected.push_back(t.prior > 0.0 ? t.actions / t.prior : 0.0);
+      success.push_back(t.prior > 0.0 ? t.success / t.prior : 0.0);
+      if (t.truth_actions) truth.push_back(*t.truth_actions);
+    }
+    s.trials = static_cast<int>(expected.size());
+    s.expected_actions = Mean(expected);
+    s.se_expected_actions = StandardError(expected);
+    s.expected_success = Mean(success);
+    s.truth_actions = Mean(truth);
+    s.plan_expected_cost = Mean(plan_cost);
+  }
+  return out;
+}
+
+std::string ModelMarkdown(const std::vector<ModelSummary>& summary) {
+  std::string out =
+      "| object | strategy | trials | expected actions under the prior, model (mean ± s.e. over trials) | expected "
+      "success under the prior, model | actions on the trials' truths, model (mean) | first plan's expected cost "
+      "(mean) |\n"
+      "|---|---|---|---|---|---|---|\n";
+  for (const ModelSummary& s : summary) {
+    out += Format("| {} | {} | {} | {} ± {} | {}% | {} | {} |\n", s.object, s.strategy, s.trials,
+                  Number(s.expected_actions, 3), Number(s.se_expected_actions, 3), Number(100.0 * s.expected_success, 1),
+                  Number(s.truth_actions, 2), Number(s.plan_expected_cost, 3));
   }
   return out;
 }
@@ -461,6 +688,13 @@ void WriteStudyRecords(const StudyResult& result, const std::string& dir) {
   }
   if (!result.trials.empty()) WriteFile(dir + "/trials.csv", trials);
   WriteFile(dir + "/summary.md", SummaryMarkdown(Summarise(result)));
+  const std::vector<Paired> paired = SummarisePaired(result.episodes, ToString(Strategy::kGkplan));
+  if (!paired.empty()) WriteFile(dir + "/paired.md", PairedMarkdown(paired));
+  if (!result.trials.empty()) WriteFile(dir + "/by-truth.md", ByTruthMarkdown(result));
+  if (!result.model.empty()) {
+    WriteFile(dir + "/model.csv", ModelCsv(result.model));
+    WriteFile(dir + "/model.md", ModelMarkdown(SummariseModel(result.model)));
+  }
 }
 
 }  // namespace gkplan::study

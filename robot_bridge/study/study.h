@@ -52,10 +52,13 @@ struct Trial {
 
 /// The trial `trial` of `object` with `seed`: the scenario of TrialSeed, its
 /// world (MakeWorld) with camera noise seeded the same, and the problem
-/// perceived from its frame 0; the true candidate by executive::TrueCandidate,
-/// else executive::TrueCandidateByAxis.
-/// @throws InvalidArgument for an unknown object.
-Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial);
+/// perceived from its frame 0 with `perceive` (perception's defaults: the
+/// `locked` candidate at 0.1); the true candidate by
+/// executive::TrueCandidate, else executive::TrueCandidateByAxis.
+/// @throws InvalidArgument for an unknown object, or from the pipeline's
+///   options (e.g. `locked_prior` outside [0, 1)).
+Trial MakeTrial(const std::string& object, std::uint64_t seed, int trial,
+                const executive::PerceiveOptions& perceive = {});
 
 struct PlanRow {
   std::string object;
@@ -115,12 +118,43 @@ struct StudyOptions {
   std::function<void(const Trial& trial, Strategy strategy, const executive::EpisodeResult& result)> episode_done;
   /// Only these trial numbers (each in [0, trials)); empty = every trial.
   std::vector<int> only_trials;
+  /// Perception's prior on the all-rigid `locked` candidate
+  /// (perception::PipelineOptions::locked_prior), in [0, 1); the other
+  /// candidates share the rest. It is the prior every strategy plans with,
+  /// not how the trials' truths are drawn (that is the scenario's, see
+  /// docs/study.md "How the truths are drawn").
+  double locked_prior = perception::PipelineOptions{}.locked_prior;
+  /// Also run the model episodes of every trial and strategy
+  /// (RunModelEpisodes): the expected actions under the prior the planner
+  /// plans with, in the planner's own model of the world.
+  bool model = false;
+};
+
+/// One model episode (RunModelEpisodes): a candidate of a trial's perceived
+/// problem taken as the truth.
+struct ModelRow {
+  std::string object;
+  int trial = 0;
+  std::string strategy;
+  std::string candidate;
+  double prior = 0.0;  ///< the candidate's probability in the problem's belief
+  bool truth = false;  ///< the candidate is the trial's true candidate
+  bool success = false;  ///< goal reached; for a candidate that cannot open, CANNOT_OPEN
+  std::string reason;  ///< the episode's stop reason, as EpisodeRow::reason
+  int actions = 0;
+  int replans = 0;
+  /// The expected cost of the episode's first plan, the planner's own
+  /// figure (PlanResponse expected cost: per_action = 1 per action, plus
+  /// dead_end_cost × the belief in reaching a dead end); the same for every
+  /// candidate of a trial, as the first plan is made before anything is seen.
+  double plan_expected_cost = 0.0;
 };
 
 struct StudyResult {
   std::vector<EpisodeRow> episodes;
   std::vector<PlanRow> plans;
   std::vector<Trial> trials;
+  std::vector<ModelRow> model;  ///< when StudyOptions::model
 };
 
 /// Runs every trial of every object with every strategy.
@@ -132,6 +166,20 @@ StudyResult RunStudy(const StudyOptions& options);
 executive::EpisodeResult RunTrialEpisode(const Trial& trial, Strategy strategy, const StudyOptions& options,
                                          executive::Planner* planner);
 
+/// The model episodes of `strategy` on `trial`: for each candidate of the
+/// trial's perceived problem, one episode in which that candidate is the
+/// truth and the world is the planner's own model of it — core's kinematic
+/// SIM of the candidate over the perceived vertices
+/// (executive::KinematicWorld), no camera noise, no reach check — from the
+/// same problem and prior. Such an episode is deterministic, so the rows,
+/// weighted by `prior`, give the strategy's exact expected number of actions
+/// under the prior in the model; the study's episodes on the simulated
+/// world differ from it by what the model does not capture (the compliant
+/// hand's lag, perception's error, the camera noise). The oracle plans for
+/// the candidate that is the truth. `planner` = nullptr: in this process.
+std::vector<ModelRow> RunModelEpisodes(const Trial& trial, Strategy strategy, const StudyOptions& options,
+                                       executive::Planner* planner);
+
 /// Success as the study counts it: the goal reached, or, for a locked truth,
 /// the episode stopped with CANNOT_OPEN.
 bool StudySuccess(const Trial& trial, const executive::EpisodeResult& result);
@@ -142,11 +190,13 @@ std::vector<PlanRow> MakePlanRows(const Trial& trial, Strategy strategy, const e
 
 inline constexpr char kEpisodesHeader[] = "object,trial,strategy,success,reason,actions,replans,final_belief_truth";
 inline constexpr char kPlansHeader[] = "object,trial,strategy,replan,planning_ms,expansions,sim_calls,solution_size";
+inline constexpr char kModelHeader[] = "object,trial,strategy,candidate,prior,truth,success,reason,actions,replans,plan_expected_cost";
 
 /// episodes.csv and plans.csv (RFC 4180: a field with a comma or a quote is
 /// quoted, its quotes doubled), the headers above.
 std::string EpisodesCsv(const std::vector<EpisodeRow>& rows);
 std::string PlansCsv(const std::vector<PlanRow>& rows);
+std::string ModelCsv(const std::vector<ModelRow>& rows);
 
 /// Per object and strategy, the numbers of docs/study.md's tables.
 struct Summary {
@@ -166,6 +216,52 @@ std::vector<Summary> Summarise(const StudyResult& result);
 /// The summary as a Markdown table, one row per object and strategy.
 std::string SummaryMarkdown(const std::vector<Summary>& summary);
 
+/// Each strategy against a baseline on the same trials: the trials both
+/// succeeded in, and over them the mean actions of each (± the standard
+/// error of the mean) and of the difference strategy − baseline, trial by
+/// trial (a paired comparison), with the trials it took fewer, as many and
+/// more actions on.
+struct Paired {
+  std::string object;
+  std::string strategy;
+  std::string baseline;
+  int trials = 0;  ///< both succeeded
+  double mean_actions = 0.0;
+  double se_actions = 0.0;
+  double baseline_mean_actions = 0.0;
+  double baseline_se_actions = 0.0;
+  double mean_difference = 0.0;  ///< strategy − baseline
+  double se_difference = 0.0;
+  int fewer = 0;
+  int same = 0;
+  int more = 0;
+};
+/// One row per object and strategy other than `baseline` that ran beside it.
+std::vector<Paired> SummarisePaired(const std::vector<EpisodeRow>& episodes, const std::string& baseline);
+std::string PairedMarkdown(const std::vector<Paired>& paired);
+
+/// Mean actions per object, true candidate and strategy, over the episodes
+/// that succeeded (the trials' true candidates from `result.trials`).
+std::string ByTruthMarkdown(const StudyResult& result);
+
+/// Per object and strategy, the model episodes (RunModelEpisodes) summed
+/// up: each trial's expected actions and success under its prior
+/// (Σ prior × actions over its candidates), their mean over the trials and
+/// its standard error, and the mean model actions on the trials' true
+/// candidates (the model's counterpart of Summary::mean_actions).
+struct ModelSummary {
+  std::string object;
+  std::string strategy;
+  int trials = 0;
+  double expected_actions = 0.0;
+  double se_expected_actions = 0.0;
+  double expected_success = 0.0;  ///< in [0, 1]
+  double truth_actions = 0.0;
+  double plan_expected_cost = 0.0;  ///< mean over the trials of ModelRow::plan_expected_cost
+};
+std::vector<ModelSummary> SummariseModel(const std::vector<ModelRow>& rows);
+std::string ModelMarkdown(const std::vector<ModelSummary>& summary);
+
 /// The figures, SVG. fig6: mean planning time and expansions per plan (±1
 /// standard deviation) against the replan number, one series per object for
 /// gkplan (and value iteration, dashed, when it ran); actions: mean actions
@@ -183,11 +279,14 @@ std::vector<EpisodeRow> ParseEpisodesCsv(const std::string& csv, const std::stri
 std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& path);
 
 /// Writes DIR/episodes.csv, DIR/plans.csv, DIR/trials.csv (when `result`
-/// has trials), DIR/summary.md and the figures DIR/{fig6,actions,success}.{svg,png}.
+/// has trials), DIR/summary.md, DIR/paired.md (when gkplan ran beside
+/// another strategy: each against gkplan), DIR/by-truth.md (when `result`
+/// has trials), DIR/model.csv and DIR/model.md (when it has model rows) and
+/// the figures DIR/{fig6,actions,success}.{svg,png}.
 /// @throws std::runtime_error naming the file that cannot be written.
 void WriteStudy(const StudyResult& result, const std::string& dir);
 
-/// WriteStudy without the figures: the CSV files and summary.md only.
+/// WriteStudy without the figures: the CSV files and the Markdown tables only.
 /// @throws std::runtime_error naming the file that cannot be written.
 void WriteStudyRecords(const StudyResult& result, const std::string& dir);
 

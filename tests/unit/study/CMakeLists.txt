@@ -14,3 +14,7 @@ target_compile_definitions(study_test PRIVATE GKPLAN_PR2_ARM_URDF="${CMAKE_SOURC
 # SetUpTestSuite, and its checks share it (discovered tests would each run it).
 add_test(NAME study_test COMMAND study_test)
 set_tests_properties(study_test PROPERTIES TIMEOUT 900)
+
+add_executable(study_model_test model_test.cc)
+target_link_libraries(study_model_test PRIVATE gkplan_study GTest::gmock GTest::gtest GTest::gtest_main gkplan_warnings)
+gtest_discover_tests(study_model_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
