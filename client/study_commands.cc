@@ -51,6 +51,7 @@ struct StudyArgs {
   std::vector<int> only_trials;
   bool episodes_json = false;
   bool model = false;
+  bool model_only = false;
   double locked_prior = perception::PipelineOptions{}.locked_prior;
 };
 
@@ -138,7 +139,6 @@ executive::EpisodeResult RunStackEpisode(const study::Trial& trial, const std::s
 /// --from: the records of earlier runs, together, drawn again into --out.
 void RenderFrom(const StudyArgs& a) {
   study::StudyResult result;
-  std::string trials;
   for (const std::string& dir : a.from) {
     const std::string episodes = dir + "/episodes.csv";
     const std::string plans = dir + "/plans.csv";
@@ -150,9 +150,13 @@ void RenderFrom(const StudyArgs& a) {
     } catch (const CliError& e) {
       throw CliError(kExitBadInput, Format("--from: {}", e.what()));
     }
-    if (fs::exists(dir + "/trials.csv")) {
-      const std::string text = ReadInput(dir + "/trials.csv");
-      trials += trials.empty() ? text : text.substr(std::min(text.size(), text.find('\n') + 1));
+    const std::string trials = dir + "/trials.csv";
+    if (fs::exists(trials)) {
+      try {
+        for (auto& t : study::ParseTrialsCsv(ReadInput(trials), trials)) result.trials.push_back(std::move(t));
+      } catch (const InvalidArgument& e) {
+        throw CliError(kExitBadInput, Format("--from: {}", e.what()));
+      }
     }
   }
   try {
@@ -160,7 +164,6 @@ void RenderFrom(const StudyArgs& a) {
   } catch (const std::runtime_error& e) {
     throw CliError(kExitBadInput, Format("--out: {}", e.what()));
   }
-  if (!trials.empty()) WriteOutput(a.out + "/trials.csv", trials);
   std::cout << study::SummaryMarkdown(study::Summarise(result));
 }
 
@@ -177,7 +180,8 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
   options.max_expansions = a.max_expansions;
   options.vi_max_expansions = a.vi_max_expansions;
   options.only_trials = a.only_trials;
-  options.model = a.model;
+  options.model = a.model || a.model_only;
+  options.world_episodes = !a.model_only;
   if (!(a.locked_prior >= 0.0 && a.locked_prior < 1.0)) {
     throw CliError(kExitBadInput, Format("--locked-prior: {}: expected 0 <= p < 1", a.locked_prior));
   }
@@ -186,7 +190,9 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
                                   "own --locked-prior)");
   }
   options.locked_prior = a.locked_prior;
-  if (a.model && a.stack) throw CliError(kExitBadInput, "--model: runs in this process; not with --stack");
+  if (options.model && a.stack) {
+    throw CliError(kExitBadInput, "--model, --model-only: run in this process; not with --stack");
+  }
   for (int k : a.only_trials) {
     if (k < 0 || k >= a.trials) {
       throw CliError(kExitBadInput, Format("--only-trial: {}: expected a trial number in [0, {}) (--trials)", k,
@@ -286,10 +292,9 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
   }
   std::cout << study::SummaryMarkdown(study::Summarise(result));
   if (!result.model.empty()) std::cout << "\n" << study::ModelMarkdown(study::SummariseModel(result.model));
-  std::cout << Format("{} episodes in {}; wrote {}/episodes.csv, plans.csv, trials.csv, summary.md, paired.md, "
-                      "by-truth.md{}, fig6.png, actions.png, success.png\n",
-                      result.episodes.size(), Duration(seconds), a.out,
-                      result.model.empty() ? "" : ", model.csv, model.md");
+  std::cout << Format("{} episodes and {} model episodes in {}; wrote the records, tables and figures to {}/ "
+                      "(docs/study.md)\n",
+                      result.episodes.size(), result.model.size(), Duration(seconds), a.out);
 }
 
 }  // namespace
@@ -331,6 +336,9 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
   command->add_flag("--model", args->model,
                     "also run every candidate of every trial as the truth in the planner's own model (kinematic SIM, "
                     "no noise, no arm): the exact expected actions under the prior, DIR/model.csv and model.md");
+  command->add_flag("--model-only", args->model_only,
+                    "only the model episodes of --model, none on the simulated world (the trials are still rendered "
+                    "and perceived)");
   command->add_option("--from", args->from,
                       "run nothing: read DIR/episodes.csv and DIR/plans.csv of earlier runs (repeatable) and write "
                       "their summary and figures, together, into --out");

@@ -270,6 +270,9 @@ StudyResult RunStudy(const StudyOptions& options) {
   for (std::size_t i = 0; i < options.objects.size(); ++i) Entry(options.objects[i], Format("objects[{}]", i));
   if (options.trials < 1) throw InvalidArgument(Format("trials: {} (expected >= 1)", options.trials));
   if (options.strategies.empty()) throw InvalidArgument("strategies: empty (expected at least one strategy)");
+  if (!options.world_episodes && !options.model) {
+    throw InvalidArgument("world_episodes: false and model: false (expected at least one kind of episode)");
+  }
   for (std::size_t i = 0; i < options.only_trials.size(); ++i) {
     const int k = options.only_trials[i];
     if (k < 0 || k >= options.trials) {
@@ -296,15 +299,21 @@ StudyResult RunStudy(const StudyOptions& options) {
       if (!selected(k)) continue;
       Trial trial = MakeTrial(object, options.seed, k, perceive);
       for (Strategy s : options.strategies) {
-        const executive::EpisodeResult r = RunTrialEpisode(trial, s, options, options.planner);
-        if (options.episode_done) options.episode_done(trial, s, r);
-        out.episodes.push_back(MakeEpisodeRow(trial, s, r));
-        for (PlanRow& p : MakePlanRows(trial, s, r)) out.plans.push_back(std::move(p));
+        if (options.world_episodes) {
+          const executive::EpisodeResult r = RunTrialEpisode(trial, s, options, options.planner);
+          if (options.episode_done) options.episode_done(trial, s, r);
+          out.episodes.push_back(MakeEpisodeRow(trial, s, r));
+          for (PlanRow& p : MakePlanRows(trial, s, r)) out.plans.push_back(std::move(p));
+          successes += out.episodes.back().success ? 1 : 0;
+        }
         if (options.model) {
-          for (ModelRow& m : RunModelEpisodes(trial, s, options, options.planner)) out.model.push_back(std::move(m));
+          std::vector<ModelRow> rows = RunModelEpisodes(trial, s, options, options.planner);
+          if (!options.world_episodes) {
+            successes += std::all_of(rows.begin(), rows.end(), [](const ModelRow& m) { return m.success; }) ? 1 : 0;
+          }
+          for (ModelRow& m : rows) out.model.push_back(std::move(m));
         }
         ++done;
-        successes += out.episodes.back().success ? 1 : 0;
         if (options.progress) options.progress(done, total, successes);
       }
       out.trials.push_back(std::move(trial));
@@ -668,6 +677,19 @@ std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& pa
   });
 }
 
+std::vector<Trial> ParseTrialsCsv(const std::string& csv, const std::string& path) {
+  return ParseCsv<Trial>(csv, path, kTrialsHeader, [](const CsvRecord& f) {
+    Trial t;
+    t.object = f.Text(0);
+    t.trial = static_cast<int>(f.Number(1));
+    t.seed = static_cast<std::uint64_t>(f.Number(2));
+    t.world.truth.name = f.Text(3);
+    t.true_candidate = f.Text(5);
+    t.openable = t.true_candidate != "locked";
+    return t;
+  });
+}
+
 void WriteStudy(const StudyResult& result, const std::string& dir) {
   WriteStudyRecords(result, dir);
   executive::WriteSvgAndPng(RenderFig6Svg(result), dir + "/fig6.svg", dir + "/fig6.png");
@@ -681,7 +703,7 @@ void WriteStudyRecords(const StudyResult& result, const std::string& dir) {
   if (ec) throw std::runtime_error(Format("{}: cannot create: {}", dir, ec.message()));
   WriteFile(dir + "/episodes.csv", EpisodesCsv(result.episodes));
   WriteFile(dir + "/plans.csv", PlansCsv(result.plans));
-  std::string trials = "object,trial,seed,truth,candidates,true_candidate\n";
+  std::string trials = std::string(kTrialsHeader) + "\n";
   for (const Trial& t : result.trials) {
     trials += Format("{},{},{},{},{},{}\n", t.object, t.trial, t.seed, CsvField(t.world.truth.name),
                      "perceived", CsvField(t.true_candidate));

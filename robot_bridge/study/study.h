@@ -107,7 +107,9 @@ struct StudyOptions {
   /// plan timed in its thread's CPU time.
   executive::Planner* planner = nullptr;
   /// Called after every episode with the episodes done, the total and the
-  /// successes so far (for a progress bar).
+  /// successes so far (for a progress bar). With only model episodes, an
+  /// "episode" is a trial's model episodes of one strategy, a success that
+  /// all of them succeeded.
   std::function<void(int done, int total, int successes)> progress;
   /// Called after every trial (all its strategies' episodes) with the
   /// records so far, e.g. to write them (WriteStudyRecords), so that an
@@ -128,6 +130,9 @@ struct StudyOptions {
   /// (RunModelEpisodes): the expected actions under the prior the planner
   /// plans with, in the planner's own model of the world.
   bool model = false;
+  /// Run the episodes on the simulated world (false: only the model
+  /// episodes, which then must be on).
+  bool world_episodes = true;
 };
 
 /// One model episode (RunModelEpisodes): a candidate of a trial's perceived
@@ -158,7 +163,8 @@ struct StudyResult {
 };
 
 /// Runs every trial of every object with every strategy.
-/// @throws InvalidArgument for an unknown object, trials < 1 or no strategy.
+/// @throws InvalidArgument for an unknown object, trials < 1, no strategy,
+///   a locked_prior outside [0, 1), or neither world nor model episodes.
 StudyResult RunStudy(const StudyOptions& options);
 
 /// One episode of `strategy` on `trial`, on a fresh simulated world.
@@ -190,6 +196,7 @@ std::vector<PlanRow> MakePlanRows(const Trial& trial, Strategy strategy, const e
 
 inline constexpr char kEpisodesHeader[] = "object,trial,strategy,success,reason,actions,replans,final_belief_truth";
 inline constexpr char kPlansHeader[] = "object,trial,strategy,replan,planning_ms,expansions,sim_calls,solution_size";
+inline constexpr char kTrialsHeader[] = "object,trial,seed,truth,candidates,true_candidate";
 inline constexpr char kModelHeader[] = "object,trial,strategy,candidate,prior,truth,success,reason,actions,replans,plan_expected_cost";
 
 /// episodes.csv and plans.csv (RFC 4180: a field with a comma or a quote is
@@ -277,6 +284,10 @@ std::string RenderSuccessSvg(const StudyResult& result);
 ///   the documented one or a row has the wrong number of fields or a bad number.
 std::vector<EpisodeRow> ParseEpisodesCsv(const std::string& csv, const std::string& path);
 std::vector<PlanRow> ParsePlansCsv(const std::string& csv, const std::string& path);
+/// The trials of a trials.csv (kTrialsHeader) as far as it records them:
+/// object, trial, seed, the truth's name (world.truth.name) and the true
+/// candidate; no world, no problem.
+std::vector<Trial> ParseTrialsCsv(const std::string& csv, const std::string& path);
 
 /// Writes DIR/episodes.csv, DIR/plans.csv, DIR/trials.csv (when `result`
 /// has trials), DIR/summary.md, DIR/paired.md (when gkplan ran beside

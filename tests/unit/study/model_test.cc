@@ -10,6 +10,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <string>
 #include <vector>
@@ -117,6 +120,57 @@ TEST(StudyModelTest, ALockedPriorOutsideZeroToOneIsRejectedNamingIt) {
   } catch (const InvalidArgument& e) {
     EXPECT_THAT(e.what(), HasSubstr("locked_prior: 1 (expected 0 <= p < 1)"));
   }
+}
+
+TEST(StudyModelTest, WithOnlyModelEpisodesNoEpisodeRunsOnTheSimulatedWorld) {
+  StudyOptions o;
+  o.objects = {"maybe-locked"};
+  o.trials = 1;
+  o.seed = kSeed;
+  o.strategies = {Strategy::kOracle};
+  o.model = true;
+  o.world_episodes = false;
+  const StudyResult r = RunStudy(o);
+  EXPECT_TRUE(r.episodes.empty());
+  EXPECT_TRUE(r.plans.empty());
+  ASSERT_EQ(r.trials.size(), 1u);
+  ASSERT_EQ(r.model.size(), r.trials[0].problem.candidates.size());
+  for (const ModelRow& m : r.model) EXPECT_TRUE(m.success) << m.candidate << ": " << m.reason;
+  o.model = false;
+  try {
+    RunStudy(o);
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("world_episodes: false and model: false"));
+  }
+}
+
+TEST(StudyModelTest, TheTrialsCsvReadsBackTheTruthsOfItsTrials) {
+  StudyResult r;
+  Trial t;
+  t.object = "maybe-locked";
+  t.trial = 7;
+  t.seed = 499582500;
+  t.world.truth.name = "hinge-left";
+  t.true_candidate = "rect1-hinge-0";
+  r.trials.push_back(t);
+  t.trial = 8;
+  t.world.truth.name = "locked";
+  t.true_candidate = "locked";
+  r.trials.push_back(t);
+  const std::string dir = ::testing::TempDir() + "/study-model-test-trials";
+  WriteStudyRecords(r, dir);
+  std::ifstream in(dir + "/trials.csv");
+  const std::string csv((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<Trial> back = ParseTrialsCsv(csv, "trials.csv");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0].trial, 7);
+  EXPECT_EQ(back[0].seed, 499582500u);
+  EXPECT_EQ(back[0].world.truth.name, "hinge-left");
+  EXPECT_EQ(back[0].true_candidate, "rect1-hinge-0");
+  EXPECT_TRUE(back[0].openable);
+  EXPECT_FALSE(back[1].openable);
+  std::filesystem::remove_all(dir);
 }
 
 ModelRow Row(int trial, const std::string& strategy, const std::string& candidate, double prior, int actions,
