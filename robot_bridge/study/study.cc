@@ -469,7 +469,11 @@ std::string PairedMarkdown(const std::vector<Paired>& paired) {
 
 std::string ByTruthMarkdown(const StudyResult& result) {
   std::map<std::pair<std::string, int>, std::string> truth;
-  for (const Trial& t : result.trials) truth[{t.object, t.trial}] = t.true_candidate.empty() ? "(none)" : t.true_candidate;
+  for (const Trial& t : result.trials) {
+    std::string name = t.true_candidate.empty() ? "(none)" : t.true_candidate;
+    if (!t.world.truth.name.empty() && t.world.truth.name != name) name += " (" + t.world.truth.name + ")";
+    truth[{t.object, t.trial}] = name;
+  }
   // object -> truth -> strategy -> (episodes, successes, actions of the successes)
   std::vector<std::string> strategies;
   std::map<std::string, std::map<std::string, std::map<std::string, std::vector<double>>>> actions;
@@ -483,7 +487,7 @@ std::string ByTruthMarkdown(const StudyResult& result) {
     ++episodes[e.object][it->second][e.strategy];
     if (e.success) actions[e.object][it->second][e.strategy].push_back(e.actions);
   }
-  std::string out = "| object | true candidate | trials |";
+  std::string out = "| object | true candidate (truth) | trials |";
   for (const std::string& s : strategies) out += " " + s + " |";
   out += "\n|---|---|---|";
   for (std::size_t k = 0; k < strategies.size(); ++k) out += "---|";
@@ -523,13 +527,13 @@ std::vector<ModelSummary> SummariseModel(const std::vector<ModelRow>& rows) {
     t.actions += r.prior * r.actions;
     t.success += r.prior * (r.success ? 1.0 : 0.0);
     t.prior += r.prior;
-    t.plan_cost = r.plan_expected_cost;
+    t.plan_cost += r.prior * r.plan_expected_cost;
     if (r.truth) t.truth_actions = r.actions;
   }
   for (ModelSummary& s : out) {
     std::vector<double> expected, success, truth, plan_cost;
     for (const auto& [k, t] : trials[{s.object, s.strategy}]) {
-      plan_cost.push_back(t.plan_cost);
+      plan_cost.push_back(t.prior > 0.0 ? t.plan_cost / t.prior : 0.0);
       expected.push_back(t.prior > 0.0 ? t.actions / t.prior : 0.0);
       success.push_back(t.prior > 0.0 ? t.success / t.prior : 0.0);
       if (t.truth_actions) truth.push_back(*t.truth_actions);
@@ -548,7 +552,7 @@ std::string ModelMarkdown(const std::vector<ModelSummary>& summary) {
   std::string out =
       "| object | strategy | trials | expected actions under the prior, model (mean ± s.e. over trials) | expected "
       "success under the prior, model | actions on the trials' truths, model (mean) | first plan's expected cost "
-      "(mean) |\n"
+      "(prior-weighted, mean) |\n"
       "|---|---|---|---|---|---|---|\n";
   for (const ModelSummary& s : summary) {
     out += Format("| {} | {} | {} | {} ± {} | {}% | {} | {} |\n", s.object, s.strategy, s.trials,

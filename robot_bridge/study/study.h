@@ -248,7 +248,8 @@ std::vector<Paired> SummarisePaired(const std::vector<EpisodeRow>& episodes, con
 std::string PairedMarkdown(const std::vector<Paired>& paired);
 
 /// Mean actions per object, true candidate and strategy, over the episodes
-/// that succeeded (the trials' true candidates from `result.trials`).
+/// that succeeded (the trials' true candidates from `result.trials`, with the
+/// world's truth in brackets when its name differs), and how many succeeded.
 std::string ByTruthMarkdown(const StudyResult& result);
 
 /// Per object and strategy, the model episodes (RunModelEpisodes) summed
@@ -264,7 +265,12 @@ struct ModelSummary {
   double se_expected_actions = 0.0;
   double expected_success = 0.0;  ///< in [0, 1]
   double truth_actions = 0.0;
-  double plan_expected_cost = 0.0;  ///< mean over the trials of ModelRow::plan_expected_cost
+  /// Mean over the trials of Σ prior × ModelRow::plan_expected_cost: for
+  /// gkplan and value iteration the first plan's expected cost (the same on
+  /// every candidate); for the oracle its plans' for each candidate, weighted;
+  /// most-likely's first plan is for one candidate, identify-first's first
+  /// step has no cost (0).
+  double plan_expected_cost = 0.0;
 };
 std::vector<ModelSummary> SummariseModel(const std::vector<ModelRow>& rows);
 std::string ModelMarkdown(const std::vector<ModelSummary>& summary);

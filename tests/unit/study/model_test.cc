@@ -199,7 +199,7 @@ TEST(StudyModelTest, TheModelSummaryWeighsEveryCandidateByItsPrior) {
   EXPECT_DOUBLE_EQ(s[0].se_expected_actions, 0.5);  // s.d. √0.5 over √2 trials
   EXPECT_DOUBLE_EQ(s[0].expected_success, 0.75);     // (1 + 0.5) / 2
   EXPECT_DOUBLE_EQ(s[0].truth_actions, 9.0);         // 8 and 10
-  EXPECT_DOUBLE_EQ(s[0].plan_expected_cost, 100.5);
+  EXPECT_DOUBLE_EQ(s[0].plan_expected_cost, 100.5);  // 100 on trial 0, 101 on trial 1
   EXPECT_THAT(ModelMarkdown(s), HasSubstr("| maybe-locked | gkplan | 2 | 7.500 ± 0.500 | 75.0% | 9.00 | 100.500 |"));
   EXPECT_THAT(ModelCsv(rows), HasSubstr("maybe-locked,1,gkplan,b,0.500000,true,false,,10,0,101.000000\n"));
 }
@@ -243,13 +243,14 @@ TEST(StudyModelTest, TheTableByTruthGroupsEachStrategysEpisodesByTheTrialsTrueCa
     t.object = "maybe-locked";
     t.trial = k;
     t.true_candidate = k < 2 ? "rect1-hinge-0" : "locked";
+    t.world.truth.name = k < 2 ? "hinge-left" : "locked";
     r.trials.push_back(t);
   }
   r.episodes = {Episode(0, "gkplan", 8), Episode(0, "most-likely", 7), Episode(1, "gkplan", 9),
                 Episode(1, "most-likely", 7, false), Episode(2, "gkplan", 7), Episode(2, "most-likely", 7)};
   const std::string md = ByTruthMarkdown(r);
-  EXPECT_THAT(md, HasSubstr("| object | true candidate | trials | gkplan | most-likely |"));
-  EXPECT_THAT(md, HasSubstr("| maybe-locked | rect1-hinge-0 | 2 | 8.50 (2 of 2) | 7.00 (1 of 2) |"));
+  EXPECT_THAT(md, HasSubstr("| object | true candidate (truth) | trials | gkplan | most-likely |"));
+  EXPECT_THAT(md, HasSubstr("| maybe-locked | rect1-hinge-0 (hinge-left) | 2 | 8.50 (2 of 2) | 7.00 (1 of 2) |"));
   EXPECT_THAT(md, HasSubstr("| maybe-locked | locked | 1 | 7.00 (1 of 1) | 7.00 (1 of 1) |"));
 }
 
