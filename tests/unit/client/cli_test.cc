@@ -338,5 +338,31 @@ TEST_F(CliTest, CheckPolicyOfBadFilesExitsTwo) {
   EXPECT_THAT(run.err, StartsWith(Path("bad-req.json") + ": problem.cost.per_action: must be a finite number > 0"));
 }
 
+TEST_F(CliTest, StudyWithALockedPriorOutsideZeroToOneExitsTwoNamingTheFlag) {
+  const ProcessResult run =
+      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--locked-prior", "1.5", "--out", Path("s")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, HasSubstr("--locked-prior: 1.5: expected 0 <= p < 1"));
+}
+
+TEST_F(CliTest, StudyModelEpisodesDoNotRunWithTheStack) {
+  const ProcessResult run =
+      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--model", "--stack", "--out", Path("s")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, HasSubstr("--model, --model-only: run in this process; not with --stack"));
+}
+
+TEST_F(CliTest, StudyModelOnlyWritesTheModelEpisodesAndTheirSummary) {
+  const ProcessResult run = Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--strategies", "oracle",
+                                    "--model-only", "--no-arm", "--quiet", "--out", Path("s")});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const std::string csv = ReadFile(Path("s/model.csv"));
+  EXPECT_THAT(csv, StartsWith("object,trial,strategy,candidate,prior,truth,success,reason,actions,replans,"
+                              "plan_expected_cost\n"));
+  EXPECT_THAT(csv, HasSubstr("maybe-locked,0,oracle,locked,0.100000,"));
+  EXPECT_THAT(ReadFile(Path("s/model.md")), HasSubstr("| maybe-locked | oracle | 1 |"));
+  EXPECT_THAT(run.out, HasSubstr("0 episodes and 6 model episodes"));
+}
+
 }  // namespace
 }  // namespace gkplan::client
