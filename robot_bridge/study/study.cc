@@ -207,21 +207,33 @@ std::vector<ModelRow> RunModelEpisodes(const Trial& trial, Strategy strategy, co
   std::vector<double> prior = problem.belief;
   if (prior.empty()) prior.assign(n, n > 0 ? 1.0 / static_cast<double>(n) : 0.0);
   const std::string& hand = problem.actions.vertex.empty() ? problem.goal.vertex : problem.actions.vertex;
-  std::vector<ModelRow> rows;
-  for (std::size_t c = 0; c < n; ++c) {
+  // One deterministic episode of `s` with candidate c as the truth.
+  auto run = [&](Strategy s, std::size_t c) {
     const Mechanism& truth = problem.candidates[c];
     executive::KinematicWorldOptions world_options;
     world_options.position_noise = 0.0;
     executive::KinematicWorld world(problem.vertices, truth, hand, world_options);
-    StrategyOptions so = StrategyOptionsOf(strategy, options);
-    if (strategy == Strategy::kOracle) so.oracle_candidate = static_cast<int>(c);
+    StrategyOptions so = StrategyOptionsOf(s, options);
+    if (s == Strategy::kOracle) so.oracle_candidate = static_cast<int>(c);
     executive::InProcessPlanner in_process;
     executive::Planner& inner = planner != nullptr ? *planner : in_process;
-    const std::unique_ptr<executive::Planner> strategy_planner = MakeStrategyPlanner(strategy, inner, so);
+    const std::unique_ptr<executive::Planner> strategy_planner = MakeStrategyPlanner(s, inner, so);
     executive::ExecutiveOptions exec = options.executive;
-    exec.request_id = Format("{}-{}-{}-model-{}", trial.object, trial.trial, ToString(strategy), truth.name);
+    exec.request_id = Format("{}-{}-{}-model-{}", trial.object, trial.trial, ToString(s), truth.name);
     exec.reachability = nullptr;
-    const executive::EpisodeResult r = executive::RunEpisode(problem, world, *strategy_planner, exec);
+    return executive::RunEpisode(problem, world, *strategy_planner, exec);
+  };
+  std::vector<ModelRow> rows;
+  for (std::size_t c = 0; c < n; ++c) {
+    const Mechanism& truth = problem.candidates[c];
+    const executive::EpisodeResult r = run(strategy, c);
+    // CANNOT_OPEN is right when the goal cannot be reached under the truth
+    // (a lock, a hinge through the handle): when the oracle, planning for
+    // that candidate alone, stops so too.
+    bool success = r.success;
+    if (!success && r.stop == executive::StopReason::kCannotOpen) {
+      success = strategy == Strategy::kOracle || run(Strategy::kOracle, c).stop == executive::StopReason::kCannotOpen;
+    }
     ModelRow row;
     row.object = trial.object;
     row.trial = trial.trial;
@@ -229,8 +241,7 @@ std::vector<ModelRow> RunModelEpisodes(const Trial& trial, Strategy strategy, co
     row.candidate = truth.name;
     row.prior = prior[c];
     row.truth = truth.name == trial.true_candidate;
-    const bool openable = executive::FirstAxis(truth, problem.vertices).has_value();
-    row.success = openable ? r.success : r.stop == executive::StopReason::kCannotOpen;
+    row.success = success;
     row.reason = r.reason;
     if (!r.plans.empty()) row.plan_expected_cost = r.plans[0].expected_cost;
     row.actions = r.actions;

@@ -144,7 +144,10 @@ struct ModelRow {
   std::string candidate;
   double prior = 0.0;  ///< the candidate's probability in the problem's belief
   bool truth = false;  ///< the candidate is the trial's true candidate
-  bool success = false;  ///< goal reached; for a candidate that cannot open, CANNOT_OPEN
+  /// The goal reached; or CANNOT_OPEN where the goal cannot be reached under
+  /// the candidate (the oracle's model episode for it stops so too: a lock,
+  /// a hinge through the handle).
+  bool success = false;
   std::string reason;  ///< the episode's stop reason, as EpisodeRow::reason
   int actions = 0;
   int replans = 0;

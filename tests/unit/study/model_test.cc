@@ -91,6 +91,21 @@ TEST(StudyModelTest, TheModelEpisodeOfTheLockedCandidateStopsWithCannotOpen) {
   EXPECT_GT(locked->plan_expected_cost, 1000.0 * PriorOf(t, "locked"));
 }
 
+// The cabinet's hinge on the handle's side cannot open the door 0.3 m at
+// the handle: under it, stopping with CANNOT_OPEN is the right end.
+TEST(StudyModelTest, UnderACandidateThatCannotReachTheGoalStoppingWithCannotOpenIsASuccess) {
+  const Trial t = MakeTrial("cabinet", kSeed, 0);
+  const StudyOptions options;
+  const std::vector<ModelRow> rows = RunModelEpisodes(t, Strategy::kGkplan, options, nullptr);
+  int cannot_open = 0;
+  for (const ModelRow& r : rows) {
+    EXPECT_TRUE(r.success) << r.candidate << ": " << r.reason;
+    if (r.reason.rfind("cannot open", 0) == 0) ++cannot_open;
+  }
+  // The lock and at least the hinge through the handle.
+  EXPECT_GE(cannot_open, 2);
+}
+
 TEST(StudyModelTest, TheLockedPriorOfTheStudyIsTheOneEveryTrialPlansWith) {
   StudyOptions o;
   o.objects = {"maybe-locked"};
