@@ -50,6 +50,9 @@ struct StudyArgs {
   std::vector<std::string> from;
   std::vector<int> only_trials;
   bool episodes_json = false;
+  bool model = false;
+  bool model_only = false;
+  double locked_prior = perception::PipelineOptions{}.locked_prior;
 };
 
 fs::path SelfExe() {
@@ -136,7 +139,6 @@ executive::EpisodeResult RunStackEpisode(const study::Trial& trial, const std::s
 /// --from: the records of earlier runs, together, drawn again into --out.
 void RenderFrom(const StudyArgs& a) {
   study::StudyResult result;
-  std::string trials;
   for (const std::string& dir : a.from) {
     const std::string episodes = dir + "/episodes.csv";
     const std::string plans = dir + "/plans.csv";
@@ -148,9 +150,13 @@ void RenderFrom(const StudyArgs& a) {
     } catch (const CliError& e) {
       throw CliError(kExitBadInput, Format("--from: {}", e.what()));
     }
-    if (fs::exists(dir + "/trials.csv")) {
-      const std::string text = ReadInput(dir + "/trials.csv");
-      trials += trials.empty() ? text : text.substr(std::min(text.size(), text.find('\n') + 1));
+    const std::string trials = dir + "/trials.csv";
+    if (fs::exists(trials)) {
+      try {
+        for (auto& t : study::ParseTrialsCsv(ReadInput(trials), trials)) result.trials.push_back(std::move(t));
+      } catch (const InvalidArgument& e) {
+        throw CliError(kExitBadInput, Format("--from: {}", e.what()));
+      }
     }
   }
   try {
@@ -158,7 +164,6 @@ void RenderFrom(const StudyArgs& a) {
   } catch (const std::runtime_error& e) {
     throw CliError(kExitBadInput, Format("--out: {}", e.what()));
   }
-  if (!trials.empty()) WriteOutput(a.out + "/trials.csv", trials);
   std::cout << study::SummaryMarkdown(study::Summarise(result));
 }
 
@@ -175,6 +180,19 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
   options.max_expansions = a.max_expansions;
   options.vi_max_expansions = a.vi_max_expansions;
   options.only_trials = a.only_trials;
+  options.model = a.model || a.model_only;
+  options.world_episodes = !a.model_only;
+  if (!(a.locked_prior >= 0.0 && a.locked_prior < 1.0)) {
+    throw CliError(kExitBadInput, Format("--locked-prior: {}: expected 0 <= p < 1", a.locked_prior));
+  }
+  if (a.stack && a.locked_prior != perception::PipelineOptions{}.locked_prior) {
+    throw CliError(kExitBadInput, "--locked-prior: not with --stack (the perception node perceives there, with its "
+                                  "own --locked-prior)");
+  }
+  options.locked_prior = a.locked_prior;
+  if (options.model && a.stack) {
+    throw CliError(kExitBadInput, "--model, --model-only: run in this process; not with --stack");
+  }
   for (int k : a.only_trials) {
     if (k < 0 || k >= a.trials) {
       throw CliError(kExitBadInput, Format("--only-trial: {}: expected a trial number in [0, {}) (--trials)", k,
@@ -273,9 +291,10 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
     throw CliError(kExitBadInput, Format("--out: {}", e.what()));
   }
   std::cout << study::SummaryMarkdown(study::Summarise(result));
-  std::cout << Format("{} episodes in {}; wrote {}/episodes.csv, plans.csv, trials.csv, summary.md, fig6.png, "
-                      "actions.png, success.png\n",
-                      result.episodes.size(), Duration(seconds), a.out);
+  if (!result.model.empty()) std::cout << "\n" << study::ModelMarkdown(study::SummariseModel(result.model));
+  std::cout << Format("{} episodes and {} model episodes in {}; wrote the records, tables and figures to {}/ "
+                      "(docs/study.md)\n",
+                      result.episodes.size(), result.model.size(), Duration(seconds), a.out);
 }
 
 }  // namespace
@@ -311,6 +330,15 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
   command->add_flag("--episodes-json", args->episodes_json,
                     "also write every episode's whole record (steps, plans, beliefs) as "
                     "DIR/episodes/<object>-<trial>-<strategy>.json");
+  command->add_option("--locked-prior", args->locked_prior,
+                      "perception's prior on the all-rigid 'locked' candidate, in [0, 1); the others share the rest")
+      ->capture_default_str();
+  command->add_flag("--model", args->model,
+                    "also run every candidate of every trial as the truth in the planner's own model (kinematic SIM, "
+                    "no noise, no arm): the exact expected actions under the prior, DIR/model.csv and model.md");
+  command->add_flag("--model-only", args->model_only,
+                    "only the model episodes of --model, none on the simulated world (the trials are still rendered "
+                    "and perceived)");
   command->add_option("--from", args->from,
                       "run nothing: read DIR/episodes.csv and DIR/plans.csv of earlier runs (repeatable) and write "
                       "their summary and figures, together, into --out");
