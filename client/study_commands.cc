@@ -50,6 +50,26 @@ struct StudyArgs {
   std::vector<std::string> from;
   std::vector<int> only_trials;
   bool episodes_json = false;
+  bool plan_requests = false;
+};
+
+/// Passes every call to `inner` and writes each Plan request first as
+/// DIR/<request_id>.request.json (the request half of a `gkplan record`
+/// pair), so that a study's plans can be replayed and benchmarked one by one.
+class RequestWritingPlanner final : public executive::Planner {
+ public:
+  RequestWritingPlanner(executive::Planner& inner, std::string dir) : inner_(inner), dir_(std::move(dir)) {}
+  grpc::Status Plan(const v1::PlanRequest& request, v1::PlanResponse* response) override {
+    WriteOutput(Format("{}/{}.request.json", dir_, request.request_id()), convert::ToJson(request) + "\n");
+    return inner_.Plan(request, response);
+  }
+  grpc::Status UpdateBelief(const v1::UpdateBeliefRequest& request, v1::UpdateBeliefResponse* response) override {
+    return inner_.UpdateBelief(request, response);
+  }
+
+ private:
+  executive::Planner& inner_;
+  std::string dir_;
 };
 
 fs::path SelfExe() {
@@ -232,6 +252,21 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
     remote = executive::MakeRemotePlanner(ro);
     options.planner = remote.get();
   }
+  executive::InProcessPlanner in_process;
+  std::unique_ptr<executive::Planner> timed, writing;
+  if (a.plan_requests && !a.stack) {
+    const std::string dir = a.out + "/plans";
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw CliError(kExitBadInput, Format("--out: {}: cannot create: {}", dir, ec.message()));
+    if (options.planner == nullptr) {
+      // As RunStudy plans in process: each plan timed in its thread's CPU time.
+      timed = study::MakeThreadCpuTimedPlanner(in_process);
+      options.planner = timed.get();
+    }
+    writing = std::make_unique<RequestWritingPlanner>(*options.planner, dir);
+    options.planner = writing.get();
+  }
 
   ProgressBar bar(a.quiet);
   study::StudyResult result;
@@ -311,6 +346,9 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
   command->add_flag("--episodes-json", args->episodes_json,
                     "also write every episode's whole record (steps, plans, beliefs) as "
                     "DIR/episodes/<object>-<trial>-<strategy>.json");
+  command->add_flag("--plan-requests", args->plan_requests,
+                    "also write every Plan request as DIR/plans/<object>-<trial>-<strategy>-plan-<n>.request.json "
+                    "(replay or benchmark them one by one)");
   command->add_option("--from", args->from,
                       "run nothing: read DIR/episodes.csv and DIR/plans.csv of earlier runs (repeatable) and write "
                       "their summary and figures, together, into --out");
