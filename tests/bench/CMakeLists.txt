@@ -7,7 +7,7 @@ find_package(benchmark REQUIRED)
 
 set(GKPLAN_BENCHMARKS
   "perception_bench|gkplan_perception,gkplan_simcamera"
-  "core_bench|gkplan_core"
+  "core_bench|gkplan_core,gkplan_convert"
   "bullet_bench|gkplan_bullet"
   "service_bench|gkplan_convert"
 )

@@ -11,8 +11,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,6 +25,7 @@
 #include "core/scenarios/scenarios.h"
 #include "core/solvers/search_graph.h"
 #include "core/solvers/solvers.h"
+#include "proto/convert/convert.h"
 
 namespace {
 
@@ -281,6 +285,40 @@ void BM_PlanLatchedDoor(benchmark::State& state) {
   RunPlan(state, LatchedDoorTwoHinges(static_cast<double>(state.range(0)) * 1e-3));
 }
 BENCHMARK(BM_PlanLatchedDoor)->ArgName("goal_mm")->Arg(250)->Arg(300)->Unit(benchmark::kMillisecond)->MinTime(0.5);
+
+/// The problem of a recorded study plan, tests/data/study/`name`.request.json
+/// (`gkplan study --plan-requests`: the perceived problem, as the executive
+/// sent it to the planner). Aborts when the file is missing or malformed.
+Problem StudyProblem(const char* name) {
+  const std::string file = std::string(GKPLAN_TEST_DATA) + "/study/" + name + ".request.json";
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    std::fprintf(stderr, "%s: cannot read\n", file.c_str());
+    std::abort();
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  gkplan::v1::PlanRequest request;
+  gkplan::convert::ParseJson(text.str(), &request, file);
+  return gkplan::convert::FromProto(request.problem());
+}
+
+/// 3b'. The latched door as the study plans it (docs/study.md, `gkplan study
+/// --object latched-door --trials 10 --seed 1`): the eleven candidates
+/// perception proposes (five latched, five plain, locked), 20 directions,
+/// 0.3 m. `trial2_first` is the study's slowest first plan, `trial0_first`
+/// its first trial, `trial5_replan1` its slowest replan (after a surprise:
+/// the belief narrowed, the handle turned).
+void BM_PlanLatchedDoorStudy(benchmark::State& state, const char* name) { RunPlan(state, StudyProblem(name)); }
+BENCHMARK_CAPTURE(BM_PlanLatchedDoorStudy, trial0_first, "latched-door-0-gkplan-plan-0")
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
+BENCHMARK_CAPTURE(BM_PlanLatchedDoorStudy, trial2_first, "latched-door-2-gkplan-plan-0")
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
+BENCHMARK_CAPTURE(BM_PlanLatchedDoorStudy, trial5_replan1, "latched-door-5-gkplan-plan-1")
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
 
 /// 3c. Planning time per SIM call, search included: the cabinet's plan CPU
 /// time over its SIM calls (`plan_us_per_sim`), against one SIM call from the
