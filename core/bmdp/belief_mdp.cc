@@ -204,6 +204,17 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     relaxed_[k] = std::move(tree.tree);
     double dmin = 0.0;
     double dmax = 0.0;
+    // A coarse grid first: a configuration of it that satisfies the goal
+    // settles it (the fine grid's outer bounds contain every configuration),
+    // so only candidates near or out of reach pay for the fine one (with
+    // eleven perceived candidates, 2 ms of every plan).
+    double attained_min = 0.0;
+    double attained_max = 0.0;
+    CalcChainReach(graphs_[k], *relaxed_[k], start_, goal_vertex_, travel_goal_.anchor, 1e-2, 2000, &dmin, &dmax,
+                   &attained_min, &attained_max);
+    const bool attained = travel_goal_.displacement ? attained_max >= travel_goal_.distance - reach_slack
+                                                    : attained_min <= travel_goal_.distance + reach_slack;
+    if (attained) continue;
     CalcChainReach(graphs_[k], *relaxed_[k], start_, goal_vertex_, travel_goal_.anchor, 1e-3, 200000, &dmin, &dmax);
     const bool out_of_reach = travel_goal_.displacement ? dmax < travel_goal_.distance - reach_slack
                                                         : dmin > travel_goal_.distance + reach_slack;
@@ -294,6 +305,19 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
   // States shared by several candidates agree only within the tolerance.
   const double slack = 2.0 * problem_.options.state_tolerance;
   double h_k = euclidean;
+  double arc = 0.0;
+  if ((without_closed_form_ & (CandidateMask{1} << k)) && relaxed_[k] &&
+      CalcChainArcTravel(graphs_[k], *relaxed_[k], x, goal_vertex_, travel_goal_, problem_.options.state_tolerance,
+                         &arc)) {
+    // The turn about the chain's root hinge, counted as the distance bound
+    // counts straight-line travel: at most step × max |f| + the cell drift
+    // per action.
+    if (std::isinf(arc)) return dead_end;
+    const double drift = std::sqrt(3.0) * problem_.options.state_tolerance;
+    const double need = std::max(0.0, arc - slack);
+    const double actions = std::max(0.0, std::ceil(need / (step * max_force_ + drift) - 1e-6));
+    h_k = std::max(h_k, actions * per_action + per_meter * std::max(0.0, need - actions * drift));
+  }
   double travel = 0.0;
   double rate = 0.0;
   if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate)) {

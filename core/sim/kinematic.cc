@@ -446,7 +446,7 @@ bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes) {
 
 void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
                     const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
-                    double* dmax) {
+                    double* dmax, double* attained_min, double* attained_max) {
   const Eigen::Vector3d p = x[vertex].translation();
   // The chain, leaf first, with each group's coordinate range (containing 0).
   struct Link {
@@ -535,6 +535,127 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
   }
   *dmin = std::max(*dmin, lo_d - error);
   *dmax = std::min(*dmax, hi_d + error);
+  if (attained_min != nullptr) *attained_min = lo_d;
+  if (attained_max != nullptr) *attained_max = hi_d;
+}
+
+bool CalcChainArcTravel(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
+                        const TravelGoal& goal, double resolution, double* travel) {
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double kTwoPi = 2.0 * kPi;
+  if (!goal.displacement || resolution <= 0.0) return false;
+  const Eigen::Vector3d p = x[vertex].translation();
+  struct Link {
+    const JointGroup* group;
+    ChainJoint joint;
+    double lo, hi;
+    double lipschitz;
+  };
+  std::vector<Link> chain;
+  for (int body = tree.body_of_vertex[vertex]; tree.parent_group[body] >= 0;) {
+    const int g = tree.parent_group[body];
+    const ChainJoint cj = MakeChainJoint(graph, tree, g, x);
+    chain.push_back({&tree.groups[g], cj, std::min(0.0, cj.lo), std::max(0.0, cj.hi), 0.0});
+    body = tree.groups[g].parent_body;
+  }
+  if (chain.size() < 2 || chain.back().group->type != JointType::kRevolute) return false;
+  const std::size_t root = chain.size() - 1;
+  // Lipschitz constants of the leafward joints, as CalcChainReach.
+  double moved = 0.0;
+  for (std::size_t k = 0; k < root; ++k) {
+    Link& l = chain[k];
+    const double range = std::max(-l.lo, l.hi);
+    if (l.group->type == JointType::kPrismatic) {
+      l.lipschitz = 1.0;
+      moved += range;
+    } else {
+      const Eigen::Vector3d w = p - l.joint.point;
+      const double radius = (w - w.dot(l.joint.axis) * l.joint.axis).norm() + moved;
+      l.lipschitz = radius;
+      moved += std::min(2.0 * radius, radius * range);
+    }
+  }
+  const Eigen::Vector3d& n = chain[root].joint.axis;
+  const Eigen::Vector3d& c = chain[root].joint.point;
+  auto radial = [&](const Eigen::Vector3d& q) {
+    const Eigen::Vector3d w = q - c;
+    return Eigen::Vector3d(w - w.dot(n) * n);
+  };
+  const Eigen::Vector3d u0 = radial(p);
+  const double rho0 = u0.norm();
+  // The leafward joints keep the vertex within `moved` of p: when that could
+  // reach the root axis, its angle about the axis is not bounded.
+  if (moved >= 0.5 * rho0) return false;
+  // The root's rotation of the vertex about n: sign × dq, within the limits.
+  const JointGroup& root_group = *chain[root].group;
+  const double psi_lo = root_group.sign > 0 ? chain[root].joint.lo : -chain[root].joint.hi;
+  const double psi_hi = root_group.sign > 0 ? chain[root].joint.hi : -chain[root].joint.lo;
+  auto angle_of = [&](const Eigen::Vector3d& u) { return std::atan2(n.dot(u0.cross(u)), u0.dot(u)); };
+  const Eigen::Vector3d va = radial(goal.anchor);
+  const double rho_a = va.norm();
+  const double z_a = n.dot(goal.anchor - c);
+  const double phi_a = rho_a > 0.0 ? angle_of(va) : 0.0;
+
+  // The leafward grid, as CalcChainReach's (root excluded).
+  std::vector<int> points(root);
+  std::vector<double> delta(root);
+  double error = 0.0;
+  std::size_t total = 1;
+  for (std::size_t k = 0; k < root; ++k) {
+    const double range = chain[k].hi - chain[k].lo;
+    const double want = 2.0 * resolution / (static_cast<double>(root) * std::max(chain[k].lipschitz, 1e-12));
+    points[k] = range <= 0.0 ? 1 : static_cast<int>(std::min(1e4, std::ceil(range / want))) + 1;
+    delta[k] = points[k] > 1 ? range / (points[k] - 1) : 0.0;
+    error += 0.5 * chain[k].lipschitz * delta[k];
+    total *= static_cast<std::size_t>(points[k]);
+    if (total > 100000) return false;
+  }
+  const double d_goal = std::max(0.0, goal.distance - error);
+  double best = std::numeric_limits<double>::infinity();  // least |angle| [rad]
+  double rho_min = std::numeric_limits<double>::infinity();
+  std::vector<int> index(root, 0);
+  while (true) {
+    Eigen::Vector3d q = p;
+    for (std::size_t k = 0; k < root; ++k) {
+      q = GroupMotion(*chain[k].group, chain[k].joint, chain[k].lo + delta[k] * index[k]) * q;
+    }
+    const Eigen::Vector3d u = radial(q);
+    const double rho = u.norm();
+    rho_min = std::min(rho_min, rho - error);
+    const double z = n.dot(q - c);
+    // |R(ψ) q − anchor|² = ρ² + ρa² − 2 ρ ρa cos(φ − φa) + (z − za)², φ the
+    // vertex's angle about n from its start.
+    const double A = rho * rho + rho_a * rho_a + (z - z_a) * (z - z_a);
+    const double B = 2.0 * rho * rho_a;
+    // The true configuration is within `error` of this one, so its angle
+    // about n within asin(error / ρ) of this one's.
+    const double slip = rho > error ? std::asin(std::min(1.0, error / rho)) : kPi;
+    const double phi_q = angle_of(u);
+    double need = std::numeric_limits<double>::infinity();
+    if (A - d_goal * d_goal >= B) {
+      need = 0.0;  // every angle about n satisfies the goal
+    } else if (B >= 1e-12) {
+      const double kappa = (A - d_goal * d_goal) / B;
+      if (kappa >= -1.0) {
+        // cos(φ − φa) <= κ: φ in [φa + β, φa + 2π − β] (mod 2π), φ = ψ + φ_q.
+        const double beta = std::acos(kappa);
+        for (int k = -2; k <= 1; ++k) {
+          need = std::min(need, MinAbsInIntersection(psi_lo + phi_q, psi_hi + phi_q, phi_a + beta + kTwoPi * k,
+                                                     phi_a + kTwoPi - beta + kTwoPi * k));
+        }
+      }
+    }
+    best = std::min(best, std::max(0.0, need - slip));
+    std::size_t k = 0;
+    while (k < root && ++index[k] == points[k]) index[k++] = 0;
+    if (k == root) break;
+  }
+  if (std::isinf(best)) {
+    *travel = best;
+    return true;
+  }
+  *travel = std::max(0.0, rho_min) * best;
+  return true;
 }
 
 std::unique_ptr<Simulator> MakeKinematicSimulator(double step, double max_substep) {
