@@ -305,19 +305,6 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
   // States shared by several candidates agree only within the tolerance.
   const double slack = 2.0 * problem_.options.state_tolerance;
   double h_k = euclidean;
-  double arc = 0.0;
-  if ((without_closed_form_ & (CandidateMask{1} << k)) && relaxed_[k] &&
-      CalcChainArcTravel(graphs_[k], *relaxed_[k], x, goal_vertex_, travel_goal_, problem_.options.state_tolerance,
-                         &arc)) {
-    // The turn about the chain's root hinge, counted as the distance bound
-    // counts straight-line travel: at most step × max |f| + the cell drift
-    // per action.
-    if (std::isinf(arc)) return dead_end;
-    const double drift = std::sqrt(3.0) * problem_.options.state_tolerance;
-    const double need = std::max(0.0, arc - slack);
-    const double actions = std::max(0.0, std::ceil(need / (step * max_force_ + drift) - 1e-6));
-    h_k = std::max(h_k, actions * per_action + per_meter * std::max(0.0, need - actions * drift));
-  }
   double travel = 0.0;
   double rate = 0.0;
   if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate)) {

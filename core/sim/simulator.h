@@ -120,20 +120,4 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
                     const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
                     double* dmax, double* attained_min = nullptr, double* attained_max = nullptr);
 
-/// Lower bound [m] on the path the vertex must travel from `x` to satisfy a
-/// displacement `goal` under the chain of joint groups that carries `vertex`
-/// in `tree` (built at `x`, e.g. with RelaxedModes), when the chain's root
-/// group is a hinge on the fixed body and has leafward joints. The root
-/// rotation keeps the vertex's distance ρ from the root axis and its height
-/// along it; the leafward joints (on a grid of their coordinates within
-/// `resolution` [m] of every configuration they can take) decide those. Each
-/// leafward configuration needs the vertex to turn about the root axis by at
-/// least some angle (within the root's limits) to reach the goal; the path
-/// is at least the least such angle times the least ρ. +inf when no
-/// configuration satisfies the goal. Returns false when the bound does not
-/// apply (a target goal, a single joint, a prismatic root, a vertex the
-/// leafward joints could carry around the root axis).
-bool CalcChainArcTravel(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
-                        const TravelGoal& goal, double resolution, double* travel);
-
 }  // namespace gkplan
