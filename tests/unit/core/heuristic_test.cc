@@ -195,5 +195,62 @@ TEST(Heuristic, LatchedDoorHingeOnTheHandleSideIsADeadEndFromTheStartAtThirtyCen
   EXPECT_FALSE(BeliefMdp(s.problem).Hopeless(CandidateMask{1} << handle_side));
 }
 
+/// Whether the goal of `p` is out of reach under candidate `k` by the fine
+/// reachability grid alone (1 mm, 200,000 points), as BeliefMdp decided it
+/// before it tried a coarse grid first; false when the bound does not apply.
+bool OutOfReachByFineGrid(const Problem& p, const BeliefMdp& mdp, std::size_t k) {
+  const GkGraph& graph = mdp.graphs()[k];
+  std::vector<int> modes;
+  if (!RelaxedModes(graph, &modes)) return false;
+  const BodyTreeResult tree = graph.BuildBodyTree(mdp.start(), modes);
+  if (tree.error != TreeError::kNone) return false;
+  const Eigen::Vector3d anchor = mdp.start()[mdp.goal_vertex()].translation();
+  double dmin = 0.0;
+  double dmax = 0.0;
+  CalcChainReach(graph, tree.tree, mdp.start(), mdp.goal_vertex(), anchor, 1e-3, 200000, &dmin, &dmax);
+  return dmax < p.goal.displacement - 1e-9 - 1e-6;
+}
+
+TEST(Heuristic, CoarseReachabilityGridFirstFindsTheFineGridsDeadEndsAndNoOthers) {
+  // BeliefMdp settles reachable state-dependent candidates on a 1 cm grid
+  // and runs the 1 mm grid only for the rest: the candidates it proves out of
+  // reach must be exactly the fine grid's, on the latched door over a range
+  // of goals and on random latches, locks and chains.
+  int compared = 0;
+  int out_of_reach = 0;
+  std::vector<Problem> problems;
+  for (const double goal : {0.1, 0.2, 0.24, 0.25, 0.26, 0.3, 0.5, 1.5}) {
+    Scenario s = MakeScenario("latched-door", 0);
+    s.problem.goal.displacement = goal;
+    problems.push_back(s.problem);
+  }
+  for (std::uint64_t seed = 0; seed < 48; ++seed) {
+    Kind kind{};
+    Problem p = RandomStateDependentProblem(seed, &kind);
+    if (p.goal.vertex != p.actions.vertex) continue;
+    problems.push_back(p);
+  }
+  for (const Problem& p : problems) {
+    const BeliefMdp mdp(p);
+    for (std::size_t k = 0; k < mdp.num_candidates(); ++k) {
+      const CandidateMask bit = CandidateMask{1} << k;
+      if (!(mdp.without_closed_form() & bit) && !mdp.Hopeless(bit)) continue;  // closed form
+      double travel = 0.0;
+      double rate = 0.0;
+      if (CalcMinTravel(mdp.graphs()[k], mdp.start(), mdp.goal_vertex(),
+                        TravelGoal{true, mdp.start()[mdp.goal_vertex()].translation(), p.goal.displacement},
+                        mdp.forces(), &travel, &rate)) {
+        continue;  // decided by the closed form
+      }
+      const bool fine = OutOfReachByFineGrid(p, mdp, k);
+      EXPECT_EQ(mdp.Hopeless(bit), fine) << "goal " << p.goal.displacement << " m, candidate " << k;
+      ++compared;
+      out_of_reach += fine ? 1 : 0;
+    }
+  }
+  EXPECT_GT(compared, 30);
+  EXPECT_GT(out_of_reach, 3);
+}
+
 }  // namespace
 }  // namespace gkplan
