@@ -204,6 +204,17 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     relaxed_[k] = std::move(tree.tree);
     double dmin = 0.0;
     double dmax = 0.0;
+    // A coarse grid first: a configuration of it that satisfies the goal
+    // settles it (the fine grid's outer bounds contain every configuration),
+    // so only candidates near or out of reach pay for the fine one (with
+    // eleven perceived candidates, 2 ms of every plan).
+    double attained_min = 0.0;
+    double attained_max = 0.0;
+    CalcChainReach(graphs_[k], *relaxed_[k], start_, goal_vertex_, travel_goal_.anchor, 1e-2, 2000, &dmin, &dmax,
+                   &attained_min, &attained_max);
+    const bool attained = travel_goal_.displacement ? attained_max >= travel_goal_.distance - reach_slack
+                                                    : attained_min <= travel_goal_.distance + reach_slack;
+    if (attained) continue;
     CalcChainReach(graphs_[k], *relaxed_[k], start_, goal_vertex_, travel_goal_.anchor, 1e-3, 200000, &dmin, &dmax);
     const bool out_of_reach = travel_goal_.displacement ? dmax < travel_goal_.distance - reach_slack
                                                         : dmin > travel_goal_.distance + reach_slack;

@@ -446,7 +446,7 @@ bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes) {
 
 void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
                     const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
-                    double* dmax) {
+                    double* dmax, double* attained_min, double* attained_max) {
   const Eigen::Vector3d p = x[vertex].translation();
   // The chain, leaf first, with each group's coordinate range (containing 0).
   struct Link {
@@ -535,6 +535,8 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
   }
   *dmin = std::max(*dmin, lo_d - error);
   *dmax = std::min(*dmax, hi_d + error);
+  if (attained_min != nullptr) *attained_min = lo_d;
+  if (attained_max != nullptr) *attained_max = hi_d;
 }
 
 std::unique_ptr<Simulator> MakeKinematicSimulator(double step, double max_substep) {

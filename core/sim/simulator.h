@@ -113,8 +113,11 @@ bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes);
 /// move the vertex); with `resolution` > 0 [m] the extremes over a grid of
 /// the chain's coordinates, widened by the grid's Lipschitz error (at most
 /// about `resolution` unless that would take more than `max_points` points).
+/// `attained_min` and `attained_max`, when given and `resolution` > 0, get the
+/// extremes over the grid's points themselves: distances some configuration
+/// has (inner bounds, where dmin and dmax are outer ones).
 void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
                     const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
-                    double* dmax);
+                    double* dmax, double* attained_min = nullptr, double* attained_max = nullptr);
 
 }  // namespace gkplan
