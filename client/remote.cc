@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "core/gkgraph/types.h"
+#include "core/tsan_annotations.h"
 
 namespace gkplan::client {
 namespace {
@@ -50,7 +51,13 @@ std::shared_ptr<grpc::ChannelCredentials> MakeCredentials(const ClientOptions& o
 /// flag is set.
 class Completion {
  public:
+  /// Called before the call starts: gRPC runs the callback (Done) on its own
+  /// thread after that, an order ThreadSanitizer cannot see inside Debian's
+  /// uninstrumented gRPC, so it is stated here (core/tsan_annotations.h).
+  void Starting() { tsan::Release(this); }
+
   void Done(grpc::Status status) {
+    tsan::Acquire(this);
     std::lock_guard lock(mu_);
     status_ = std::move(status);
     done_ = true;
@@ -172,6 +179,7 @@ grpc::Status PlannerClient::Invoke(const Request& request, Response* response, S
       status = blocking(*stubs_[index], &context, request, response);
     } else {
       Completion completion;
+      completion.Starting();
       start(*stubs_[index], &context, &request, response,
             [&completion](grpc::Status s) { completion.Done(std::move(s)); });
       status = completion.Wait(context, options_.cancel, &cancelled_here);

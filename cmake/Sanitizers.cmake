@@ -23,6 +23,17 @@ if(GKPLAN_SANITIZE)
   if("thread" IN_LIST GKPLAN_SANITIZE AND ("address" IN_LIST GKPLAN_SANITIZE))
     message(FATAL_ERROR "GKPLAN_SANITIZE: thread cannot be combined with address")
   endif()
+  if("thread" IN_LIST GKPLAN_SANITIZE)
+    # Debian's protobuf and abseil were compiled without ThreadSanitizer, and
+    # their headers change class layouts under __SANITIZE_THREAD__ (protobuf
+    # 3.21's MapFieldBase gains two counters): code of ours compiled with it
+    # reads their objects at the wrong offsets (a SEGV in Map::FindHelper on
+    # a google.protobuf.Struct the library built). So our translation units
+    # see the libraries' layout; libstdc++'s own TSan switch is kept, and
+    # GKPLAN_TSAN marks the build for our happens-before annotations
+    # (core/tsan_annotations.h).
+    add_compile_options(-U__SANITIZE_THREAD__ -D_GLIBCXX_TSAN=1 -DGKPLAN_TSAN=1)
+  endif()
 endif()
 
 if(GKPLAN_FUZZ)

@@ -72,7 +72,9 @@ TEST(DdsWorldTest, ExecuteTakesTheStateOfItsSeqThenAnObservationAfterIt) {
   ASSERT_TRUE(observations.WaitForReaders(1, 10s));
   ASSERT_TRUE(commands.WaitForWriters(1, 10s));
 
-  std::thread robot([&] {
+  // A jthread: if Execute throws, the robot thread is joined and the test
+  // fails with the exception, instead of std::terminate on a joinable thread.
+  std::jthread robot([&] {
     const auto cmd = commands.Take(10s);
     ASSERT_TRUE(cmd.has_value());
     EXPECT_EQ(cmd->seq, 3u);

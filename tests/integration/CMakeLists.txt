@@ -36,9 +36,16 @@ target_compile_definitions(integration_test PRIVATE
   GKPLAN_CLI_BIN="$<TARGET_FILE:gkplan>"
   GKPLAN_RECORDED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/recorded")
 add_dependencies(integration_test gkplan-server gkplan)
+# Per test [s]; sanitizer builds run 3-10 times slower (the 16 concurrent
+# clients took over 150 s under ThreadSanitizer).
+if(GKPLAN_SANITIZE)
+  set(gkplan_integration_timeout 900)
+else()
+  set(gkplan_integration_timeout 150)
+endif()
 gtest_discover_tests(integration_test
   DISCOVERY_MODE PRE_TEST
-  PROPERTIES LABELS integration TIMEOUT 150)
+  PROPERTIES LABELS integration TIMEOUT ${gkplan_integration_timeout})
 
 # Faults (docs/reliability.md): malformed-request storm, cancels, killed
 # clients, deadlines, SIGTERM under load.
