@@ -79,10 +79,10 @@ void WorkerPool::Loop(std::stop_token stop) {
 }
 
 std::chrono::steady_clock::time_point SolverDeadline(std::chrono::steady_clock::time_point now,
-                                                     std::chrono::steady_clock::time_point deadline) {
-  constexpr std::chrono::steady_clock::duration kMaxMargin = std::chrono::milliseconds(50);
+                                                     std::chrono::steady_clock::time_point deadline,
+                                                     std::chrono::steady_clock::duration max_margin) {
   if (deadline <= now) return deadline;
-  return deadline - std::min<std::chrono::steady_clock::duration>((deadline - now) / 10, kMaxMargin);
+  return deadline - std::min<std::chrono::steady_clock::duration>((deadline - now) / 10, max_margin);
 }
 
 CancelWatcher::CancelWatcher(std::chrono::milliseconds interval)

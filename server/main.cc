@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   gkplan::server::ServerConfig config;
   auto& limits = config.limits;
   long long default_budget_ms = config.default_budget.count();
+  long long answer_margin_ms = config.answer_margin.count();
   long long drain_ms = config.drain_timeout.count();
   long long cancel_poll_ms = config.cancel_poll.count();
   long long shutdown_delay_ms = config.shutdown_delay.count();
@@ -32,6 +33,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--default-budget-ms", default_budget_ms,
                  "planning budget of a request without a deadline [ms]")
+      ->capture_default_str();
+  app.add_option("--answer-margin-ms", answer_margin_ms,
+                 "a search with a client deadline stops up to this long before it (at most 10 % of "
+                 "the time left) to build and send its best policy so far [ms]")
       ->capture_default_str();
   app.add_option("--drain-ms", drain_ms, "on SIGTERM, wait this long for in-flight requests [ms]")
       ->capture_default_str();
@@ -70,6 +75,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   config.default_budget = std::chrono::milliseconds(default_budget_ms);
+  config.answer_margin = std::chrono::milliseconds(answer_margin_ms);
   config.drain_timeout = std::chrono::milliseconds(drain_ms);
   config.cancel_poll = std::chrono::milliseconds(cancel_poll_ms);
   config.shutdown_delay = std::chrono::milliseconds(shutdown_delay_ms);

@@ -154,7 +154,7 @@ class PlannerService final : public v1::Planner::CallbackService {
     if (call->client_deadline) {
       call->deadline = call->start + std::chrono::duration_cast<Clock::duration>(
                                          deadline - std::chrono::system_clock::now());
-      call->solver_deadline = SolverDeadline(call->start, call->deadline);
+      call->solver_deadline = SolverDeadline(call->start, call->deadline, config_.answer_margin);
     }
 
     if (!precheck.ok()) {
@@ -302,6 +302,10 @@ void ValidateConfig(const ServerConfig& config) {
   if (config.default_budget.count() <= 0) {
     throw InvalidArgument(
         fmt::format("--default-budget-ms = {}: expected > 0", config.default_budget.count()));
+  }
+  if (config.answer_margin.count() < 0) {
+    throw InvalidArgument(
+        fmt::format("--answer-margin-ms = {}: expected >= 0", config.answer_margin.count()));
   }
   if (config.shutdown_delay.count() < 0) {
     throw InvalidArgument(

@@ -32,6 +32,10 @@ struct ServerConfig {
   std::size_t max_queue = 128;
   /// Planning budget of a request that carries no deadline [ms].
   std::chrono::milliseconds default_budget{10000};
+  /// The most time the search of a request with a deadline stops before it,
+  /// to build and send its best policy so far (it never takes more than 10 %
+  /// of the time left) [ms].
+  std::chrono::milliseconds answer_margin{50};
   /// Plaintext `HOST:PORT` serving grpc.health.v1.Health only (no tokens, no
   /// TLS) for probes and load balancers; empty = none; port 0 picks a free one.
   std::string health_listen;

@@ -132,6 +132,14 @@ std::optional<std::string> Validate(const Image& msg) {
                        msg.encoding);
   }
   if (msg.is_bigendian > 1) return fmt::format("is_bigendian: {}: expected 0 or 1", msg.is_bigendian);
+  // A frame has pixels, and OpenCV counts rows and columns in an int.
+  constexpr std::uint32_t kMaxSide = 65536;
+  if (msg.width < 1 || msg.width > kMaxSide) {
+    return fmt::format("width: {}: expected a whole number of pixels from 1 to {}", msg.width, kMaxSide);
+  }
+  if (msg.height < 1 || msg.height > kMaxSide) {
+    return fmt::format("height: {}: expected a whole number of pixels from 1 to {}", msg.height, kMaxSide);
+  }
   const std::uint64_t row = std::uint64_t{msg.width} * static_cast<std::uint64_t>(bpp);
   if (msg.step < row) {
     return fmt::format("step: {}: expected >= width × {} bytes = {}", msg.step, bpp, row);

@@ -232,8 +232,7 @@ double TimeScale() {
     char* end = nullptr;
     const double value = std::strtod(env, &end);
     if (end == env || *end != '\0' || !std::isfinite(value) || value < 1.0) {
-      std::fprintf(stderr, "GKPLAN_TEST_TIME_SCALE: \"%s\", expected a number >= 1\n", env);
-      std::abort();
+      throw std::runtime_error(std::string("GKPLAN_TEST_TIME_SCALE: \"") + env + "\": expected a number >= 1");
     }
     return value;
   }();

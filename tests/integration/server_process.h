@@ -91,8 +91,8 @@ int UnusedPort();
 /// GKPLAN_TEST_TIME_SCALE from the environment (the sanitizer test presets
 /// set it; an instrumented server answers 3-10 times slower), else 1.
 /// Tests multiply the deadlines they mean as "short but enough" by it; a
-/// value that is not a finite number >= 1 is a configuration error and
-/// aborts the test binary with a message naming it.
+/// value that is not a finite number >= 1 is a configuration error: it
+/// throws std::runtime_error naming it (the test fails, its servers stop).
 double TimeScale();
 
 /// `base` times TimeScale(), rounded to whole milliseconds.

@@ -226,7 +226,10 @@ void ExpectBestPolicySoFar(const v1::PlanResponse& response, const std::string& 
 // time) as from the in-process CLI. Regression: the server used to stop at
 // the deadline itself and answer DEADLINE_EXCEEDED.
 TEST(Service, DeadlineAnswersBudgetExhaustedLikeTheInProcessCli) {
-  ServerProcess server({"--workers", "1", "--default-budget-ms", "600000"});
+  // Under a sanitizer building and sending the policy takes longer than the
+  // default 50 ms margin leaves; the margin scales with the deadline.
+  const std::string margin_ms = std::to_string(Scaled(std::chrono::milliseconds(50)).count());
+  ServerProcess server({"--workers", "1", "--default-budget-ms", "600000", "--answer-margin-ms", margin_ms});
   const v1::PlanRequest request = UnfinishableValueIteration();
   ClientOptions options = Options(server);
   // 300 ms in a release build; the search stops 10 % before it, which under
@@ -278,7 +281,7 @@ TEST(Service, TwentyMillisecondDeadlineStopsAHardSearch) {
   } else {
     EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
   }
-  EXPECT_LT(ms, 250.0);
+  EXPECT_LT(ms, 250.0 * TimeScale());
 
   // The only worker is free again long before the search could have ended
   // (minutes), and the next answer is the ordinary one.

@@ -89,6 +89,29 @@ TEST(ImageConversionTest, MetreDepthWithoutAFinitePixelIsRefused) {
   EXPECT_EQ(ToDepthMat(ImageFromMat(metres, "32FC1", {})).at<std::uint16_t>(0, 0), 750);
 }
 
+// Regression (fuzz_dds_sample, libFuzzer): a 0-pixel-wide image with no
+// data passed Validate, and its decoding passed a null pointer to memcpy
+// (undefined behaviour). An image without pixels is refused, naming the side.
+TEST(ImageConversionTest, AnImageWithoutPixelsIsRefusedNamingTheSide) {
+  Image msg;
+  msg.encoding = "bgr8";
+  msg.width = 0;
+  msg.height = 2;
+  msg.step = 0;
+  EXPECT_EQ(Validate(msg).value_or(""), "width: 0: expected a whole number of pixels from 1 to 65536");
+  EXPECT_EQ(ErrorOf([&] { ToBgrMat(msg); }), "width: 0: expected a whole number of pixels from 1 to 65536");
+  msg.width = 3;
+  msg.height = 0;
+  msg.step = 9;
+  EXPECT_EQ(Validate(msg).value_or(""), "height: 0: expected a whole number of pixels from 1 to 65536");
+  msg.height = 70000;
+  EXPECT_EQ(Validate(msg).value_or(""), "height: 70000: expected a whole number of pixels from 1 to 65536");
+  msg.height = 1;
+  msg.data.assign(9, 0);
+  EXPECT_EQ(Validate(msg), std::nullopt);
+  EXPECT_EQ(ToBgrMat(msg).cols, 3);
+}
+
 TEST(ImageConversionTest, BigEndianMillimetreDepthIsSwapped) {
   Image msg;
   msg.width = 2;
