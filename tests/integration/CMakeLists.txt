@@ -56,4 +56,10 @@ target_compile_definitions(integration_fault_test PRIVATE
   GKPLAN_STORM_REQUESTS=${GKPLAN_STORM_REQUESTS}
   GKPLAN_SERVER_BIN="$<TARGET_FILE:gkplan-server>" GKPLAN_CLI_BIN="$<TARGET_FILE:gkplan>" GKPLAN_RECORDED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/recorded")
 add_dependencies(integration_fault_test gkplan-server gkplan)
-gtest_discover_tests(integration_fault_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "integration;fault" TIMEOUT 600)
+# The storm of 5 000 requests took over 600 s under ThreadSanitizer at load 8.
+if(GKPLAN_SANITIZE)
+  set(gkplan_fault_timeout 1800)
+else()
+  set(gkplan_fault_timeout 600)
+endif()
+gtest_discover_tests(integration_fault_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "integration;fault" TIMEOUT ${gkplan_fault_timeout})
