@@ -36,9 +36,16 @@ target_compile_definitions(integration_test PRIVATE
   GKPLAN_CLI_BIN="$<TARGET_FILE:gkplan>"
   GKPLAN_RECORDED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/recorded")
 add_dependencies(integration_test gkplan-server gkplan)
+# Per test [s]; sanitizer builds run 3-10 times slower (the 16 concurrent
+# clients took over 150 s under ThreadSanitizer).
+if(GKPLAN_SANITIZE)
+  set(gkplan_integration_timeout 900)
+else()
+  set(gkplan_integration_timeout 150)
+endif()
 gtest_discover_tests(integration_test
   DISCOVERY_MODE PRE_TEST
-  PROPERTIES LABELS integration TIMEOUT 150)
+  PROPERTIES LABELS integration TIMEOUT ${gkplan_integration_timeout})
 
 # Faults (docs/reliability.md): malformed-request storm, cancels, killed
 # clients, deadlines, SIGTERM under load.
@@ -49,4 +56,10 @@ target_compile_definitions(integration_fault_test PRIVATE
   GKPLAN_STORM_REQUESTS=${GKPLAN_STORM_REQUESTS}
   GKPLAN_SERVER_BIN="$<TARGET_FILE:gkplan-server>" GKPLAN_CLI_BIN="$<TARGET_FILE:gkplan>" GKPLAN_RECORDED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/recorded")
 add_dependencies(integration_fault_test gkplan-server gkplan)
-gtest_discover_tests(integration_fault_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "integration;fault" TIMEOUT 600)
+# The storm of 5 000 requests took over 600 s under ThreadSanitizer at load 8.
+if(GKPLAN_SANITIZE)
+  set(gkplan_fault_timeout 1800)
+else()
+  set(gkplan_fault_timeout 600)
+endif()
+gtest_discover_tests(integration_fault_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "integration;fault" TIMEOUT ${gkplan_fault_timeout})
