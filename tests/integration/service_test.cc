@@ -310,7 +310,9 @@ TEST(Service, DeadlinePassedWhileQueuedIsDeadlineExceeded) {
   // A small request is served in milliseconds while the worker is free; once
   // the hard search holds it, the small one queues until its deadline passes.
   ClientOptions probe_options = Options(server);
-  probe_options.timeout = std::chrono::milliseconds(200);
+  // Scaled: under a sanitizer 200 ms can run out before the server has the
+  // call, which then never queues.
+  probe_options.timeout = Scaled(std::chrono::milliseconds(200));
   PlannerClient probe(probe_options);
   v1::PlanRequest small = SmallPlan("drawer");
   small.set_request_id("queued");
