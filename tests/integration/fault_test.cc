@@ -357,7 +357,7 @@ TEST(Fault, HundredThousandMalformedRequestsChangeNothing) {
   // (preset asan) checks for unreachable memory at exit.
   // Not under a sanitizer: ASan's quarantine and TSan's shadow memory grow
   // RSS with every allocation by design.
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#if !defined(__SANITIZE_ADDRESS__) && !defined(GKPLAN_TSAN)  // the tsan preset hides __SANITIZE_THREAD__ (cmake/Sanitizers.cmake)
   EXPECT_LT(rss[2] - rss[1], 4 * 1024) << "the server's memory kept growing in the storm's second half";
 #endif
   // Under LeakSanitizer (preset asan) a leak makes the server's exit code 23.
