@@ -61,12 +61,12 @@ class WorkerPool {
 
 /// When the solver must stop so that its BUDGET_EXHAUSTED answer reaches a
 /// client whose deadline is `deadline`: a margin before it of 10 % of the time
-/// left at `now`, at most `max_margin` (room for the last expansion and for
+/// left at `now`, at most `max_margin` (ServerConfig::answer_margin; room for the last expansion and for
 /// building, serialising and sending the policy; short deadlines keep 90 % for
 /// planning). A deadline already passed is returned unchanged.
 std::chrono::steady_clock::time_point SolverDeadline(
     std::chrono::steady_clock::time_point now, std::chrono::steady_clock::time_point deadline,
-    std::chrono::steady_clock::duration max_margin = std::chrono::milliseconds(50));
+    std::chrono::steady_clock::duration max_margin);
 
 /// What the watcher knows of one in-flight call.
 struct WatchedCall {
