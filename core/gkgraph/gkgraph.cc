@@ -176,6 +176,14 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
     edges_.push_back(std::move(c));
   }
 
+  for (const CompiledEdge& edge : edges_) {
+    for (const CompiledMode& mode : edge.modes) {
+      for (const CompiledCondition& cond : mode.when) condition_edges_.push_back(cond.edge);
+    }
+  }
+  std::sort(condition_edges_.begin(), condition_edges_.end());
+  condition_edges_.erase(std::unique(condition_edges_.begin(), condition_edges_.end()), condition_edges_.end());
+
   BodyTreeResult result = BuildBodyTree(start, ActiveModes(start));
   if (result.error == TreeError::kDisconnected) {
     throw InvalidArgument(Format(
@@ -233,14 +241,9 @@ std::vector<int> GkGraph::ActiveModes(const State& x) const {
   return modes;
 }
 
-void GkGraph::ActiveModesInto(const State& x, std::vector<int>* modes) const {
+template <typename CoordinateOf>
+void GkGraph::SelectModes(const CoordinateOf& coordinate_of, std::vector<int>* modes) const {
   modes->resize(edges_.size());
-  // Conditions of several edges often read one edge (a latch's handle): each
-  // coordinate is computed once.
-  thread_local std::vector<double> coordinate;
-  thread_local std::vector<char> known;
-  known.assign(edges_.size(), 0);
-  coordinate.resize(edges_.size());
   for (std::size_t e = 0; e < edges_.size(); ++e) {
     // Single-mode edges without conditions need no evaluation.
     const auto& m = edges_[e].modes;
@@ -252,11 +255,7 @@ void GkGraph::ActiveModesInto(const State& x, std::vector<int>* modes) const {
     for (std::size_t k = 0; k < m.size() && active < 0; ++k) {
       bool holds = true;
       for (const CompiledCondition& cond : m[k].when) {
-        if (!known[cond.edge]) {
-          coordinate[cond.edge] = JointCoordinate(cond.edge, x);
-          known[cond.edge] = 1;
-        }
-        const double q = coordinate[cond.edge];
+        const double q = coordinate_of(cond.edge);
         if (q < cond.lower || q > cond.upper) {
           holds = false;
           break;
@@ -266,6 +265,28 @@ void GkGraph::ActiveModesInto(const State& x, std::vector<int>* modes) const {
     }
     (*modes)[e] = active;
   }
+}
+
+void GkGraph::ActiveModesInto(const State& x, std::vector<int>* modes) const {
+  // Conditions of several edges often read one edge (a latch's handle): each
+  // coordinate is computed once.
+  thread_local std::vector<double> coordinate;
+  thread_local std::vector<char> known;
+  known.assign(edges_.size(), 0);
+  coordinate.resize(edges_.size());
+  SelectModes(
+      [&](int e) {
+        if (!known[e]) {
+          coordinate[e] = JointCoordinate(e, x);
+          known[e] = 1;
+        }
+        return coordinate[e];
+      },
+      modes);
+}
+
+void GkGraph::ActiveModesFromCoordinatesInto(const double* coordinate, std::vector<int>* modes) const {
+  SelectModes([&](int e) { return coordinate[e]; }, modes);
 }
 
 const Joint& GkGraph::JointOf(int e, int mode) const {

@@ -87,6 +87,13 @@ class GkGraph {
   std::vector<int> ActiveModes(const State& x) const;
   /// ActiveModes into `*modes`, reusing its storage.
   void ActiveModesInto(const State& x, std::vector<int>* modes) const;
+  /// The modes ActiveModesInto gives for a state in which every edge e that a
+  /// condition reads has the joint coordinate `coordinate[e]` (one entry per
+  /// edge; the others are not read) [m or rad]. For a caller that tracks those
+  /// coordinates as the joints move instead of measuring them from the poses.
+  void ActiveModesFromCoordinatesInto(const double* coordinate, std::vector<int>* modes) const;
+  /// The edges some mode's condition reads, ascending, each once.
+  const std::vector<int>& condition_edges() const { return condition_edges_; }
   /// The joint of edge `e` under mode `mode` (-1 = rigid).
   const Joint& JointOf(int e, int mode) const;
 
@@ -98,6 +105,11 @@ class GkGraph {
   const BodyTree* static_tree() const { return static_tree_ ? &*static_tree_ : nullptr; }
 
  private:
+  // The first mode of each edge whose conditions hold, reading coordinates
+  // through `coordinate_of(edge)`.
+  template <typename CoordinateOf>
+  void SelectModes(const CoordinateOf& coordinate_of, std::vector<int>* modes) const;
+
   std::string name_;
   std::vector<CompiledEdge> edges_;
   std::size_t num_vertices_ = 0;
@@ -105,6 +117,7 @@ class GkGraph {
   bool state_dependent_ = false;
   std::optional<BodyTree> static_tree_;
   std::uint64_t uid_ = 0;
+  std::vector<int> condition_edges_;
 };
 
 /// Two states are equal when every position agrees within `position_tolerance`

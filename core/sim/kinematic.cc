@@ -129,6 +129,14 @@ class KinematicSimulator final : public Simulator {
 
  private:
   // With `used_modes`, ORs in bit mode + 1 per edge for every sub-step's modes.
+  //
+  // Between two changes of the body tree (a segment) the chain's joints are
+  // tracked in joint space: the action vertex, the joints' world axes and the
+  // coordinates of the edges that conditions read move with each sub-step's
+  // dq, and every other vertex is placed once at the segment's end from the
+  // summed dq (forward kinematics: a sub-step's motion about a joint whose
+  // axis its parents moved is that joint's motion about its first axis
+  // carried by the parents, so the motions compose into one per joint).
   void Step(const GkGraph& graph, const State& x, int vertex, const Eigen::Vector3d& force, State* out,
             std::uint64_t* used_modes) const {
     State& y = *out;
@@ -143,20 +151,20 @@ class KinematicSimulator final : public Simulator {
       // A static tree is every edge in its only mode.
       std::fill(used_modes, used_modes + graph.edges().size(), std::uint64_t{2});
     }
-    // Only a state-dependent mechanism rebuilds its tree per sub-step (and
-    // allocates); a static tree costs no allocation once the scratch below has
-    // grown and `out` has room for the state.
     // Per-thread scratch: Step runs millions of times per plan and is called
-    // from several solver threads at once.
+    // from several solver threads at once; once it has grown a SIM call
+    // allocates nothing.
     thread_local BodyTreeResult dynamic;
     thread_local std::vector<int> modes;
     thread_local std::vector<int> tree_modes;
     thread_local std::vector<ChainJoint> chain;
     thread_local std::vector<char> blocked;
-    // The first sub-step of a state-dependent mechanism (its modes, tree and
-    // chain at x) is the same for every action from x: the planner simulates
-    // all of a state's actions, candidate by candidate, in a row, so it is
-    // kept per graph for the next call with the same vertex and bit-identical x.
+    thread_local Segment segment;
+    // The first sub-step of a state-dependent mechanism (its modes, tree,
+    // chain and segment at x) is the same for every action from x: the
+    // planner simulates all of a state's actions, candidate by candidate, in
+    // a row, so it is kept per graph for the next call with the same vertex
+    // and bit-identical x.
     struct FirstStep {
       std::uint64_t graph = 0;  // GkGraph::uid; 0 = empty
       int vertex = -1;
@@ -164,18 +172,20 @@ class KinematicSimulator final : public Simulator {
       std::vector<int> modes;
       BodyTreeResult tree;
       std::vector<ChainJoint> chain;
+      Segment segment;
     };
     thread_local std::array<FirstStep, 4> first_steps;
     thread_local std::size_t next_first_step = 0;
     chain.clear();
+    segment.tree = nullptr;
     const BodyTree* built = nullptr;  // the state-dependent tree in use
 
     for (int s = 0; s < substeps; ++s) {
       const BodyTree* tree = fixed_tree;
-      // The tree (and the chain, whose ranges are tracked as the joints move)
-      // carries over from the last sub-step unless a mode changed.
+      // The tree (and the chain, whose ranges and axes are tracked as the
+      // joints move) carries over from the last sub-step unless a mode changed.
       bool same_tree = fixed_tree != nullptr && s > 0;
-      bool chain_ready = false;  // the first sub-step's chain came with its tree
+      bool chain_ready = false;  // the first sub-step's chain and segment came with its tree
       if (tree == nullptr && s == 0) {
         FirstStep* first = nullptr;
         for (FirstStep& entry : first_steps) {
@@ -191,7 +201,10 @@ class KinematicSimulator final : public Simulator {
           graph.ActiveModesInto(y, &first->modes);
           graph.BuildBodyTreeInto(y, first->modes, &first->tree);
           first->chain.clear();
-          if (first->tree.error == TreeError::kNone) BuildChain(graph, first->tree.tree, vertex, y, &first->chain);
+          if (first->tree.error == TreeError::kNone) {
+            BuildChain(graph, first->tree.tree, vertex, y, &first->chain);
+            StartSegment(graph, first->tree.tree, first->chain, vertex, y, &first->segment);
+          }
           first->x = x;
           first->vertex = vertex;
           first->graph = graph.uid();
@@ -205,10 +218,17 @@ class KinematicSimulator final : public Simulator {
         if (first->tree.error != TreeError::kNone) break;
         tree_modes = first_modes;
         chain = first->chain;
+        segment = first->segment;
         built = tree = &first->tree.tree;
         chain_ready = true;
       } else if (tree == nullptr) {
-        graph.ActiveModesInto(y, &modes);
+        if (segment.exact_conditions) {
+          // A condition reads an edge whose coordinate is not tracked: measure it.
+          PlaceSegment(chain, &segment, &y);
+          graph.ActiveModesInto(y, &modes);
+        } else {
+          graph.ActiveModesFromCoordinatesInto(segment.coordinate.data(), &modes);
+        }
         if (used_modes != nullptr) {
           for (std::size_t e = 0; e < modes.size(); ++e) used_modes[e] |= std::uint64_t{1} << (modes[e] + 1);
         }
@@ -218,9 +238,13 @@ class KinematicSimulator final : public Simulator {
         // distance from it), so rebuilding would give the same tree.
         same_tree = modes == tree_modes;
         if (!same_tree) {
+          PlaceSegment(chain, &segment, &y);
           graph.BuildBodyTreeInto(y, modes, &dynamic);
           tree_modes = modes;
-          if (dynamic.error != TreeError::kNone) break;
+          if (dynamic.error != TreeError::kNone) {
+            segment.tree = nullptr;  // placed above
+            break;
+          }
           built = &dynamic.tree;
         }
         tree = built;
@@ -228,25 +252,17 @@ class KinematicSimulator final : public Simulator {
 
       if (!chain_ready && !same_tree) {
         BuildChain(graph, *tree, vertex, y, &chain);
-      } else if (!chain_ready) {
-        // Same tree: the ranges were tracked as the joints moved; only the
-        // world axes of joints carried by moving parents need refreshing.
-        for (ChainJoint& cj : chain) {
-          const JointMember& rep = tree->groups[cj.group].members[0];
-          const Joint& joint = graph.JointOf(rep.edge, rep.mode);
-          const Eigen::Isometry3d& X_wi = y[graph.edges()[rep.edge].from];
-          cj.axis = X_wi.linear() * joint.axis;
-          cj.point = X_wi * joint.point;
-        }
+        StartSegment(graph, *tree, chain, vertex, y, &segment);
       }
       if (chain.empty()) break;
       if (fixed_tree != nullptr && chain.size() == 1) {
         SingleJointStep(*tree, chain[0], vertex, force, h, substeps - s, out);
+        segment.tree = nullptr;  // placed
         break;
       }
 
       const int m = static_cast<int>(chain.size());
-      const Eigen::Vector3d& p = y[vertex].translation();
+      const Eigen::Vector3d& p = segment.p;
       ChainMatrix J(3, m);
       for (int k = 0; k < m; ++k) {
         const JointGroup& group = tree->groups[chain[k].group];
@@ -296,12 +312,116 @@ class KinematicSimulator final : public Simulator {
         moved = true;
         chain[k].lo -= d;
         chain[k].hi -= d;
+        segment.moved[static_cast<std::size_t>(k)] += d;
         const JointGroup& group = tree->groups[chain[k].group];
         const Eigen::Isometry3d T = GroupMotion(group, chain[k], d);
-        for (int v : tree->subtree_vertices[chain[k].group]) y[v] = T * y[v];
+        // The joints leafward of k hang on bodies that k moves.
+        segment.p = T * segment.p;
+        for (int j = 0; j < k; ++j) {
+          chain[j].axis = T.linear() * chain[j].axis;
+          chain[j].point = T * chain[j].point;
+        }
+        for (const int e : graph.condition_edges()) {
+          if (segment.role[e] != k) continue;
+          double& q = segment.coordinate[e];
+          q += d;
+          // JointCoordinate's range for a revolute joint: (-π, π].
+          if (group.type == JointType::kRevolute) {
+            constexpr double kPi = 3.14159265358979323846;
+            if (q > kPi) q -= 2.0 * kPi;
+            if (q <= -kPi) q += 2.0 * kPi;
+          }
+        }
       }
       if (!moved) break;
     }
+    PlaceSegment(chain, &segment, &y);
+  }
+
+  // What a segment tracks; see Step.
+  struct Segment {
+    const BodyTree* tree = nullptr;  // null: nothing to place
+    std::vector<ChainJoint> start;   // the chain at the segment's start
+    std::vector<double> moved;       // per chain joint: the dq summed since then
+    std::vector<int> band;           // per vertex: the leaf-most chain joint that carries it, or -1
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();  // the action vertex, moved
+    std::vector<double> coordinate;  // per edge read by a condition: its joint coordinate [m or rad]
+    std::vector<int> role;           // per such edge: the chain joint whose dq it takes, -1 constant
+    bool exact_conditions = false;   // some such edge moves otherwise: measure it from the poses
+  };
+
+  // A segment starting at y with `chain` (built at y in `tree`).
+  static void StartSegment(const GkGraph& graph, const BodyTree& tree, const std::vector<ChainJoint>& chain,
+                           int vertex, const State& y, Segment* seg) {
+    seg->tree = &tree;
+    seg->start = chain;
+    seg->moved.assign(chain.size(), 0.0);
+    seg->band.assign(y.size(), -1);
+    for (std::size_t j = chain.size(); j-- > 0;) {
+      for (const int v : tree.subtree_vertices[chain[j].group]) seg->band[v] = static_cast<int>(j);
+    }
+    seg->p = y[vertex].translation();
+    seg->exact_conditions = false;
+    const std::vector<int>& reads = graph.condition_edges();
+    if (reads.empty()) return;
+    seg->coordinate.resize(graph.edges().size());
+    seg->role.assign(graph.edges().size(), -2);  // -2: no condition reads it
+    for (const int e : reads) {
+      seg->coordinate[e] = graph.JointCoordinate(e, y);
+      seg->role[e] = -1;  // an edge no chain joint moves keeps its coordinate
+    }
+    for (std::size_t k = 0; k < chain.size(); ++k) {
+      const JointGroup& group = tree.groups[chain[k].group];
+      for (std::size_t i = 0; i < group.members.size(); ++i) {
+        const JointMember& member = group.members[i];
+        if (seg->role[member.edge] == -2) continue;
+        // The representative moves by exactly dq along its own joint, which
+        // must be the one its coordinate is measured along (the first
+        // non-rigid mode's); another member's axis agrees only within the
+        // grouping tolerance.
+        const auto& edge_modes = graph.edges()[member.edge].modes;
+        int measured = -1;
+        for (std::size_t md = 0; md < edge_modes.size() && measured < 0; ++md) {
+          if (edge_modes[md].joint.type != JointType::kRigid) measured = static_cast<int>(md);
+        }
+        if (i == 0 && member.mode == measured) {
+          seg->role[member.edge] = static_cast<int>(k);
+        } else {
+          seg->exact_conditions = true;
+        }
+      }
+    }
+  }
+
+  // Places every vertex the segment's joints carry and starts the next
+  // segment from there (the chain's tracked axes and ranges carry over).
+  static void PlaceSegment(const std::vector<ChainJoint>& chain, Segment* seg, State* y) {
+    if (seg->tree == nullptr) return;
+    const std::size_t m = seg->start.size();
+    bool any = false;
+    for (std::size_t k = 0; k < m; ++k) any = any || seg->moved[k] != 0.0;
+    if (!any) return;
+    // carry[j] = T_{m-1} ... T_j: what moves a vertex whose leaf-most joint is j.
+    std::array<Eigen::Isometry3d, kMaxChain> carry_fixed;
+    thread_local std::vector<Eigen::Isometry3d> carry_heap;
+    Eigen::Isometry3d* carry = carry_fixed.data();
+    if (m > carry_fixed.size()) {
+      carry_heap.resize(m);
+      carry = carry_heap.data();
+    }
+    Eigen::Isometry3d P = Eigen::Isometry3d::Identity();
+    for (std::size_t k = m; k-- > 0;) {
+      if (seg->moved[k] != 0.0) {
+        P = P * GroupMotion(seg->tree->groups[seg->start[k].group], seg->start[k], seg->moved[k]);
+      }
+      carry[k] = P;
+    }
+    for (std::size_t v = 0; v < y->size(); ++v) {
+      const int j = seg->band[v];
+      if (j >= 0) (*y)[v] = carry[j] * (*y)[v];
+    }
+    seg->start = chain;
+    std::fill(seg->moved.begin(), seg->moved.end(), 0.0);
   }
 
   // One joint on the fixed body, static tree: its world axis never moves, so
