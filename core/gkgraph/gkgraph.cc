@@ -26,34 +26,37 @@ bool Finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
 bool FinitePose(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
 
-void CheckJoint(const Joint& joint, const std::string& path) {
+// `path_of()` names the joint in a message; it is only called to throw
+// (building paths for every valid joint cost a plan's graphs a few per cent).
+template <typename PathOf>
+void CheckJoint(const Joint& joint, const PathOf& path_of) {
   if (joint.type != JointType::kRigid) {
     if (!Finite(joint.axis)) {
-      throw InvalidArgument(Format("{}.axis: not finite ({}, {}, {}) (expected a unit vector)", path,
+      throw InvalidArgument(Format("{}.axis: not finite ({}, {}, {}) (expected a unit vector)", path_of(),
                                    FormatDouble(joint.axis.x()), FormatDouble(joint.axis.y()),
                                    FormatDouble(joint.axis.z())));
     }
     const double norm = joint.axis.norm();
     if (std::abs(norm - 1.0) > kUnitTolerance) {
-      throw InvalidArgument(Format("{}.axis: not a unit vector (|axis| = {})", path, FormatDouble(norm)));
+      throw InvalidArgument(Format("{}.axis: not a unit vector (|axis| = {})", path_of(), FormatDouble(norm)));
     }
   }
   if (!Finite(joint.point)) {
-    throw InvalidArgument(Format("{}.point: not finite ({}, {}, {}) (expected finite coordinates in metres)", path,
+    throw InvalidArgument(Format("{}.point: not finite ({}, {}, {}) (expected finite coordinates in metres)", path_of(),
                                  FormatDouble(joint.point.x()), FormatDouble(joint.point.y()),
                                  FormatDouble(joint.point.z())));
   }
   if (!std::isfinite(joint.lower)) {
-    throw InvalidArgument(Format("{}.lower: not finite ({}) (expected a finite limit)", path,
+    throw InvalidArgument(Format("{}.lower: not finite ({}) (expected a finite limit)", path_of(),
                                  FormatDouble(joint.lower)));
   }
   if (!std::isfinite(joint.upper)) {
-    throw InvalidArgument(Format("{}.upper: not finite ({}) (expected a finite limit)", path,
+    throw InvalidArgument(Format("{}.upper: not finite ({}) (expected a finite limit)", path_of(),
                                  FormatDouble(joint.upper)));
   }
   if (joint.lower > joint.upper) {
     throw InvalidArgument(Format("{}: lower > upper (lower = {}, upper = {}; expected lower <= upper)",
-                                 path, FormatDouble(joint.lower), FormatDouble(joint.upper)));
+                                 path_of(), FormatDouble(joint.lower), FormatDouble(joint.upper)));
   }
 }
 
@@ -111,54 +114,54 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
   std::unordered_map<std::string, int> edge_index;
   for (std::size_t k = 0; k < mechanism.edges.size(); ++k) {
     const Edge& e = mechanism.edges[k];
-    const std::string epath = Format("{}.edges[{}]", path, k);
-    if (e.id.empty()) throw InvalidArgument(Format("{}.id: empty (expected an edge id)", epath));
+    const auto epath = [&] { return Format("{}.edges[{}]", path, k); };
+    if (e.id.empty()) throw InvalidArgument(Format("{}.id: empty (expected an edge id)", epath()));
     if (!edge_index.emplace(e.id, static_cast<int>(k)).second) {
-      throw InvalidArgument(Format("{}.id: duplicate edge id '{}' (expected unique ids; edges[{}] has it too)", epath,
+      throw InvalidArgument(Format("{}.id: duplicate edge id '{}' (expected unique ids; edges[{}] has it too)", epath(),
                                    e.id, edge_index.at(e.id)));
     }
   }
   const State start = vertices.start_state();
   for (std::size_t k = 0; k < mechanism.edges.size(); ++k) {
     const Edge& e = mechanism.edges[k];
-    const std::string epath = Format("{}.edges[{}]", path, k);
+    const auto epath = [&] { return Format("{}.edges[{}]", path, k); };
     CompiledEdge c;
     c.id = e.id;
     c.from = vertices.Find(e.from);
     c.to = vertices.Find(e.to);
     if (c.from < 0) {
-      throw InvalidArgument(Format("{}.from: unknown vertex '{}' ({})", epath, e.from, kVertexIdExpected));
+      throw InvalidArgument(Format("{}.from: unknown vertex '{}' ({})", epath(), e.from, kVertexIdExpected));
     }
-    if (c.to < 0) throw InvalidArgument(Format("{}.to: unknown vertex '{}' ({})", epath, e.to, kVertexIdExpected));
+    if (c.to < 0) throw InvalidArgument(Format("{}.to: unknown vertex '{}' ({})", epath(), e.to, kVertexIdExpected));
     if (c.from == c.to) {
       throw InvalidArgument(
-          Format("{}.to: same vertex as from ('{}'; expected a vertex other than from)", epath, e.to));
+          Format("{}.to: same vertex as from ('{}'; expected a vertex other than from)", epath(), e.to));
     }
-    if (e.modes.empty()) throw InvalidArgument(Format("{}.modes: empty (expected at least one mode)", epath));
+    if (e.modes.empty()) throw InvalidArgument(Format("{}.modes: empty (expected at least one mode)", epath()));
     if (e.modes.size() > 1) state_dependent_ = true;
     for (std::size_t m = 0; m < e.modes.size(); ++m) {
       const EdgeMode& mode = e.modes[m];
-      const std::string mpath = Format("{}.modes[{}]", epath, m);
-      CheckJoint(mode.joint, mpath + ".joint");
+      const auto mpath = [&] { return Format("{}.modes[{}]", epath(), m); };
+      CheckJoint(mode.joint, [&] { return mpath() + ".joint"; });
       CompiledMode cm;
       cm.joint = mode.joint;
       if (cm.joint.type != JointType::kRigid) cm.joint.axis.normalize();
       if (!mode.when.empty()) state_dependent_ = true;
       for (std::size_t w = 0; w < mode.when.size(); ++w) {
         const Condition& cond = mode.when[w];
-        const std::string wpath = Format("{}.when[{}]", mpath, w);
+        const auto wpath = [&] { return Format("{}.when[{}]", mpath(), w); };
         const auto it = edge_index.find(cond.edge);
         if (it == edge_index.end()) {
           throw InvalidArgument(Format("{}.edge: unknown edge '{}' (expected the id of one of this candidate's edges)",
-                                       wpath, cond.edge));
+                                       wpath(), cond.edge));
         }
         if (!std::isfinite(cond.lower) || !std::isfinite(cond.upper)) {
-          throw InvalidArgument(Format("{}: not finite (lower = {}, upper = {}; expected finite bounds)", wpath,
+          throw InvalidArgument(Format("{}: not finite (lower = {}, upper = {}; expected finite bounds)", wpath(),
                                        FormatDouble(cond.lower), FormatDouble(cond.upper)));
         }
         if (cond.lower > cond.upper) {
           throw InvalidArgument(Format("{}: lower > upper (lower = {}, upper = {}; expected lower <= upper)",
-                                       wpath, FormatDouble(cond.lower), FormatDouble(cond.upper)));
+                                       wpath(), FormatDouble(cond.lower), FormatDouble(cond.upper)));
         }
         cm.when.push_back({it->second, cond.lower, cond.upper});
       }
@@ -167,7 +170,7 @@ GkGraph::GkGraph(const VertexTable& vertices, const Mechanism& mechanism, const 
     if (e.reference) {
       if (!FinitePose(*e.reference)) {
         throw InvalidArgument(
-            Format("{}.reference: not finite ({}) (expected finite numbers)", epath, DescribeNonFinite(*e.reference)));
+            Format("{}.reference: not finite ({}) (expected finite numbers)", epath(), DescribeNonFinite(*e.reference)));
       }
       c.X_ij_ref = *e.reference;
     } else {

@@ -160,11 +160,12 @@ class KinematicSimulator final : public Simulator {
     thread_local std::vector<ChainJoint> chain;
     thread_local std::vector<char> blocked;
     thread_local Segment segment;
-    // The first sub-step of a state-dependent mechanism (its modes, tree,
-    // chain and segment at x) is the same for every action from x: the
-    // planner simulates all of a state's actions, candidate by candidate, in
-    // a row, so it is kept per graph for the next call with the same vertex
-    // and bit-identical x.
+    // The first sub-step (the chain at x, and for a state-dependent mechanism
+    // its modes, tree and segment) is the same for every action from x: the
+    // planner simulates all of a state's actions under each candidate, so it
+    // is kept per graph for the next call with the same vertex and
+    // bit-identical x. Direct-mapped by GkGraph::uid: a problem's graphs
+    // have consecutive uids.
     struct FirstStep {
       std::uint64_t graph = 0;  // GkGraph::uid; 0 = empty
       int vertex = -1;
@@ -174,8 +175,7 @@ class KinematicSimulator final : public Simulator {
       std::vector<ChainJoint> chain;
       Segment segment;
     };
-    thread_local std::array<FirstStep, 4> first_steps;
-    thread_local std::size_t next_first_step = 0;
+    thread_local std::array<FirstStep, 16> first_steps;
     chain.clear();
     segment.tree = nullptr;
     const BodyTree* built = nullptr;  // the state-dependent tree in use
@@ -186,40 +186,49 @@ class KinematicSimulator final : public Simulator {
       // joints move) carries over from the last sub-step unless a mode changed.
       bool same_tree = fixed_tree != nullptr && s > 0;
       bool chain_ready = false;  // the first sub-step's chain and segment came with its tree
-      if (tree == nullptr && s == 0) {
-        FirstStep* first = nullptr;
-        for (FirstStep& entry : first_steps) {
-          if (entry.graph == graph.uid()) first = &entry;
-        }
-        if (first == nullptr) {
-          first = &first_steps[next_first_step];
-          next_first_step = (next_first_step + 1) % first_steps.size();
-          first->graph = 0;
-        }
-        if (first->graph == 0 || first->vertex != vertex || !SameBits(first->x, x)) {
-          first->graph = 0;  // until the entry below is complete
-          graph.ActiveModesInto(y, &first->modes);
-          graph.BuildBodyTreeInto(y, first->modes, &first->tree);
-          first->chain.clear();
-          if (first->tree.error == TreeError::kNone) {
-            BuildChain(graph, first->tree.tree, vertex, y, &first->chain);
-            StartSegment(graph, first->tree.tree, first->chain, vertex, y, &first->segment);
+      if (s == 0) {
+        FirstStep& first = first_steps[graph.uid() % first_steps.size()];
+        if (first.graph != graph.uid() || first.vertex != vertex || !SameBits(first.x, x)) {
+          first.graph = 0;  // until the entry below is complete
+          first.chain.clear();
+          first.segment.tree = nullptr;
+          const BodyTree* first_tree = fixed_tree;
+          if (fixed_tree == nullptr) {
+            graph.ActiveModesInto(y, &first.modes);
+            graph.BuildBodyTreeInto(y, first.modes, &first.tree);
+            first_tree = first.tree.error == TreeError::kNone ? &first.tree.tree : nullptr;
           }
-          first->x = x;
-          first->vertex = vertex;
-          first->graph = graph.uid();
+          if (first_tree != nullptr) {
+            BuildChain(graph, *first_tree, vertex, y, &first.chain);
+            // A single joint of a static tree takes its own path.
+            if (fixed_tree == nullptr || first.chain.size() > 1) {
+              StartSegment(graph, *first_tree, first.chain, vertex, y, &first.segment);
+            }
+          }
+          first.x = x;
+          first.vertex = vertex;
+          first.graph = graph.uid();
         }
-        const std::vector<int>& first_modes = first->modes;
-        if (used_modes != nullptr) {
-          for (std::size_t e = 0; e < first_modes.size(); ++e) used_modes[e] |= std::uint64_t{1} << (first_modes[e] + 1);
+        if (fixed_tree == nullptr) {
+          const std::vector<int>& first_modes = first.modes;
+          if (used_modes != nullptr) {
+            for (std::size_t e = 0; e < first_modes.size(); ++e) {
+              used_modes[e] |= std::uint64_t{1} << (first_modes[e] + 1);
+            }
+          }
+          // A state whose bodies do not form a tree cannot be moved
+          // consistently: it stays where it is.
+          if (first.tree.error != TreeError::kNone) break;
+          tree_modes = first_modes;
+          built = tree = &first.tree.tree;
         }
-        // A state whose bodies do not form a tree cannot be moved
-        // consistently: it stays where it is.
-        if (first->tree.error != TreeError::kNone) break;
-        tree_modes = first_modes;
-        chain = first->chain;
-        segment = first->segment;
-        built = tree = &first->tree.tree;
+        if (first.chain.empty()) break;
+        if (fixed_tree != nullptr && first.chain.size() == 1) {
+          SingleJointStep(*tree, first.chain[0], vertex, force, h, substeps, out);
+          break;
+        }
+        chain = first.chain;
+        segment = first.segment;
         chain_ready = true;
       } else if (tree == nullptr) {
         if (segment.exact_conditions) {
@@ -255,11 +264,6 @@ class KinematicSimulator final : public Simulator {
         StartSegment(graph, *tree, chain, vertex, y, &segment);
       }
       if (chain.empty()) break;
-      if (fixed_tree != nullptr && chain.size() == 1) {
-        SingleJointStep(*tree, chain[0], vertex, force, h, substeps - s, out);
-        segment.tree = nullptr;  // placed
-        break;
-      }
 
       const int m = static_cast<int>(chain.size());
       const Eigen::Vector3d& p = segment.p;
