@@ -281,3 +281,97 @@ TEST(KinematicSim, StateDependentOutcomeDoesNotDependOnTheCallsBeforeIt) {
 
 }  // namespace
 }  // namespace gkplan
+
+namespace gkplan {
+namespace {
+
+// LatchedDoor with a second latch vertex on the latch body and a second slide
+// edge parallel to the first: the latch's two slides are one joint group, of
+// which one edge is the representative. The hinge's condition reads
+// `condition_edge`.
+Problem LatchedDoorWithTwoSlides(const std::string& condition_edge) {
+  Problem p = LatchedDoor();
+  p.vertices.push_back(Vertex{"latch2", At(0.05, 0.5, 0.1), false});
+  Mechanism& m = p.candidates[0];
+  m.edges.push_back(JointEdge("slide2", "door", "latch2", JointType::kPrismatic, -Eigen::Vector3d::UnitZ(),
+                              Eigen::Vector3d::Zero(), 0.0, 0.05));
+  m.edges.push_back(RigidEdge("latch-bar", "latch", "latch2"));
+  m.edges[0].modes[0].when[0].edge = condition_edge;
+  return p;
+}
+
+TEST(KinematicSim, ALatchReadThroughEitherParallelEdgeReleasesTheDoorAlike) {
+  // One of the two slides is its group's representative, whose coordinate the
+  // simulator tracks through the sub-steps; the other's is measured from the
+  // moved poses. Both are the same coordinate, so the door moves alike.
+  const Problem a = LatchedDoorWithTwoSlides("slide");
+  const Problem b = LatchedDoorWithTwoSlides("slide2");
+  for (const Eigen::Vector3d& f : {Eigen::Vector3d(1, 0, -1), Eigen::Vector3d(0.5, 0.3, -1.5),
+                                   Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 0, -1)}) {
+    const State ya = Simulate(a, 0, f);
+    const State yb = Simulate(b, 0, f);
+    EXPECT_TRUE(SameState(ya, yb, 1e-12, 1e-12)) << "force " << f.transpose();
+  }
+  const State released = Simulate(a, 0, Eigen::Vector3d(1, 0, -1));
+  EXPECT_GT(released[1].translation().x(), 0.01);  // the door turned
+}
+
+TEST(KinematicSim, EveryBodyStaysRigidWhenTheLatchReleasesMidAction) {
+  // The vertices a chain joint carries are placed once per tree from the
+  // joints' summed motion: each must land where its body took it.
+  const Scenario s = MakeScenario("latched-door", 0);
+  const BeliefMdp mdp(s.problem);
+  const std::vector<Eigen::Vector3d>& forces = mdp.forces();
+  int moved = 0;  // calls that moved something
+  for (std::size_t c = 0; c < mdp.graphs().size(); ++c) {
+    const GkGraph& graph = mdp.graphs()[c];
+    // From the start (the latch holds; pushes that turn the lever far enough
+    // release it mid-action) and with the lever pushed down (released).
+    std::vector<State> starts{mdp.start()};
+    State down = mdp.start();
+    for (int k = 0; k < 12; ++k) down = mdp.simulator().Step(graph, down, mdp.action_vertex(), Eigen::Vector3d(0, 0, -1));
+    starts.push_back(down);
+    for (const State& x : starts) {
+      for (const Eigen::Vector3d& f : forces) {
+        const State y = mdp.simulator().Step(graph, x, mdp.action_vertex(), f);
+        if (!SameState(x, y, 1e-6, 1e-6)) ++moved;
+        for (const CompiledEdge& edge : graph.edges()) {
+          if (edge.modes.size() != 1 || edge.modes[0].joint.type != JointType::kRigid) continue;
+          const Eigen::Isometry3d before = x[edge.from].inverse() * x[edge.to];
+          const Eigen::Isometry3d after = y[edge.from].inverse() * y[edge.to];
+          EXPECT_LT((before.matrix() - after.matrix()).cwiseAbs().maxCoeff(), 1e-12)
+              << "candidate " << c << ", edge " << edge.id << ", force " << f.transpose();
+        }
+      }
+    }
+  }
+  EXPECT_GT(moved, 0);
+}
+
+TEST(KinematicSim, TwoHalfStepsMoveTheLatchedDoorAsOneWholeStep) {
+  // Both take the same 5 mm sub-steps; the half steps place every vertex
+  // half-way and start again from the placed poses, so a vertex placed wrong
+  // at the end of a call (or a coordinate tracked wrong) makes them differ.
+  const Scenario s = MakeScenario("latched-door", 0);
+  const BeliefMdp mdp(s.problem);
+  const auto whole = MakeKinematicSimulator(0.05);
+  const auto half = MakeKinematicSimulator(0.025);
+  const int v = mdp.action_vertex();
+  for (std::size_t c = 0; c < mdp.graphs().size(); ++c) {
+    const GkGraph& graph = mdp.graphs()[c];
+    std::vector<State> starts{mdp.start()};
+    State down = mdp.start();
+    for (int k = 0; k < 12; ++k) down = whole->Step(graph, down, v, Eigen::Vector3d(0, 0, -1));
+    starts.push_back(down);
+    for (const State& x : starts) {
+      for (const Eigen::Vector3d& f : mdp.forces()) {
+        const State one = whole->Step(graph, x, v, f);
+        const State two = half->Step(graph, half->Step(graph, x, v, f), v, f);
+        EXPECT_TRUE(SameState(one, two, 1e-9, 1e-9)) << "candidate " << c << ", force " << f.transpose();
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace gkplan
