@@ -18,7 +18,11 @@ endif()
 if(GKPLAN_SANITIZE)
   list(JOIN GKPLAN_SANITIZE "," gkplan_sanitize_list)
   # -fno-sanitize-recover: a UBSan finding fails the test instead of scrolling past.
-  add_compile_options(-fsanitize=${gkplan_sanitize_list} -fno-omit-frame-pointer -fno-sanitize-recover=all -g1)
+  # -g1 gives the reports file:line. With the source directory mapped in the
+  # debug info, ccache (base_dir set by deploy/) leaves the build directory
+  # out of its key, so every clone of the tree shares these objects.
+  add_compile_options(-fsanitize=${gkplan_sanitize_list} -fno-omit-frame-pointer -fno-sanitize-recover=all -g1
+                      -fdebug-prefix-map=${CMAKE_SOURCE_DIR}=.)
   add_link_options(-fsanitize=${gkplan_sanitize_list})
   if("thread" IN_LIST GKPLAN_SANITIZE AND ("address" IN_LIST GKPLAN_SANITIZE))
     message(FATAL_ERROR "GKPLAN_SANITIZE: thread cannot be combined with address")

@@ -5,8 +5,10 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <future>
 #include <thread>
 
@@ -159,7 +161,11 @@ TEST(Service, SixteenConcurrentClientsGetTheInProcessAnswers) {
 
   ServerProcess server;
   constexpr int kThreads = 16;
-  constexpr int kRequestsPerThread = 50;
+  // 50 requests a thread (800 in all); a sanitizer build, whose server is
+  // TimeScale() times slower, sends fewer, but every thread still cycles
+  // through the whole mix at least once.
+  const int requests_per_thread =
+      std::max(static_cast<int>(mix.size()), static_cast<int>(std::lround(50.0 / TimeScale())));
   std::atomic<int> mismatches{0};
   {
     std::vector<std::jthread> threads;
@@ -168,7 +174,7 @@ TEST(Service, SixteenConcurrentClientsGetTheInProcessAnswers) {
         ClientOptions options = Options(server);
         options.timeout = std::chrono::seconds(120);
         PlannerClient client(options);
-        for (int i = 0; i < kRequestsPerThread; ++i) {
+        for (int i = 0; i < requests_per_thread; ++i) {
           const Exchange& expected = mix[static_cast<std::size_t>(t + i) % mix.size()];
           std::unique_ptr<google::protobuf::Message> got(expected.response->New());
           grpc::Status status;
