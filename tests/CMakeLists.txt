@@ -2,6 +2,27 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# gkplan_discover_tests(TARGET LABELS l... TIMEOUT s [args of gtest_discover_tests...]):
+# gtest_discover_tests with more than one label. CMake 3.25's discovery
+# flattens its PROPERTIES into one list, so `LABELS "a;b" TIMEOUT s` reaches
+# set_tests_properties as `LABELS a b TIMEOUT s` (label a, a property named b
+# set to TIMEOUT, no timeout). The labels and the timeout are set instead by
+# a script CTest runs after the discovered tests' own.
+function(gkplan_discover_tests target)
+  cmake_parse_arguments(arg "" "TIMEOUT" "LABELS" ${ARGN})
+  if(NOT arg_LABELS OR NOT arg_TIMEOUT)
+    message(FATAL_ERROR "gkplan_discover_tests(${target}): LABELS and TIMEOUT are required")
+  endif()
+  gtest_discover_tests(${target} ${arg_UNPARSED_ARGUMENTS} TEST_LIST ${target}_TESTS)
+  list(JOIN arg_LABELS ";" labels)
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/${target}_properties.cmake")
+  file(WRITE "${script}"
+    "foreach(test IN LISTS ${target}_TESTS)\n"
+    "  set_tests_properties(\"\${test}\" PROPERTIES LABELS \"${labels}\" TIMEOUT ${arg_TIMEOUT})\n"
+    "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+endfunction()
+
 # Every test subtree, listed by name: a subtree that goes missing is a
 # configure error, never a silently smaller suite.
 set(GKPLAN_TEST_SUBDIRS unit/core unit/proto unit/client unit/robot_bridge unit/reach unit/bullet

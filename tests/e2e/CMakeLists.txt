@@ -43,7 +43,7 @@ target_link_libraries(e2e_dds_fault_test PRIVATE gkplan_e2e_support GTest::gmock
   gkplan_warnings)
 target_compile_definitions(e2e_dds_fault_test PRIVATE ${GKPLAN_E2E_DEFS})
 add_dependencies(e2e_dds_fault_test gkplan-server gkplan-bridge)
-gtest_discover_tests(e2e_dds_fault_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "e2e;fault" TIMEOUT 600)
+gkplan_discover_tests(e2e_dds_fault_test DISCOVERY_TIMEOUT 60 LABELS e2e fault TIMEOUT 600)
 # Robot-side faults with the real nodes: the perception node restarted, bad
 # camera frames (docs/reliability.md).
 if(TARGET gkplan-simworld AND TARGET gkplan-perception AND EXISTS ${CMAKE_SOURCE_DIR}/perception/node.cc)
@@ -52,5 +52,5 @@ if(TARGET gkplan-simworld AND TARGET gkplan-perception AND EXISTS ${CMAKE_SOURCE
     GTest::gtest_main gkplan_warnings)
   target_compile_definitions(e2e_node_fault_test PRIVATE ${GKPLAN_E2E_DEFS})
   add_dependencies(e2e_node_fault_test gkplan-server gkplan-bridge gkplan-simworld gkplan-perception)
-  gtest_discover_tests(e2e_node_fault_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "e2e;fault" TIMEOUT 600)
+  gkplan_discover_tests(e2e_node_fault_test DISCOVERY_TIMEOUT 60 LABELS e2e fault TIMEOUT 600)
 endif()
