@@ -58,6 +58,7 @@ struct EpisodeArgs {
   int domain = -1;
   double timeout_s = 300.0;
   int max_actions = 60;
+  double initial_goal_margin = executive::ExecutiveOptions{}.initial_goal_margin;
   std::string robot_urdf;
   bool no_arm = false;
   double deadline_s = 30.0;
@@ -235,6 +236,10 @@ void Say(const std::string& line) {
 void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
   if (!(args.timeout_s > 0.0)) throw CliError(kExitBadInput, Format("--time-limit: {}: expected > 0 [s]", args.timeout_s));
   if (args.max_actions <= 0) throw CliError(kExitBadInput, Format("--max-actions: {}: expected > 0", args.max_actions));
+  if (!(args.initial_goal_margin >= 0.0 && std::isfinite(args.initial_goal_margin))) {
+    throw CliError(kExitBadInput,
+                   Format("--initial-goal-margin: {}: expected a finite distance >= 0 m", args.initial_goal_margin));
+  }
   if (args.domain > static_cast<int>(dds::kMaxDomainId)) {
     throw CliError(kExitBadInput, Format("--domain: {}: expected 0..{}", args.domain, dds::kMaxDomainId));
   }
@@ -326,6 +331,7 @@ void RunEpisodeCommand(const EpisodeArgs& args, CliContext& ctx) {
                                           report,       "--max-actions",  Format("{}", args.max_actions),
                                           "--deadline", Num(args.deadline_s), "--retries", Format("{}", args.retries),
                                           "--robot",    world.name};
+  bridge_argv.insert(bridge_argv.end(), {"--initial-goal-margin", Num(args.initial_goal_margin)});
   if (!urdf.empty()) {
     bridge_argv.push_back("--robot-urdf");
     bridge_argv.push_back(urdf);
@@ -466,6 +472,9 @@ void RegisterEpisodeCommand(CLI::App& app, CliContext& ctx) {
   command->add_option("--domain", args->domain, "DDS domain id (default: from the process id, 1..231)");
   command->add_option("--time-limit", args->timeout_s, "stop everything after this long [s]")->capture_default_str();
   command->add_option("--max-actions", args->max_actions, "the bridge's step budget")->capture_default_str();
+  command->add_option("--initial-goal-margin", args->initial_goal_margin,
+                      "[m] the bridge's goal margin from the first plan (docs/executive.md)")
+      ->capture_default_str();
   command->add_option("--robot-urdf", args->robot_urdf, "the arm (default: deploy/robots/pr2_arm.urdf)");
   command->add_flag("--no-arm", args->no_arm, "no reachability check (every pose reachable)");
   command->add_option("--deadline", args->deadline_s, "the bridge's deadline per planning call [s]")

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -54,6 +55,7 @@ struct StudyArgs {
   bool model_only = false;
   double locked_prior = perception::PipelineOptions{}.locked_prior;
   bool plan_requests = false;
+  double initial_goal_margin = executive::ExecutiveOptions{}.initial_goal_margin;
 };
 
 /// Passes every call to `inner` and writes each Plan request first as
@@ -111,7 +113,7 @@ class ProgressBar {
 /// gkplan's episode of `trial` through `gkplan episode --world` (every
 /// process over DDS); its episode.json read back.
 executive::EpisodeResult RunStackEpisode(const study::Trial& trial, const std::string& dir, const CliContext& ctx,
-                                         const std::string& robot_urdf) {
+                                         const std::string& robot_urdf, double initial_goal_margin) {
   const std::string report = Format("{}/stack/{}-{}", dir, trial.object, trial.trial);
   std::error_code ec;
   fs::create_directories(report, ec);
@@ -120,6 +122,7 @@ executive::EpisodeResult RunStackEpisode(const study::Trial& trial, const std::s
   WriteOutput(world_file, convert::ToJson(convert::WorldToProto(trial.world)));
   std::vector<std::string> argv = {SelfExe().string(), "episode", "--world", world_file, "--report", report};
   for (const std::string& s : ctx.backend.servers) argv.insert(argv.end(), {"--server", s});
+  argv.insert(argv.end(), {"--initial-goal-margin", Format("{}", initial_goal_margin)});
   if (robot_urdf.empty()) {
     argv.push_back("--no-arm");
   } else {
@@ -210,6 +213,11 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
                                   "own --locked-prior)");
   }
   options.locked_prior = a.locked_prior;
+  if (!(a.initial_goal_margin >= 0.0 && std::isfinite(a.initial_goal_margin))) {
+    throw CliError(kExitBadInput,
+                   Format("--initial-goal-margin: {}: expected a finite distance >= 0 m", a.initial_goal_margin));
+  }
+  options.executive.initial_goal_margin = a.initial_goal_margin;
   if (options.model && a.stack) {
     throw CliError(kExitBadInput, "--model, --model-only: run in this process; not with --stack");
   }
@@ -310,7 +318,7 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
           continue;
         }
         study::Trial trial = study::MakeTrial(object, a.seed, k);
-        executive::EpisodeResult r = RunStackEpisode(trial, a.out, ctx, options.robot_urdf);
+        executive::EpisodeResult r = RunStackEpisode(trial, a.out, ctx, options.robot_urdf, a.initial_goal_margin);
         result.episodes.push_back(study::MakeEpisodeRow(trial, study::Strategy::kGkplan, r));
         for (study::PlanRow& p : study::MakePlanRows(trial, study::Strategy::kGkplan, r)) result.plans.push_back(p);
         result.trials.push_back(std::move(trial));
@@ -374,6 +382,9 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
   command->add_flag("--model-only", args->model_only,
                     "only the model episodes of --model, none on the simulated world (the trials are still rendered "
                     "and perceived)");
+  command->add_option("--initial-goal-margin", args->initial_goal_margin,
+                      "[m] the executive's goal margin from the first plan, every strategy (docs/executive.md)")
+      ->capture_default_str();
   command->add_flag("--plan-requests", args->plan_requests,
                     "also write every Plan request as DIR/plans/<object>-<trial>-<strategy>-plan-<n>.request.json "
                     "(replay or benchmark them one by one)");

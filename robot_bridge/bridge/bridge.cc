@@ -353,6 +353,7 @@ int RunBridge(const BridgeOptions& options) {
 
   executive::ExecutiveOptions exec;
   exec.max_actions = options.max_actions;
+  exec.initial_goal_margin = options.initial_goal_margin;
   exec.reachability = arm.get();
   exec.request_id = options.robot;
   executive::EpisodeResult result;

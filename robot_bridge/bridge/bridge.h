@@ -32,6 +32,9 @@ struct BridgeOptions {
   std::chrono::milliseconds candidates_timeout{60000};
   std::chrono::milliseconds state_timeout{20000};  ///< per command, for its ee_state
   int max_actions = 60;
+  /// [m] The executive's goal margin from the first plan
+  /// (executive::ExecutiveOptions::initial_goal_margin).
+  double initial_goal_margin = executive::ExecutiveOptions{}.initial_goal_margin;
   /// [m] per unit force of every command; 0 = the candidate set's own step.
   double step = 0.0;
   /// Cap on the belief-state expansions of every plan, written into the

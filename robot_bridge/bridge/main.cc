@@ -58,6 +58,11 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--report", options.report_dir, "write episode.json, belief.png and path.png (and .svg) here");
   app.add_option("--max-actions", options.max_actions, "stop after this many commands")->capture_default_str();
+  app.add_option("--initial-goal-margin", options.initial_goal_margin,
+                 "[m] added to a displacement goal from the first plan on (the hand's lag); 0 = only after a "
+                 "first shortfall")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--step", options.step, "[m] per unit force of every command; 0 = the candidate set's")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--max-expansions", options.max_expansions,

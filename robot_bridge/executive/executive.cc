@@ -76,6 +76,8 @@ void ValidateOptions(const ExecutiveOptions& o) {
               o.fit_prismatic_travel, "a finite distance > 0 m");
   CheckOption(o.fit_revolute_travel > 0.0 && std::isfinite(o.fit_revolute_travel), "fit_revolute_travel",
               o.fit_revolute_travel, "a finite angle > 0 rad");
+  CheckOption(o.initial_goal_margin >= 0.0 && std::isfinite(o.initial_goal_margin), "initial_goal_margin",
+              o.initial_goal_margin, "a finite distance >= 0 m");
 }
 
 /// The problem with every edge's reference pinned to the relative pose in the
@@ -117,6 +119,7 @@ class Episode {
     action_ = problem_.actions.vertex.empty() ? goal_ : table_.Find(problem_.actions.vertex);
     belief_ = problem_.belief;
     if (belief_.empty()) belief_.assign(problem_.candidates.size(), 1.0 / problem_.candidates.size());
+    if (problem_.goal.kind == Goal::Kind::kDisplacement) goal_margin_ = options_.initial_goal_margin;
   }
 
   /// The episode, with a malformed planner response (a bad pose in a policy
@@ -232,10 +235,11 @@ class Episode {
   std::vector<std::string> lock_probed_;   ///< the axes probed, in order
   std::vector<std::string> lock_refused_;  ///< the axes the reach check refused
   int lock_repeats_ = 0;
-  /// [m] Added to a displacement goal in every plan request once a policy's
-  /// goal node was reached in prediction but not in the observation: the
-  /// predicted displacement less the seen one, plus the planner's
-  /// state_tolerance (at most one step). 0 until then.
+  /// [m] Added to a displacement goal in every plan request: from the start
+  /// ExecutiveOptions::initial_goal_margin, and once a policy's goal node was
+  /// reached in prediction but not in the observation at least the predicted
+  /// displacement less the seen one, plus the planner's state_tolerance (at
+  /// most one step). 0 after a plan that the margin made unreachable.
   double goal_margin_ = 0.0;
 };
 
@@ -900,7 +904,13 @@ void Episode::Loop() {
           others = others || (belief_[i] > 0.0 && !(i < static_cast<std::size_t>(node->belief_size()) &&
                                                       node->belief(static_cast<int>(i)) > 0.0));
         }
-        if (!others) {
+        if (!others && goal_margin_ > 0.0) {
+          // The dead end may be the margin's (a drawer whose travel ends
+          // between the goal and the goal plus the margin): plan for the
+          // goal itself; a dead end there too is the verdict below.
+          goal_margin_ = 0.0;
+          why = "policy end: dead end predicted for the goal plus its margin; planning for the goal itself";
+        } else if (!others) {
           const std::string what = "the object does not move under any candidate still consistent with what was seen";
           lock_probe = CannotOpen(what);
           if (!lock_probe) break;

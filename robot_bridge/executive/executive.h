@@ -59,6 +59,14 @@ struct ExecutiveOptions {
   /// (the plausible travel of a drawer and of a door).
   double fit_prismatic_travel = 0.5;
   double fit_revolute_travel = 1.75;
+  /// [m] Added to a displacement goal in every plan request from the first
+  /// one on, so that a world that lags the prediction by a few millimetres
+  /// (a compliant hand) still reaches the goal at the policy's goal node
+  /// (docs/executive.md, "Falling short of a predicted goal"). The goal the
+  /// episode stops on is the problem's own. When the margin makes the goal
+  /// unreachable (INFEASIBLE, or a dead end at the start), the executive
+  /// plans for the goal itself. 0 = none until a first shortfall.
+  double initial_goal_margin = 0.0;
   /// Prefix of the plan requests' ids: "<prefix>-plan-<k>" for plan k.
   std::string request_id = "episode";
 };

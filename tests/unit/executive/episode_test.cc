@@ -464,5 +464,138 @@ TEST(EpisodeTest, AGoalMarginTheMechanismCannotReachFallsBackToTheGoalItself) {
   EXPECT_DOUBLE_EQ(planner.displacements.back(), s.problem.goal.displacement) << Describe(r);
 }
 
+/// Whether the episode replanned at a goal node its world did not reach.
+bool FellShortOfAPredictedGoal(const EpisodeResult& r) {
+  return std::any_of(r.plans.begin(), r.plans.end(),
+                     [](const PlanRecord& p) { return p.why.find("goal predicted") != std::string::npos; });
+}
+
+TEST(EpisodeTest, AGoalMarginFromTheFirstPlanReachesTheGoalOfALaggingHandWithoutAnExtraAction) {
+  // A hand that moves 99 % of each step (a few millimetres short over the
+  // whole opening, as the simulated world's compliant grip): without a margin
+  // some seeds' policies end short of the goal and pay an action more; with
+  // initial_goal_margin every plan, the first one too, asks for the goal plus
+  // the margin, no policy ends short, and no episode takes more actions than
+  // the same policy's prediction in a world that does not lag.
+  constexpr double kFraction = 0.99;
+  constexpr double kMargin = 0.004;  // [m]
+  int seeds_short = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    const Scenario s = MakeScenario("drawer", seed);
+    const double goal = s.problem.goal.displacement;
+    KinematicWorldOptions world_options;
+    world_options.seed = seed;
+    auto run = [&](double lag_fraction, double margin, GoalRecordingPlanner& planner) {
+      LaggingWorld world(MakeScenarioWorld(s, world_options), lag_fraction);
+      ExecutiveOptions options;
+      options.initial_goal_margin = margin;
+      return RunEpisode(s.problem, world, planner, options);
+    };
+    GoalRecordingPlanner bare_planner, margin_planner, still_planner;
+    const EpisodeResult bare = run(kFraction, 0.0, bare_planner);
+    const EpisodeResult margin = run(kFraction, kMargin, margin_planner);
+    const EpisodeResult still = run(1.0, kMargin, still_planner);  // the hand keeps up
+    ASSERT_TRUE(bare.success) << "seed " << seed << ": " << Describe(bare);
+    ASSERT_TRUE(margin.success) << "seed " << seed << ": " << Describe(margin);
+    ASSERT_TRUE(still.success) << "seed " << seed << ": " << Describe(still);
+    EXPECT_DOUBLE_EQ(bare_planner.displacements.front(), goal);
+    ASSERT_FALSE(margin_planner.displacements.empty());
+    for (std::size_t k = 0; k < margin_planner.displacements.size(); ++k) {
+      EXPECT_DOUBLE_EQ(margin_planner.displacements[k], goal + kMargin) << "seed " << seed << ", plan " << k;
+    }
+    EXPECT_FALSE(FellShortOfAPredictedGoal(margin)) << "seed " << seed << ": " << Describe(margin);
+    EXPECT_LE(margin.actions, still.actions) << "seed " << seed << ": " << Describe(margin);
+    if (FellShortOfAPredictedGoal(bare)) {
+      ++seeds_short;
+      EXPECT_LT(margin.actions, bare.actions) << "seed " << seed << ": " << Describe(bare) << Describe(margin);
+    } else {
+      EXPECT_LE(margin.actions, bare.actions) << "seed " << seed << ": " << Describe(bare) << Describe(margin);
+    }
+  }
+  EXPECT_GE(seeds_short, 1) << "without the margin the lagging hand should end some policies short of the goal";
+}
+
+TEST(EpisodeTest, AnInitialGoalMarginTheMechanismCannotReachFallsBackToTheGoalItself) {
+  // The drawer's travel ends 1 mm beyond the goal, short of the goal plus the
+  // 4 mm margin. Planned with the slide alone, the first plan is INFEASIBLE
+  // and the executive plans again for the goal itself; with every candidate,
+  // the slide's branch ends in a dead end, and there too the executive drops
+  // the margin instead of stopping with cannot open.
+  Scenario s = MakeScenario("drawer", 1);
+  const double goal = s.problem.goal.displacement;
+  for (Mechanism& m : s.problem.candidates) {
+    for (Edge& e : m.edges) {
+      for (EdgeMode& mode : e.modes) {
+        Joint& j = mode.joint;
+        if (j.type == JointType::kPrismatic) j.upper = std::min(j.upper, goal + 0.001);
+      }
+    }
+  }
+  ExecutiveOptions options;
+  options.initial_goal_margin = 0.004;
+  for (const bool slide_only : {true, false}) {
+    Scenario run = s;
+    if (slide_only) {
+      run.problem.candidates = {s.problem.candidates[s.truth]};
+      run.problem.belief = {1.0};
+      run.truth = 0;
+    }
+    KinematicWorldOptions world_options;
+    world_options.seed = 1;
+    KinematicWorld world = MakeScenarioWorld(run, world_options);
+    GoalRecordingPlanner planner;
+    const EpisodeResult r = RunEpisode(run.problem, world, planner, options);
+    std::string plans;
+    for (std::size_t k = 0; k < r.plans.size(); ++k) {
+      plans += Format("  plan {}: {} {}\n", k, r.plans[k].why, r.plans[k].status);
+    }
+    SCOPED_TRACE(slide_only ? "the slide alone" : "every candidate");
+    EXPECT_TRUE(r.success) << Describe(r) << plans;
+    ASSERT_FALSE(planner.displacements.empty());
+    EXPECT_DOUBLE_EQ(planner.displacements.front(), goal + 0.004) << "the first request carries the margin";
+    EXPECT_DOUBLE_EQ(planner.displacements.back(), goal) << Describe(r) << plans;
+  }
+}
+
+TEST(EpisodeTest, ALockedCabinetUnderAnInitialGoalMarginStillStopsWithCannotOpenAfterTheSameActions) {
+  // The locked branch of the maybe-locked cabinet's policy ends in a dead
+  // end: the executive first drops the margin (the dead end could be the
+  // margin's) and plans for the goal itself, which no candidate left can
+  // reach either; the probes and the actions are those without a margin.
+  std::uint64_t seed = 1;
+  while (MakeScenario("maybe-locked-cabinet", seed).truth != 5) ++seed;
+  const Scenario s = MakeScenario("maybe-locked-cabinet", seed);
+  const EpisodeResult bare = RunScenario(s, seed);
+  ExecutiveOptions options;
+  options.initial_goal_margin = 0.004;
+  const EpisodeResult margin = RunScenario(s, seed, {}, options);
+  EXPECT_EQ(margin.stop, StopReason::kCannotOpen) << Describe(margin);
+  EXPECT_THAT(margin.reason, HasSubstr("(candidates left: locked)"));
+  EXPECT_EQ(margin.actions, bare.actions) << Describe(bare) << Describe(margin);
+  // The same probes, though the verdict now comes from the plan without the
+  // margin (INFEASIBLE) rather than from the dead end itself.
+  const std::size_t probes = bare.reason.find("; ");
+  ASSERT_NE(probes, std::string::npos) << bare.reason;
+  EXPECT_THAT(margin.reason, HasSubstr(bare.reason.substr(probes)));
+  EXPECT_TRUE(std::any_of(margin.plans.begin(), margin.plans.end(),
+                          [](const PlanRecord& p) { return p.why.find("goal plus its margin") != std::string::npos; }))
+      << Describe(margin);
+}
+
+TEST(EpisodeTest, ANegativeInitialGoalMarginIsRejectedNamingTheField) {
+  const Scenario s = MakeScenario("drawer", 0);
+  KinematicWorld world = MakeScenarioWorld(s);
+  InProcessPlanner planner;
+  ExecutiveOptions options;
+  options.initial_goal_margin = -0.001;
+  try {
+    RunEpisode(s.problem, world, planner, options);
+    ADD_FAILURE() << "a negative margin was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_STREQ(e.what(), "initial_goal_margin: -0.001 (expected a finite distance >= 0 m)");
+  }
+  EXPECT_EQ(world.commands(), 0u);
+}
+
 }  // namespace
 }  // namespace gkplan::executive
