@@ -241,6 +241,9 @@ class Episode {
   /// displacement less the seen one, plus the planner's state_tolerance (at
   /// most one step). 0 after a plan that the margin made unreachable.
   double goal_margin_ = 0.0;
+  /// The plan being made replaces a policy that ended in a dead end with the
+  /// margin on: a verdict on it is the dead end's ("does not move").
+  bool replan_at_dead_end_ = false;
 };
 
 BeliefEntries Episode::Entries(const std::vector<double>& b) const {
@@ -365,8 +368,12 @@ bool Episode::MakePlan(const std::string& why) {
 }
 
 bool Episode::CheckFreshPlan() {
+  const bool at_dead_end = replan_at_dead_end_;
+  replan_at_dead_end_ = false;
   if (plan_.status() == v1::INFEASIBLE) {
-    const std::string what = "no policy reaches the goal under any candidate still consistent with what was seen";
+    const std::string what =
+        at_dead_end ? "the object does not move under any candidate still consistent with what was seen"
+                    : "no policy reaches the goal under any candidate still consistent with what was seen";
     return CannotOpen(what);
   }
   if (node_index_.count(0) == 0) {
@@ -909,6 +916,7 @@ void Episode::Loop() {
           // between the goal and the goal plus the margin): plan for the
           // goal itself; a dead end there too is the verdict below.
           goal_margin_ = 0.0;
+          replan_at_dead_end_ = true;
           why = "policy end: dead end predicted for the goal plus its margin; planning for the goal itself";
         } else if (!others) {
           const std::string what = "the object does not move under any candidate still consistent with what was seen";

@@ -65,8 +65,10 @@ struct ExecutiveOptions {
   /// (docs/executive.md, "Falling short of a predicted goal"). The goal the
   /// episode stops on is the problem's own. When the margin makes the goal
   /// unreachable (INFEASIBLE, or a dead end at the start), the executive
-  /// plans for the goal itself. 0 = none until a first shortfall.
-  double initial_goal_margin = 0.0;
+  /// plans for the goal itself. 0 = none until a first shortfall. The
+  /// default is the efficiency study's choice (docs/study.md, "The goal
+  /// margin from the first plan").
+  double initial_goal_margin = 0.004;
   /// Prefix of the plan requests' ids: "<prefix>-plan-<k>" for plan k.
   std::string request_id = "episode";
 };

@@ -345,6 +345,13 @@ TEST_F(CliTest, StudyWithALockedPriorOutsideZeroToOneExitsTwoNamingTheFlag) {
   EXPECT_THAT(run.err, HasSubstr("--locked-prior: 1.5: expected 0 <= p < 1"));
 }
 
+TEST_F(CliTest, StudyWithANegativeInitialGoalMarginExitsTwoNamingTheFlag) {
+  const ProcessResult run = Gkplan(
+      {"study", "--object", "maybe-locked", "--trials", "1", "--initial-goal-margin", "-0.002", "--out", Path("s")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, HasSubstr("--initial-goal-margin: -0.002: expected a finite distance >= 0 m"));
+}
+
 TEST_F(CliTest, StudyModelEpisodesDoNotRunWithTheStack) {
   const ProcessResult run =
       Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--model", "--stack", "--out", Path("s")});

@@ -408,7 +408,9 @@ TEST(EpisodeTest, AfterFallingShortOfAPredictedGoalPlansAskForTheShortfallMore) 
     world_options.seed = seed;
     LaggingWorld world(MakeScenarioWorld(s, world_options), 0.95);
     GoalRecordingPlanner planner;
-    const EpisodeResult r = RunEpisode(s.problem, world, planner);
+    ExecutiveOptions options;
+    options.initial_goal_margin = 0.0;  // no margin until the first shortfall
+    const EpisodeResult r = RunEpisode(s.problem, world, planner, options);
     ASSERT_TRUE(r.success) << "seed " << seed << ": " << Describe(r);
     ASSERT_EQ(planner.displacements.size(), r.plans.size());
     const double goal = s.problem.goal.displacement;
@@ -451,7 +453,9 @@ TEST(EpisodeTest, AGoalMarginTheMechanismCannotReachFallsBackToTheGoalItself) {
   world_options.seed = 1;
   LaggingWorld world(MakeScenarioWorld(s, world_options), 0.95);
   GoalRecordingPlanner planner;
-  const EpisodeResult r = RunEpisode(s.problem, world, planner);
+  ExecutiveOptions options;
+  options.initial_goal_margin = 0.0;  // the margin of the first shortfall
+  const EpisodeResult r = RunEpisode(s.problem, world, planner, options);
   std::string plans;
   for (std::size_t k = 0; k < r.plans.size(); ++k) {
     plans += Format("  plan {}: {} {}\n", k, r.plans[k].why, r.plans[k].status);
@@ -561,22 +565,20 @@ TEST(EpisodeTest, ALockedCabinetUnderAnInitialGoalMarginStillStopsWithCannotOpen
   // The locked branch of the maybe-locked cabinet's policy ends in a dead
   // end: the executive first drops the margin (the dead end could be the
   // margin's) and plans for the goal itself, which no candidate left can
-  // reach either; the probes and the actions are those without a margin.
+  // reach either; the verdict, the probes and the actions are those without
+  // a margin.
   std::uint64_t seed = 1;
   while (MakeScenario("maybe-locked-cabinet", seed).truth != 5) ++seed;
   const Scenario s = MakeScenario("maybe-locked-cabinet", seed);
-  const EpisodeResult bare = RunScenario(s, seed);
   ExecutiveOptions options;
+  options.initial_goal_margin = 0.0;
+  const EpisodeResult bare = RunScenario(s, seed, {}, options);
   options.initial_goal_margin = 0.004;
   const EpisodeResult margin = RunScenario(s, seed, {}, options);
   EXPECT_EQ(margin.stop, StopReason::kCannotOpen) << Describe(margin);
   EXPECT_THAT(margin.reason, HasSubstr("(candidates left: locked)"));
   EXPECT_EQ(margin.actions, bare.actions) << Describe(bare) << Describe(margin);
-  // The same probes, though the verdict now comes from the plan without the
-  // margin (INFEASIBLE) rather than from the dead end itself.
-  const std::size_t probes = bare.reason.find("; ");
-  ASSERT_NE(probes, std::string::npos) << bare.reason;
-  EXPECT_THAT(margin.reason, HasSubstr(bare.reason.substr(probes)));
+  EXPECT_EQ(margin.reason, bare.reason);
   EXPECT_TRUE(std::any_of(margin.plans.begin(), margin.plans.end(),
                           [](const PlanRecord& p) { return p.why.find("goal plus its margin") != std::string::npos; }))
       << Describe(margin);

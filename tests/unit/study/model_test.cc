@@ -40,22 +40,33 @@ double PriorOf(const Trial& t, const std::string& candidate) {
 // end (no locked candidate, every hinge can open the knob's door) is the
 // expected number of actions.
 TEST(StudyModelTest, GkplansModelEpisodesAddUpToItsFirstPlansExpectedCost) {
+  // Exactly without a goal margin. With one the first plan asks for the goal
+  // plus the margin and may count an action that the model's episode, which
+  // stops at the goal itself, never takes: then the episodes add up to at
+  // most the plan's expected cost.
   executive::PerceiveOptions perceive;
   perceive.pipeline.locked_prior = 0.0;
-  StudyOptions options;
-  for (int k = 0; k < 3; ++k) {
-    const Trial t = MakeTrial("maybe-locked", kSeed, k, perceive);
-    const std::vector<ModelRow> rows = RunModelEpisodes(t, Strategy::kGkplan, options, nullptr);
-    ASSERT_EQ(rows.size(), t.problem.candidates.size()) << "trial " << k;
-    double expected = 0.0, prior = 0.0;
-    for (const ModelRow& r : rows) {
-      EXPECT_TRUE(r.success) << "trial " << k << " " << r.candidate << ": " << r.reason;
-      EXPECT_GE(r.actions, 1) << r.candidate;
-      expected += r.prior * r.actions;
-      prior += r.prior;
+  for (const double margin : {0.0, 0.004}) {
+    StudyOptions options;
+    options.executive.initial_goal_margin = margin;
+    for (int k = 0; k < 3; ++k) {
+      const Trial t = MakeTrial("maybe-locked", kSeed, k, perceive);
+      const std::vector<ModelRow> rows = RunModelEpisodes(t, Strategy::kGkplan, options, nullptr);
+      ASSERT_EQ(rows.size(), t.problem.candidates.size()) << "trial " << k;
+      double expected = 0.0, prior = 0.0;
+      for (const ModelRow& r : rows) {
+        EXPECT_TRUE(r.success) << "trial " << k << " " << r.candidate << ": " << r.reason;
+        EXPECT_GE(r.actions, 1) << r.candidate;
+        expected += r.prior * r.actions;
+        prior += r.prior;
+      }
+      EXPECT_NEAR(prior, 1.0, 1e-9);
+      if (margin == 0.0) {
+        EXPECT_NEAR(expected, rows[0].plan_expected_cost, 1e-6) << "trial " << k;
+      } else {
+        EXPECT_LE(expected, rows[0].plan_expected_cost + 1e-6) << "trial " << k << ", margin " << margin;
+      }
     }
-    EXPECT_NEAR(prior, 1.0, 1e-9);
-    EXPECT_NEAR(expected, rows[0].plan_expected_cost, 1e-6) << "trial " << k;
   }
 }
 
