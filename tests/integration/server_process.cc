@@ -164,6 +164,9 @@ int ServerProcess::Wait() {
   if (pid_ <= 0) return -1;
   const int code = WaitFor(pid_, std::chrono::seconds(kProcessTimeoutS));
   pid_ = -1;
+  // A server that did not end with 0 (a sanitizer's report ends it with 66
+  // or 23, which the log holds) shows its log, whatever the test asserts next.
+  if (code != 0) std::fprintf(stderr, "gkplan-server ended with %d; its log:\n%s\n", code, log().c_str());
   return code;
 }
 
