@@ -17,12 +17,11 @@
 #        a step that ran does. Cold, the asan-ci build takes ~12 minutes of a
 #        2-core machine; ccache makes later runs (and fresh clones on the same
 #        machine) cost only its tests (docs/reliability.md, "CI time").
-#        The tsan and fuzz steps are not in it yet: in one of the tsan runs
-#        of 2026-12-17 the server of
-#        Service.DeadlineAnswersBudgetExhaustedLikeTheInProcessCli ended with
-#        ThreadSanitizer's exit code 66, not reproduced in 12 more runs and
-#        not yet diagnosed (the test helpers now print the server's log when
-#        it does not end with 0).
+#        The tsan and fuzz steps are not in it yet: in two of the tsan runs
+#        of 2026-12-17 a server ended with ThreadSanitizer's exit code 66 on
+#        memory gRPC++ allocates and frees itself (tests/tsan.supp now
+#        ignores those: called_from_lib); with that, 2 of 2 runs were clean,
+#        too few to make it the default.
 #   all  every step (asan, tsan, fuzz) within the budget;
 #   1    every step to its end, whatever the time;
 #   0    none.
