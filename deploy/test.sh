@@ -10,19 +10,15 @@
 #   fuzz  libFuzzer (clang-14): every fuzz target for 20 000 executions.
 #
 # GKPLAN_HARDEN says how much of the hardening runs:
-#   auto (default) the asan step, within CI's time budget: GKPLAN_CI_BUDGET_MIN
-#        minutes (45) for the whole run. A step that would end past it is
-#        stopped and named, with the steps after it, as not run, and that
-#        alone does not fail the run; a sanitizer finding or a failed test of
-#        a step that ran does. Cold, the asan-ci build takes ~12 minutes of a
-#        2-core machine; ccache makes later runs (and fresh clones on the same
-#        machine) cost only its tests (docs/reliability.md, "CI time").
-#        The tsan and fuzz steps are not in it yet: in two of the tsan runs
-#        of 2026-12-17 a server ended with ThreadSanitizer's exit code 66 on
-#        memory gRPC++ allocates and frees itself (tests/tsan.supp now
-#        ignores those: called_from_lib); with that, 2 of 2 runs were clean,
-#        too few to make it the default.
-#   all  every step (asan, tsan, fuzz) within the budget;
+#   auto (default) every step (asan, tsan, fuzz), within CI's time budget:
+#        GKPLAN_CI_BUDGET_MIN minutes (45) for the whole run. A step that
+#        would end past it is stopped and named, with the steps after it, as
+#        not run, and that alone does not fail the run; a sanitizer finding or
+#        a failed test of a step that ran does. Cold, the sanitizer builds take
+#        ~7-13 minutes each of a 2-core machine; ccache makes later runs (and
+#        fresh clones on the same machine) cost only their tests
+#        (docs/reliability.md, "CI time").
+#   all  the same as auto;
 #   1    every step to its end, whatever the time;
 #   0    none.
 # Each step prints its wall time.
@@ -86,11 +82,6 @@ hstep() {  # hstep NAME COMMAND...: a hardening step, within the budget in auto 
 # integration and fault tests (the full `asan` preset adds the robot side).
 hstep "asan build" sh -c 'cmake --preset asan-ci >/dev/null && cmake --build --preset asan-ci -j "${GKPLAN_JOBS:-2}"'
 hstep "asan tests" ctest --preset asan-ci -j "$jobs"
-if [[ "$harden" == "auto" ]]; then
-  echo "== tsan, fuzz: not run by default (GKPLAN_HARDEN=all or 1 runs them; see the top of this script)"
-  [[ -z "$over_budget" ]] && echo "== hardening: the asan step ran and passed" || echo "== hardening: not finished within CI's budget (stopped at: $over_budget)"
-  exit 0
-fi
 hstep "tsan build" sh -c 'cmake --preset tsan >/dev/null && cmake --build --preset tsan -j "${GKPLAN_JOBS:-2}"'
 # setarch -R: ThreadSanitizer of GCC 12 cannot map its shadow memory under
 # the kernel's full address-space randomisation (vm.mmap_rnd_bits = 32).

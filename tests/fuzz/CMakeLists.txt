@@ -6,11 +6,12 @@
 # mutations. Either way `ctest -L fuzz` runs every target for a fixed number
 # of executions: GKPLAN_FUZZ_RUNS.
 # libFuzzer runs 20 000 coverage-guided executions per target; the standalone
-# replay (not coverage guided, in every ordinary build) 5 000 mutations.
+# replay (not coverage guided, in every ordinary build) 20 000 mutations (5 000
+# until 20 000 found the PCD SIZE overflow, regressions/perception_frame).
 if(GKPLAN_FUZZ)
   set(GKPLAN_FUZZ_RUNS 20000 CACHE STRING "Executions of each fuzz target in its ctest")
 else()
-  set(GKPLAN_FUZZ_RUNS 5000 CACHE STRING "Executions of each fuzz target in its ctest")
+  set(GKPLAN_FUZZ_RUNS 20000 CACHE STRING "Executions of each fuzz target in its ctest")
 endif()
 set(GKPLAN_FUZZ_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 

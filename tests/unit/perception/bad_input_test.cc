@@ -3,6 +3,7 @@
 // what was expected, or gives an empty result — never a crash.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
@@ -173,6 +174,50 @@ TEST(BadInput, NonPositiveTagSize) {
 TEST(BadInput, GarbagePcdIsRejected) {
   const std::string path = WriteFile("garbage.pcd", "not a point cloud");
   EXPECT_EQ(MessageOf([&] { LoadPcdPoints(path); }), path + ": not a readable PCD file with x, y, z fields");
+}
+
+// A PCD header whose sizes PCL would allocate before reading a point (fuzz finding:
+// SIZE 18446744073709551615 ended in std::bad_alloc) is rejected by its numbers.
+std::string PcdHeader(const std::string& size, const std::string& count, const std::string& points,
+                      const std::string& data) {
+  return "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE " + size + "\nTYPE F F F\nCOUNT " + count +
+         "\nWIDTH " + points + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + points + "\nDATA " + data +
+         "\n0 0 1\n0 1 1\n";
+}
+
+TEST(BadInput, PcdWithAHugeValueSizeIsRejectedBeforeAnyAllocation) {
+  const std::string path = WriteFile("huge-size.pcd", PcdHeader("4 18446744073709551615 4", "1 1 1", "2", "ascii"));
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(path); }),
+            path + ": line 4: SIZE \"18446744073709551615\": expected 1, 2, 4 or 8 bytes per value");
+  const std::string three = WriteFile("size-3.pcd", PcdHeader("4 3 4", "1 1 1", "2", "ascii"));
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(three); }), three + ": line 4: SIZE \"3\": expected 1, 2, 4 or 8 bytes per value");
+}
+
+TEST(BadInput, PcdWithAHugeCountIsRejected) {
+  const std::string path = WriteFile("huge-count.pcd", PcdHeader("4 4 4", "1 99999999 1", "2", "ascii"));
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(path); }),
+            path + ": line 6: COUNT \"99999999\": expected 1 to 65536 values per field");
+}
+
+TEST(BadInput, PcdDeclaringMorePointsThanTheFileHoldsIsRejected) {
+  const std::string ascii = WriteFile("many-ascii.pcd", PcdHeader("4 4 4", "1 1 1", "4000000000", "ascii"));
+  const auto bytes = std::to_string(std::filesystem::file_size(ascii));
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(ascii); }),
+            ascii + ": POINTS 4000000000 of 12 bytes each (DATA ascii): more than the file's " + bytes + " bytes can hold");
+  const std::string binary = WriteFile("many-binary.pcd", PcdHeader("4 4 4", "1 1 1", "100", "binary"));
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(binary); }),
+            binary + ": POINTS 100 of 12 bytes each (DATA binary): more than the file's " +
+                std::to_string(std::filesystem::file_size(binary)) + " bytes can hold");
+  const std::string sizes = WriteFile("sizes.pcd", PcdHeader("4 4", "1 1 1", "2", "ascii"));
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(sizes); }), sizes + ": SIZE has 2 values, expected one per FIELDS entry (3)");
+}
+
+TEST(BadInput, AWellFormedSmallPcdStillLoads) {
+  const std::string path = WriteFile("two.pcd", PcdHeader("4 4 4", "1 1 1", "2", "ascii"));
+  const auto points = LoadPcdPoints(path);
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_FLOAT_EQ(points[1].y(), 1.0f);
+  EXPECT_FLOAT_EQ(points[1].z(), 1.0f);
 }
 
 TEST(EmptyInput, BlankFrameGivesNoMarkersNoPlanesNoCandidates) {
