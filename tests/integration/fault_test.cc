@@ -387,7 +387,12 @@ pid_t Spawn(const std::vector<std::string>& argv) {
 // answer the probe as before. Then SIGTERM under load exits 0 and every
 // in-flight call ends with an answer.
 TEST(Fault, CancelsKilledClientsAndDeadlinesLeakNoWorkerAndSigtermDrains) {
-  ServerProcess server({"--workers", "2", "--max-queue", "4", "--default-budget-ms", "600000", "--drain-ms", "3000"});
+  // The drain, the deadlines and the wait before SIGTERM scale together
+  // (GKPLAN_TEST_TIME_SCALE): under ThreadSanitizer at load 5-8 four calls
+  // had not all reached the server 300 ms after they were sent (2026-12-18:
+  // each was dropped unstarted, CANCELLED), so SIGTERM met none in flight.
+  const std::string drain_ms = std::to_string(Scaled(std::chrono::milliseconds(3000)).count());
+  ServerProcess server({"--workers", "2", "--max-queue", "4", "--default-budget-ms", "600000", "--drain-ms", drain_ms});
   PlannerClient client(Options(server));
   Probe probe;
   probe.Take(client);
@@ -485,11 +490,11 @@ TEST(Fault, CancelsKilledClientsAndDeadlinesLeakNoWorkerAndSigtermDrains) {
     std::vector<std::jthread> clients;
     for (std::size_t k = 0; k < in_flight.size(); ++k) {
       clients.emplace_back([&, k] {
-        PlannerClient c(Options(server, k < 2 ? std::chrono::milliseconds(1500) : std::chrono::milliseconds(0)));
+        PlannerClient c(Options(server, k < 2 ? Scaled(std::chrono::milliseconds(1500)) : std::chrono::milliseconds(0)));
         in_flight[k] = c.Plan(HardPlan(), &answers[k]);
       });
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    std::this_thread::sleep_for(Scaled(std::chrono::milliseconds(300)));
     EXPECT_EQ(server.Stop(), 0);
   }
   for (std::size_t k = 0; k < 2; ++k) {
