@@ -93,7 +93,8 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
                                                     "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
   std::string line;
   bool fields = false, data = false, known = false;
-  std::size_t field_count = 0;
+  std::size_t field_count = 0, types = 0, xyz = 0;
+  bool width = false;
   PcdHeader header;
   constexpr std::uint64_t kMaxDim = std::numeric_limits<std::uint32_t>::max();
   for (int k = 0; k < 16 && std::getline(in, line); ++k) {
@@ -110,7 +111,15 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
     if (key == "FIELDS") {
       fields = true;
       field_count = 0;
-      for (std::string name; words >> name;) ++field_count;
+      xyz = 0;
+      for (std::string name; words >> name; ++field_count) xyz += name == "x" || name == "y" || name == "z";
+    } else if (key == "TYPE") {
+      types = 0;
+      for (std::string type; words >> type; ++types) {
+        if (type != "I" && type != "U" && type != "F") {
+          throw InvalidArgument(where + ": TYPE \"" + type.substr(0, 32) + "\": expected I, U or F");
+        }
+      }
     } else if (key == "SIZE") {
       header.sizes = ReadCounts(words, where, key, 1, 8, "1, 2, 4 or 8 bytes per value");
       for (const std::uint64_t v : header.sizes) {
@@ -122,19 +131,31 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
       header.counts = ReadCounts(words, where, key, 1, std::uint64_t{1} << 16, "1 to 65536 values per field");
     } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
       const std::uint64_t v = ReadCounts(words, where, key, 0, kMaxDim, "a whole number below 2^32").front();
-      if (key == "WIDTH") header.width = v;
+      if (key == "WIDTH") header.width = v, width = true;
       if (key == "HEIGHT") header.height = v;
       if (key == "POINTS") header.points = v, header.has_points = true;
     } else if (key == "DATA") {
       words >> header.data;
+      if (header.data != "ascii" && header.data != "binary" && header.data != "binary_compressed") {
+        throw InvalidArgument(where + ": DATA \"" + header.data.substr(0, 32) +
+                              "\": expected ascii, binary or binary_compressed");
+      }
       data = true;
       break;
     }
   }
-  if (!fields || !data) throw InvalidArgument(path + ": not a readable PCD file with x, y, z fields");
+  if (!fields || !data || xyz != 3) throw InvalidArgument(path + ": not a readable PCD file with x, y, z fields");
+  // PCL sizes and converts from these without checking them (a missing TYPE
+  // ended in UB in pcl::fromPCLPointCloud2, found by the libFuzzer target).
+  if (!width) throw InvalidArgument(path + ": no WIDTH line before DATA, expected the number of points per row");
+  if (types != field_count) {
+    throw InvalidArgument(path + ": TYPE has " + std::to_string(types) + " values, expected one per FIELDS entry (" +
+                          std::to_string(field_count) + ")");
+  }
   std::error_code size_error;
   const std::uintmax_t file_bytes = std::filesystem::file_size(path, size_error);
   CheckPcdSizes(header, field_count, size_error ? 0 : file_bytes, path);
+  if ((header.has_points ? header.points : header.width * header.height) == 0) return {};  // an empty cloud
   pcl::PointCloud<pcl::PointXYZ> cloud;
   pcl::PCDReader reader;
   // PCL prints its own complaint to stderr as well; the exception is what callers see.

@@ -212,6 +212,22 @@ TEST(BadInput, PcdDeclaringMorePointsThanTheFileHoldsIsRejected) {
   EXPECT_EQ(MessageOf([&] { LoadPcdPoints(sizes); }), sizes + ": SIZE has 2 values, expected one per FIELDS entry (3)");
 }
 
+TEST(BadInput, PcdWithoutTypesOrWithAnUnknownDataFormatIsRejected) {
+  std::string header = PcdHeader("4 4 4", "1 1 1", "2", "ascii");
+  const std::string no_type = WriteFile("no-type.pcd", header.replace(header.find("TYPE F F F"), 10, "TYPE F F"));
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(no_type); }), no_type + ": TYPE has 2 values, expected one per FIELDS entry (3)");
+  const std::string data_f = WriteFile("data-f.pcd", PcdHeader("4 4 4", "1 1 1", "2", "F F F"));
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(data_f); }),
+            data_f + ": line 11: DATA \"F\": expected ascii, binary or binary_compressed");
+  const std::string no_z = WriteFile("no-z.pcd", "FIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\nDATA ascii\n0 0\n");
+  EXPECT_EQ(MessageOf([&] { LoadPcdPoints(no_z); }), no_z + ": not a readable PCD file with x, y, z fields");
+}
+
+TEST(BadInput, AnEmptyPcdHasNoPoints) {
+  const std::string path = WriteFile("empty.pcd", PcdHeader("4 4 4", "1 1 1", "0", "ascii"));
+  EXPECT_TRUE(LoadPcdPoints(path).empty());
+}
+
 TEST(BadInput, AWellFormedSmallPcdStillLoads) {
   const std::string path = WriteFile("two.pcd", PcdHeader("4 4 4", "1 1 1", "2", "ascii"));
   const auto points = LoadPcdPoints(path);
