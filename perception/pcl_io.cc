@@ -3,9 +3,12 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -22,6 +25,7 @@ namespace {
 
 /// The header values PCL sizes its buffers from, as read from the file.
 struct PcdHeader {
+  std::vector<std::string> names, types;     // FIELDS and TYPE (I, U or F)
   std::vector<std::uint64_t> sizes, counts;  // bytes per value, values per field
   std::uint64_t width = 0, height = 1, points = 0;
   bool has_points = false;
@@ -93,8 +97,9 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
                                                     "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
   std::string line;
   bool fields = false, data = false, known = false;
-  std::size_t field_count = 0, types = 0, xyz = 0;
+  std::size_t field_count = 0, types = 0;
   bool width = false;
+  int data_line = 0;  // 1-based
   PcdHeader header;
   constexpr std::uint64_t kMaxDim = std::numeric_limits<std::uint32_t>::max();
   for (int k = 0; k < 16 && std::getline(in, line); ++k) {
@@ -110,16 +115,18 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
     }
     if (key == "FIELDS") {
       fields = true;
-      field_count = 0;
-      xyz = 0;
-      for (std::string name; words >> name; ++field_count) xyz += name == "x" || name == "y" || name == "z";
+      header.names.clear();
+      for (std::string name; words >> name;) header.names.push_back(name);
+      field_count = header.names.size();
     } else if (key == "TYPE") {
-      types = 0;
-      for (std::string type; words >> type; ++types) {
+      header.types.clear();
+      for (std::string type; words >> type;) {
         if (type != "I" && type != "U" && type != "F") {
           throw InvalidArgument(where + ": TYPE \"" + type.substr(0, 32) + "\": expected I, U or F");
         }
+        header.types.push_back(type);
       }
+      types = header.types.size();
     } else if (key == "SIZE") {
       header.sizes = ReadCounts(words, where, key, 1, 8, "1, 2, 4 or 8 bytes per value");
       for (const std::uint64_t v : header.sizes) {
@@ -135,6 +142,7 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
       if (key == "HEIGHT") header.height = v;
       if (key == "POINTS") header.points = v, header.has_points = true;
     } else if (key == "DATA") {
+      data_line = k + 1;
       words >> header.data;
       if (header.data != "ascii" && header.data != "binary" && header.data != "binary_compressed") {
         throw InvalidArgument(where + ": DATA \"" + header.data.substr(0, 32) +
@@ -144,7 +152,7 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
       break;
     }
   }
-  if (!fields || !data || xyz != 3) throw InvalidArgument(path + ": not a readable PCD file with x, y, z fields");
+  if (!fields || !data) throw InvalidArgument(path + ": not a readable PCD file with x, y, z fields");
   // PCL sizes and converts from these without checking them (a missing TYPE
   // ended in UB in pcl::fromPCLPointCloud2, found by the libFuzzer target).
   if (!width) throw InvalidArgument(path + ": no WIDTH line before DATA, expected the number of points per row");
@@ -155,16 +163,111 @@ std::vector<Eigen::Vector3f> LoadPcdPoints(const std::string& path) {
   std::error_code size_error;
   const std::uintmax_t file_bytes = std::filesystem::file_size(path, size_error);
   CheckPcdSizes(header, field_count, size_error ? 0 : file_bytes, path);
-  if ((header.has_points ? header.points : header.width * header.height) == 0) return {};  // an empty cloud
+  // x, y and z: one F value of 4 or 8 bytes each; where they are in a point.
+  std::array<std::size_t, 3> value_index{}, byte_offset{}, bytes{};
+  std::array<bool, 3> found{};
+  std::size_t values = 0, step = 0;
+  for (std::size_t f = 0; f < field_count; ++f) {
+    const std::size_t count = header.counts.empty() ? 1 : static_cast<std::size_t>(header.counts[f]);
+    const std::string& name = header.names[f];
+    if (name.size() == 1 && name[0] >= 'x' && name[0] <= 'z') {
+      const auto axis = static_cast<std::size_t>(name[0] - 'x');
+      if (found[axis]) throw InvalidArgument(path + ": FIELDS names " + name + " twice");
+      if (header.types[f] != "F" || count != 1 || (header.sizes[f] != 4 && header.sizes[f] != 8)) {
+        throw InvalidArgument(path + ": field " + name + ": TYPE " + header.types[f] + ", SIZE " +
+                              std::to_string(header.sizes[f]) + ", COUNT " + std::to_string(count) +
+                              ", expected TYPE F, SIZE 4 or 8, COUNT 1");
+      }
+      found[axis] = true;
+      value_index[axis] = values;
+      byte_offset[axis] = step;
+      bytes[axis] = static_cast<std::size_t>(header.sizes[f]);
+    }
+    values += count;
+    step += count * static_cast<std::size_t>(header.sizes[f]);
+  }
+  if (!found[0] || !found[1] || !found[2]) throw InvalidArgument(path + ": not a readable PCD file with x, y, z fields");
+  const std::uint64_t count = header.has_points ? header.points : header.width * header.height;
+  std::vector<Eigen::Vector3f> points;
+  const auto keep = [&points](double x, double y, double z) {
+    // Organised clouds mark pixels without a return as NaN: skipped, as is a
+    // coordinate beyond float's range (no sensor's return).
+    const Eigen::Vector3f p(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+    if (p.allFinite()) points.push_back(p);
+  };
+  if (count == 0) return points;
+  if (header.data == "ascii") {
+    // Read here rather than by PCL, whose ASCII reader ran out of memory on a
+    // mutated body (libFuzzer, 2026-12-18): a point is a line of `values`
+    // numbers; the line's number is in every error.
+    points.reserve(static_cast<std::size_t>(count));
+    std::uint64_t read = 0;
+    for (int line_number = data_line + 1; read < count && std::getline(in, line); ++line_number) {
+      std::istringstream words(line);
+      std::vector<std::string> tokens;
+      for (std::string word; words >> word && tokens.size() <= values;) tokens.push_back(word);
+      if (tokens.empty()) continue;
+      if (tokens.size() != values) {
+        throw InvalidArgument(path + ": line " + std::to_string(line_number) + ": " +
+                              (tokens.size() > values ? "more than " + std::to_string(values)
+                                                      : std::to_string(tokens.size())) +
+                              " values, expected " + std::to_string(values) + " (one point)");
+      }
+      std::array<double, 3> xyz{};
+      for (std::size_t axis = 0; axis < 3; ++axis) {
+        const std::string& token = tokens[value_index[axis]];
+        char* end = nullptr;
+        xyz[axis] = std::strtod(token.c_str(), &end);
+        if (end == token.c_str() || *end != '\0') {
+          throw InvalidArgument(path + ": line " + std::to_string(line_number) + ": " + std::string(1, static_cast<char>('x' + axis)) +
+                                " \"" + token.substr(0, 32) + "\": expected a number");
+        }
+      }
+      keep(xyz[0], xyz[1], xyz[2]);
+      ++read;
+    }
+    if (read < count) {
+      throw InvalidArgument(path + ": " + std::to_string(read) + " points after DATA, expected " + std::to_string(count) +
+                            " (POINTS, or WIDTH x HEIGHT)");
+    }
+    return points;
+  }
+  if (header.data == "binary") {
+    // Row-major points of `step` bytes right after the DATA line.
+    const std::streamoff start = in.tellg();
+    if (start < 0 || file_bytes < static_cast<std::uintmax_t>(start) + count * step) {
+      throw InvalidArgument(path + ": " + std::to_string(file_bytes) + " bytes, too short for POINTS " +
+                            std::to_string(count) + " of " + std::to_string(step) + " bytes after the header");
+    }
+    std::ifstream raw(path, std::ios::binary);
+    raw.seekg(start);
+    std::vector<char> point(step);
+    points.reserve(static_cast<std::size_t>(count));
+    for (std::uint64_t k = 0; k < count; ++k) {
+      if (!raw.read(point.data(), static_cast<std::streamsize>(step))) {
+        throw InvalidArgument(path + ": the data ends at point " + std::to_string(k) + " of " + std::to_string(count));
+      }
+      std::array<double, 3> xyz{};
+      for (std::size_t axis = 0; axis < 3; ++axis) {
+        if (bytes[axis] == 4) {
+          float v = 0;
+          std::memcpy(&v, point.data() + byte_offset[axis], sizeof v);
+          xyz[axis] = v;
+        } else {
+          std::memcpy(&xyz[axis], point.data() + byte_offset[axis], sizeof(double));
+        }
+      }
+      keep(xyz[0], xyz[1], xyz[2]);
+    }
+    return points;
+  }
+  // binary_compressed: PCL's reader (LZF), after the checks above bounded its buffers.
   pcl::PointCloud<pcl::PointXYZ> cloud;
   pcl::PCDReader reader;
   // PCL prints its own complaint to stderr as well; the exception is what callers see.
   if (reader.read(path, cloud) < 0) throw InvalidArgument(path + ": not a readable PCD file with x, y, z fields");
-  std::vector<Eigen::Vector3f> points;
   points.reserve(cloud.size());
-  for (const auto& p : cloud) {
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) points.emplace_back(p.x, p.y, p.z);
-  }
+  for (const auto& p : cloud) keep(p.x, p.y, p.z);
   return points;
 }
 
