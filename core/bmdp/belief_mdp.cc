@@ -2,6 +2,7 @@
 #include "core/bmdp/belief_mdp.h"
 
 #include <cmath>
+#include <cstring>
 
 #include "core/util/format.h"
 
@@ -266,9 +267,13 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
   if (unreachable_ & (CandidateMask{1} << k)) return dead_end;
   if (relaxed_[k]) {
     // Every state reachable from x is a configuration of the relaxed joints.
+    // Each group's range is its representative's (a superset of the exact
+    // one: looser bounds, one joint coordinate per group instead of one per
+    // member, at every new state).
     double dmin = 0.0;
     double dmax = 0.0;
-    CalcChainReach(graphs_[k], *relaxed_[k], x, goal_vertex_, travel_goal_.anchor, 0.0, 0, &dmin, &dmax);
+    CalcChainReach(graphs_[k], *relaxed_[k], x, goal_vertex_, travel_goal_.anchor, 0.0, 0, &dmin, &dmax, nullptr,
+                   nullptr, GroupLimits::kRepresentative);
     const bool out_of_reach =
         travel_goal_.displacement ? dmax < travel_goal_.distance - 1e-6 : dmin > travel_goal_.distance + 1e-6;
     if (out_of_reach) return dead_end;
@@ -307,7 +312,11 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
   double h_k = euclidean;
   double travel = 0.0;
   double rate = 0.0;
-  if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate)) {
+  // Over the representative's range, which contains the exact one: the travel
+  // is at most the exact travel (so h_k stays admissible) and costs one joint
+  // coordinate instead of one per member of the group.
+  if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate,
+                    GroupLimits::kRepresentative)) {
     h_k = std::isinf(travel) ? dead_end : std::max(euclidean, actions_for(std::max(0.0, travel - slack), rate));
   }
   return std::min(h_k, dead_end);
@@ -341,45 +350,64 @@ StateKey BeliefMdp::MakeKey(const State& x, CandidateMask mask) const {
 void BeliefMdp::MakeKeyInto(const State& x, CandidateMask mask, StateKey* out) const {
   StateKey& key = *out;
   key.mask = mask;
-  key.cells.clear();
-  key.cells.reserve(movable_.size() * 7);
-  const double pos_cell = problem_.options.state_tolerance;
-  // A quaternion component changes by about half the rotation angle.
-  const double quat_cell = 0.5 * problem_.options.orientation_tolerance;
+  key.cells.resize(key_size());
+  QuantiseInto(x, key.cells.data());
   std::size_t h = Mix(0, mask);
-  for (const int v : movable_) {
-    const Eigen::Isometry3d& X = x[v];
-    for (int i = 0; i < 3; ++i) {
-      const auto c = static_cast<std::int64_t>(std::llround(X.translation()[i] / pos_cell));
-      key.cells.push_back(c);
-      h = Mix(h, static_cast<std::uint64_t>(c));
-    }
-    Eigen::Quaterniond q(X.linear());
-    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-    for (int i = 0; i < 4; ++i) {
-      const auto c = static_cast<std::int64_t>(std::llround(q.coeffs()[i] / quat_cell));
-      key.cells.push_back(c);
-      h = Mix(h, static_cast<std::uint64_t>(c));
-    }
-  }
+  for (const std::int64_t c : key.cells) h = Mix(h, static_cast<std::uint64_t>(c));
   key.hash = h;
 }
 
+namespace {
+
+// std::llround (half away from zero) without the library call: a SIM call's
+// outcome is quantised once per SIM call, 7 cells per movable vertex.
+inline std::int64_t RoundToCell(double v) {
+  if (!(std::abs(v) < 0x1p52)) return std::llround(v);  // also NaN and ±inf
+  const auto t = static_cast<std::int64_t>(v);         // toward zero, exact
+  const double fraction = v - static_cast<double>(t);  // exact below 2^52
+  return t + (fraction >= 0.5) - (fraction <= -0.5);
+}
+
+// Bit-identical rotation parts of two poses.
+inline bool SameRotationBits(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  for (int c = 0; c < 3; ++c) {
+    if (std::memcmp(&a.matrix()(0, c), &b.matrix()(0, c), 3 * sizeof(double)) != 0) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 std::uint64_t BeliefMdp::QuantiseInto(const State& x, std::int64_t* cells) const {
   const double pos_cell = problem_.options.state_tolerance;
+  // A quaternion component changes by about half the rotation angle.
   const double quat_cell = 0.5 * problem_.options.orientation_tolerance;
   std::uint64_t h = 0x243f6a8885a308d3ull;
+  // The vertices of one body share their rotation bit for bit (SIM moves them
+  // by one motion), so its quaternion cells are computed once per run of them.
+  const Eigen::Isometry3d* last_rotation = nullptr;
+  const std::int64_t* last_quat = nullptr;
   for (const int v : movable_) {
     const Eigen::Isometry3d& X = x[v];
     for (int i = 0; i < 3; ++i) {
-      const auto c = static_cast<std::int64_t>(std::llround(X.translation()[i] / pos_cell));
+      const std::int64_t c = RoundToCell(X.translation()[i] / pos_cell);
       *cells++ = c;
       h = Mix(h, static_cast<std::uint64_t>(c));
     }
+    if (last_rotation != nullptr && SameRotationBits(X, *last_rotation)) {
+      for (int i = 0; i < 4; ++i) {
+        const std::int64_t c = last_quat[i];
+        *cells++ = c;
+        h = Mix(h, static_cast<std::uint64_t>(c));
+      }
+      continue;
+    }
+    last_rotation = &X;
+    last_quat = cells;
     Eigen::Quaterniond q(X.linear());
     if (q.w() < 0.0) q.coeffs() = -q.coeffs();
     for (int i = 0; i < 4; ++i) {
-      const auto c = static_cast<std::int64_t>(std::llround(q.coeffs()[i] / quat_cell));
+      const std::int64_t c = RoundToCell(q.coeffs()[i] / quat_cell);
       *cells++ = c;
       h = Mix(h, static_cast<std::uint64_t>(c));
     }

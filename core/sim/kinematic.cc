@@ -65,11 +65,15 @@ bool TrySolve2(const ChainMatrix& J, const ChainVector& g, ChainVector* dq) {
 }
 
 // The group coordinate change allowed by every member's limits in state x:
-// lo <= q + sigma dq <= hi for each member, sigma = ±1.
-void GroupRange(const GkGraph& graph, const JointGroup& group, const State& x, double* lo, double* hi) {
+// lo <= q + sigma dq <= hi for each member, sigma = ±1 (with kRepresentative,
+// for members[0] alone).
+void GroupRange(const GkGraph& graph, const JointGroup& group, const State& x, GroupLimits limits, double* lo,
+                double* hi) {
   *lo = -std::numeric_limits<double>::infinity();
   *hi = std::numeric_limits<double>::infinity();
-  for (const JointMember& m : group.members) {
+  const std::size_t members = limits == GroupLimits::kRepresentative ? 1 : group.members.size();
+  for (std::size_t i = 0; i < members; ++i) {
+    const JointMember& m = group.members[i];
     const Joint& mj = graph.JointOf(m.edge, m.mode);
     const double q = graph.JointCoordinate(m.edge, mj, x);
     const double a = (mj.lower - q) * m.sigma;
@@ -79,7 +83,8 @@ void GroupRange(const GkGraph& graph, const JointGroup& group, const State& x, d
   }
 }
 
-ChainJoint MakeChainJoint(const GkGraph& graph, const BodyTree& tree, int g, const State& x) {
+ChainJoint MakeChainJoint(const GkGraph& graph, const BodyTree& tree, int g, const State& x,
+                          GroupLimits limits = GroupLimits::kEveryMember) {
   const JointGroup& group = tree.groups[g];
   const JointMember& rep = group.members[0];
   const Joint& joint = graph.JointOf(rep.edge, rep.mode);
@@ -88,7 +93,7 @@ ChainJoint MakeChainJoint(const GkGraph& graph, const BodyTree& tree, int g, con
   cj.group = g;
   cj.axis = X_wi.linear() * joint.axis;
   cj.point = X_wi * joint.point;
-  GroupRange(graph, group, x, &cj.lo, &cj.hi);
+  GroupRange(graph, group, x, limits, &cj.lo, &cj.hi);
   return cj;
 }
 
@@ -471,7 +476,7 @@ double MinAbsInIntersection(double lo, double hi, double a, double b) {
 }  // namespace
 
 bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
-                   const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate) {
+                   const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate, GroupLimits limits) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const BodyTree* tree = graph.static_tree();
   if (tree == nullptr) return false;
@@ -488,7 +493,7 @@ bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const Trave
   }
   if (tree->parent_group[tree->groups[g].parent_body] >= 0) return false;  // a chain of joints
   const JointGroup& group = tree->groups[g];
-  const ChainJoint cj = MakeChainJoint(graph, *tree, g, x);
+  const ChainJoint cj = MakeChainJoint(graph, *tree, g, x, limits);
   const Eigen::Vector3d& n = cj.axis;
   // Motion of the vertex in W is sign × dq along/about n: map the dq range.
   const double lo = group.sign > 0 ? cj.lo : -cj.hi;
@@ -570,7 +575,7 @@ bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes) {
 
 void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
                     const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
-                    double* dmax, double* attained_min, double* attained_max) {
+                    double* dmax, double* attained_min, double* attained_max, GroupLimits limits) {
   const Eigen::Vector3d p = x[vertex].translation();
   // The chain, leaf first, with each group's coordinate range (containing 0).
   struct Link {
@@ -582,7 +587,7 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
   std::vector<Link> chain;
   for (int body = tree.body_of_vertex[vertex]; tree.parent_group[body] >= 0;) {
     const int g = tree.parent_group[body];
-    const ChainJoint cj = MakeChainJoint(graph, tree, g, x);
+    const ChainJoint cj = MakeChainJoint(graph, tree, g, x, limits);
     chain.push_back({&tree.groups[g], cj, std::min(0.0, cj.lo), std::max(0.0, cj.hi), 0.0});
     body = tree.groups[g].parent_body;
   }

@@ -87,6 +87,17 @@ struct TravelGoal {
   double distance = 0.0;  ///< [m]
 };
 
+/// Which members' limits bound a joint group's coordinate range.
+enum class GroupLimits {
+  /// The range every member of the group allows: what SIM clamps to.
+  kEveryMember,
+  /// The representative's (members[0]'s) limits alone. That range contains
+  /// kEveryMember's, so bounds computed over it are outer bounds of theirs;
+  /// it costs one joint coordinate instead of one per member (a hinge between
+  /// a door's and a frame's corners has eight), for heuristics of new states.
+  kRepresentative,
+};
+
 /// For a mechanism that carries `vertex` through a single joint group hung on
 /// the fixed body (static tree), the shortest path [m] the vertex must travel
 /// from state `x` to satisfy `goal` within the joint's range (+inf when no
@@ -94,9 +105,12 @@ struct TravelGoal {
 /// per unit step: |f·n| (prismatic) or |f − (f·n)n| (revolute), maximised.
 /// A vertex on the fixed body travels 0 if it already satisfies the goal, else
 /// +inf. Returns false when the bound is unknown (state-dependent mechanism or
-/// a chain of several joints).
+/// a chain of several joints). With `limits` = kRepresentative the joint's
+/// range is only its representative's, which contains the exact one, so
+/// `travel` is at most what kEveryMember gives (+inf only when that is too).
 bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
-                   const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate);
+                   const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate,
+                   GroupLimits limits = GroupLimits::kEveryMember);
 
 /// Relaxation for reachability bounds of state-dependent mechanisms: per
 /// edge, the index of its only non-rigid mode (0 when every mode is rigid).
@@ -115,9 +129,13 @@ bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes);
 /// about `resolution` unless that would take more than `max_points` points).
 /// `attained_min` and `attained_max`, when given and `resolution` > 0, get the
 /// extremes over the grid's points themselves: distances some configuration
-/// has (inner bounds, where dmin and dmax are outer ones).
+/// has (inner bounds, where dmin and dmax are outer ones). `limits` =
+/// kRepresentative widens each group's range to its representative's: the
+/// bounds stay outer bounds, only looser (the grid's inner ones then need not
+/// be attained).
 void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
                     const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
-                    double* dmax, double* attained_min = nullptr, double* attained_max = nullptr);
+                    double* dmax, double* attained_min = nullptr, double* attained_max = nullptr,
+                    GroupLimits limits = GroupLimits::kEveryMember);
 
 }  // namespace gkplan
