@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "core/bmdp/belief_mdp.h"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 
@@ -141,14 +143,18 @@ bool SimPeerOf(const GkGraph& a, const GkGraph& b, std::vector<std::uint64_t>* d
 BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(problem.vertices) {
   ValidateFields(problem_, vertices_);
   graphs_.reserve(problem_.candidates.size());
+  // The paths name a candidate in error messages only, but are built for
+  // every plan: without an ostringstream each.
+  std::vector<std::string> paths(problem_.candidates.size());
+  for (std::size_t k = 0; k < paths.size(); ++k) paths[k] = "candidates[" + std::to_string(k) + "]";
   for (std::size_t k = 0; k < problem_.candidates.size(); ++k) {
-    graphs_.emplace_back(vertices_, problem_.candidates[k], Format("candidates[{}]", k));
+    graphs_.emplace_back(vertices_, problem_.candidates[k], paths[k]);
   }
   forces_ = ResolveForces(problem_.actions);
   // After every field check: a malformed request is INVALID_ARGUMENT whatever
   // its backend; only a well-formed one can be refused for a missing backend.
   simulator_ = MakeSimulator(problem_.options.sim, {problem_.actions.step});
-  for (std::size_t k = 0; k < graphs_.size(); ++k) simulator_->CheckGraph(graphs_[k], Format("candidates[{}]", k));
+  for (std::size_t k = 0; k < graphs_.size(); ++k) simulator_->CheckGraph(graphs_[k], paths[k]);
   const std::size_t n = graphs_.size();
   prior_ = problem_.belief.empty() ? std::vector<double>(n, 1.0 / n) : problem_.belief;
   full_mask_ = n == 64 ? ~CandidateMask{0} : ((CandidateMask{1} << n) - 1);
@@ -172,22 +178,14 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
 
   // A candidate under which no configuration in its joint's range satisfies
   // the goal is a dead end from the start: no policy can change that.
-  for (std::size_t k = 0; k < n; ++k) {
-    double travel = 0.0;
-    double rate = 0.0;
-    if (CalcMinTravel(graphs_[k], start_, goal_vertex_, travel_goal_, forces_, &travel, &rate) &&
-        std::isinf(travel)) {
-      unreachable_ |= CandidateMask{1} << k;
-    }
-  }
   const bool forces_at_goal = action_vertex_ == goal_vertex_;
   for (std::size_t k = 0; k < n; ++k) {
     double travel = 0.0;
     double rate = 0.0;
-    const bool closed_form =
-        forces_at_goal && CalcMinTravel(graphs_[k], start_, goal_vertex_, travel_goal_, forces_, &travel, &rate);
+    const bool known = CalcMinTravel(graphs_[k], start_, goal_vertex_, travel_goal_, forces_, &travel, &rate);
     const CandidateMask bit = CandidateMask{1} << k;
-    if (!closed_form && !(unreachable_ & bit)) without_closed_form_ |= bit;
+    if (known && std::isinf(travel)) unreachable_ |= bit;
+    if (!(forces_at_goal && known) && !(unreachable_ & bit)) without_closed_form_ |= bit;
   }
   // Reachability of the candidates without the closed form over their relaxed joints: a
   // goal outside every configuration they can take makes them dead ends from
@@ -376,43 +374,50 @@ inline bool SameRotationBits(const Eigen::Isometry3d& a, const Eigen::Isometry3d
   return true;
 }
 
+// The hash of a key's cells: four lanes that run independently, finished by
+// splitmix64's finaliser. Keys are hashed once per SIM call, and one chain of
+// dependent multiplies over the 28 cells of the cabinet's key took as long as
+// the rest of QuantiseInto; only equal cells need equal hashes.
+std::uint64_t HashCells(const std::int64_t* cells, std::size_t n) {
+  constexpr std::uint64_t kOdd = 0x9e3779b97f4a7c15ull;
+  std::uint64_t lane[4] = {0x243f6a8885a308d3ull, 0x13198a2e03707344ull, 0xa4093822299f31d0ull,
+                           0x082efa98ec4e6c89ull};
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    for (std::size_t l = 0; l < 4; ++l) lane[l] = (lane[l] ^ static_cast<std::uint64_t>(cells[i + l])) * kOdd;
+  }
+  for (; i < n; ++i) lane[i % 4] = (lane[i % 4] ^ static_cast<std::uint64_t>(cells[i])) * kOdd;
+  std::uint64_t v = lane[0] ^ std::rotl(lane[1], 16) ^ std::rotl(lane[2], 32) ^ std::rotl(lane[3], 48);
+  v = (v ^ (v >> 30)) * 0xbf58476d1ce4e5b9ull;
+  v = (v ^ (v >> 27)) * 0x94d049bb133111ebull;
+  return v ^ (v >> 31);
+}
+
 }  // namespace
 
 std::uint64_t BeliefMdp::QuantiseInto(const State& x, std::int64_t* cells) const {
   const double pos_cell = problem_.options.state_tolerance;
   // A quaternion component changes by about half the rotation angle.
   const double quat_cell = 0.5 * problem_.options.orientation_tolerance;
-  std::uint64_t h = 0x243f6a8885a308d3ull;
+  std::int64_t* const first = cells;
   // The vertices of one body share their rotation bit for bit (SIM moves them
   // by one motion), so its quaternion cells are computed once per run of them.
   const Eigen::Isometry3d* last_rotation = nullptr;
   const std::int64_t* last_quat = nullptr;
   for (const int v : movable_) {
     const Eigen::Isometry3d& X = x[v];
-    for (int i = 0; i < 3; ++i) {
-      const std::int64_t c = RoundToCell(X.translation()[i] / pos_cell);
-      *cells++ = c;
-      h = Mix(h, static_cast<std::uint64_t>(c));
-    }
+    for (int i = 0; i < 3; ++i) *cells++ = RoundToCell(X.translation()[i] / pos_cell);
     if (last_rotation != nullptr && SameRotationBits(X, *last_rotation)) {
-      for (int i = 0; i < 4; ++i) {
-        const std::int64_t c = last_quat[i];
-        *cells++ = c;
-        h = Mix(h, static_cast<std::uint64_t>(c));
-      }
+      cells = std::copy(last_quat, last_quat + 4, cells);
       continue;
     }
     last_rotation = &X;
     last_quat = cells;
     Eigen::Quaterniond q(X.linear());
     if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-    for (int i = 0; i < 4; ++i) {
-      const std::int64_t c = RoundToCell(q.coeffs()[i] / quat_cell);
-      *cells++ = c;
-      h = Mix(h, static_cast<std::uint64_t>(c));
-    }
+    for (int i = 0; i < 4; ++i) *cells++ = RoundToCell(q.coeffs()[i] / quat_cell);
   }
-  return h;
+  return HashCells(first, static_cast<std::size_t>(cells - first));
 }
 
 bool BeliefMdp::SameMovable(const State& a, const State& b) const {
