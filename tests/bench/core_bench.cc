@@ -344,6 +344,41 @@ void BM_PlanPerSimCall(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanPerSimCall)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
+/// The SIM calls the cabinet's plan makes, replayed: for every node LAO*
+/// expands and every candidate in its mask, the 20 actions in the search's
+/// order (so the first-sub-step cache hits as it does there). `per_sim` is
+/// one call; against BM_SimCall's start-state call it shows how much dearer
+/// the search's SIM calls are (the door open, so no action stops at a limit
+/// in the first sub-step): the least x_sim a search without any other cost
+/// could have.
+void BM_SimCallInSearch(benchmark::State& state) {
+  const gkplan::BeliefMdp mdp(gkplan::MakeScenario("cabinet", 0).problem);
+  gkplan::SearchGraph graph(mdp);
+  gkplan::SolveLaoStar(graph, gkplan::Termination());
+  std::vector<std::pair<const gkplan::State*, std::size_t>> calls;
+  for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
+    const gkplan::SearchNode& node = graph.nodes()[n];
+    if (!node.expanded) continue;
+    for (std::size_t k = 0; k < mdp.num_candidates(); ++k) {
+      if (node.mask & (gkplan::CandidateMask{1} << k)) calls.emplace_back(&graph.state(n), k);
+    }
+  }
+  gkplan::State y;
+  for (auto _ : state) {
+    for (const auto& [x, k] : calls) {
+      for (const Eigen::Vector3d& f : mdp.forces()) {
+        mdp.simulator().StepInto(mdp.graphs()[k], *x, mdp.action_vertex(), f, &y);
+        benchmark::DoNotOptimize(y.data());
+      }
+    }
+  }
+  const double n_calls = static_cast<double>(calls.size() * mdp.forces().size());
+  state.counters["calls"] = n_calls;
+  state.counters["per_sim"] =
+      benchmark::Counter(n_calls, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_SimCallInSearch)->Unit(benchmark::kMicrosecond);
+
 /// 4. LAO* against value iteration on one belief MDP: value iteration
 /// enumerates every reachable belief state of a SearchGraph, which then
 /// forgets its expansions and is searched by LAO*, so both face the same
