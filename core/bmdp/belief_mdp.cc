@@ -179,10 +179,12 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
   // A candidate under which no configuration in its joint's range satisfies
   // the goal is a dead end from the start: no policy can change that.
   const bool forces_at_goal = action_vertex_ == goal_vertex_;
+  start_rates_.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     double travel = 0.0;
     double rate = 0.0;
-    const bool known = CalcMinTravel(graphs_[k], start_, goal_vertex_, travel_goal_, forces_, &travel, &rate);
+    const bool known = CalcMinTravel(graphs_[k], start_, goal_vertex_, travel_goal_, forces_, &travel, &rate,
+                                     GroupLimits::kEveryMember, &start_rates_[k]);
     const CandidateMask bit = CandidateMask{1} << k;
     if (known && std::isinf(travel)) unreachable_ |= bit;
     if (!(forces_at_goal && known) && !(unreachable_ & bit)) without_closed_form_ |= bit;
@@ -312,9 +314,12 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
   double rate = 0.0;
   // Over the representative's range, which contains the exact one: the travel
   // is at most the exact travel (so h_k stays admissible) and costs one joint
-  // coordinate instead of one per member of the group.
+  // coordinate instead of one per member of the group. The start's rate
+  // serves every state whose joint axis has not moved (a local copy: the MDP
+  // is shared by concurrent solves).
+  AxisRate known_rate = start_rates_[k];
   if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate,
-                    GroupLimits::kRepresentative)) {
+                    GroupLimits::kRepresentative, &known_rate)) {
     h_k = std::isinf(travel) ? dead_end : std::max(euclidean, actions_for(std::max(0.0, travel - slack), rate));
   }
   return std::min(h_k, dead_end);

@@ -146,6 +146,9 @@ class BeliefMdp {
   std::vector<std::vector<SimPeer>> sim_peers_;
   /// Candidates some later candidate is a SimPeer of: their SIM calls are traced.
   CandidateMask sim_leaders_ = 0;
+  /// Per candidate: CalcMinTravel's rate at the start (its joint's world axis
+  /// there), reused while the axis stays bit for bit the same.
+  std::vector<AxisRate> start_rates_;
   /// Vertices that are not fixed: fixed ones never move under any candidate,
   /// so keys and outcome comparisons skip them.
   std::vector<int> movable_;

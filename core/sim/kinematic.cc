@@ -476,7 +476,8 @@ double MinAbsInIntersection(double lo, double hi, double a, double b) {
 }  // namespace
 
 bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
-                   const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate, GroupLimits limits) {
+                   const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate, GroupLimits limits,
+                   AxisRate* known_rate) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const BodyTree* tree = graph.static_tree();
   if (tree == nullptr) return false;
@@ -499,8 +500,17 @@ bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const Trave
   const double lo = group.sign > 0 ? cj.lo : -cj.hi;
   const double hi = group.sign > 0 ? cj.hi : -cj.lo;
   double rate = 0.0;
-  if (group.type == JointType::kPrismatic) {
+  const bool rate_known = known_rate != nullptr && known_rate->type == group.type &&
+                          std::memcmp(known_rate->axis.data(), n.data(), 3 * sizeof(double)) == 0;
+  if (rate_known) {
+    rate = known_rate->rate;
+  } else if (group.type == JointType::kPrismatic) {
     for (const auto& f : forces) rate = std::max(rate, std::abs(f.dot(n)));
+  } else {
+    for (const auto& f : forces) rate = std::max(rate, (f - f.dot(n) * n).norm());
+  }
+  if (known_rate != nullptr && !rate_known) *known_rate = AxisRate{group.type, n, rate};
+  if (group.type == JointType::kPrismatic) {
     // p(s) = p + s n; |w + s n|² against distance², w = p − anchor.
     const Eigen::Vector3d w = p - goal.anchor;
     const double b = w.dot(n);
@@ -516,7 +526,6 @@ bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const Trave
       *travel = disc < 0.0 ? kInf : MinAbsInIntersection(lo, hi, -b - std::sqrt(disc), -b + std::sqrt(disc));
     }
   } else {
-    for (const auto& f : forces) rate = std::max(rate, (f - f.dot(n) * n).norm());
     // p(ψ) = c + R(ψ) u on a circle of radius r; with v = anchor − c,
     // |p(ψ) − anchor|² = r² + |v|² − 2 r |v⊥| cos(ψ − φ), φ the angle of v⊥.
     const Eigen::Vector3d c = cj.point + n.dot(p - cj.point) * n;

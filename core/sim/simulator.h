@@ -98,6 +98,16 @@ enum class GroupLimits {
   kRepresentative,
 };
 
+/// CalcMinTravel's max_rate for one world axis of one joint type, kept so
+/// that a later call with the same forces and the joint's axis bit for bit
+/// the same (a joint hung on the fixed body never moves its axis) skips the
+/// pass over the forces.
+struct AxisRate {
+  JointType type = JointType::kRigid;  ///< kRigid: holds nothing
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();  ///< W, unit
+  double rate = 0.0;
+};
+
 /// For a mechanism that carries `vertex` through a single joint group hung on
 /// the fixed body (static tree), the shortest path [m] the vertex must travel
 /// from state `x` to satisfy `goal` within the joint's range (+inf when no
@@ -108,9 +118,12 @@ enum class GroupLimits {
 /// a chain of several joints). With `limits` = kRepresentative the joint's
 /// range is only its representative's, which contains the exact one, so
 /// `travel` is at most what kEveryMember gives (+inf only when that is too).
+/// `known_rate`, when given, is used as max_rate if it holds this joint's type
+/// and world axis bit for bit (it must come from a call with the same
+/// `forces`), and gets the rate found otherwise.
 bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
                    const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate,
-                   GroupLimits limits = GroupLimits::kEveryMember);
+                   GroupLimits limits = GroupLimits::kEveryMember, AxisRate* known_rate = nullptr);
 
 /// Relaxation for reachability bounds of state-dependent mechanisms: per
 /// edge, the index of its only non-rigid mode (0 when every mode is rigid).
