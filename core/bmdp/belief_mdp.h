@@ -73,7 +73,9 @@ class BeliefMdp {
   /// h_θ is the dead-end cost when the goal is out of reach under θ; for a
   /// single-joint θ, ⌈travel / (step × best rate)⌉ × per_action + per_meter ×
   /// travel, with travel the shortest joint path to the goal (arc or slide)
-  /// and rate the most any action moves the vertex along it per step; else the
+  /// within the range the joint group's representative allows (which contains
+  /// the range of the whole group) and rate the most any action moves the
+  /// vertex along it per step; else the
   /// paper's distance bound (docs/design.md §5, with its typo fixed), using the
   /// straight-line remaining distance and max |f|. Capped at the dead-end cost.
   double EvalHeuristic(const State& x, CandidateMask mask) const;
@@ -144,6 +146,9 @@ class BeliefMdp {
   std::vector<std::vector<SimPeer>> sim_peers_;
   /// Candidates some later candidate is a SimPeer of: their SIM calls are traced.
   CandidateMask sim_leaders_ = 0;
+  /// Per candidate: CalcMinTravel's rate at the start (its joint's world axis
+  /// there), reused while the axis stays bit for bit the same.
+  std::vector<AxisRate> start_rates_;
   /// Vertices that are not fixed: fixed ones never move under any candidate,
   /// so keys and outcome comparisons skip them.
   std::vector<int> movable_;
