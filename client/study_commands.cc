@@ -56,6 +56,7 @@ struct StudyArgs {
   double locked_prior = perception::PipelineOptions{}.locked_prior;
   bool plan_requests = false;
   double initial_goal_margin = executive::ExecutiveOptions{}.initial_goal_margin;
+  std::string sim = "kinematic";
 };
 
 /// Passes every call to `inner` and writes each Plan request first as
@@ -218,6 +219,16 @@ void RunStudyCommand(const StudyArgs& a, CliContext& ctx) {
                    Format("--initial-goal-margin: {}: expected a finite distance >= 0 m", a.initial_goal_margin));
   }
   options.executive.initial_goal_margin = a.initial_goal_margin;
+  if (a.sim == "kinematic") {
+    options.sim = SimBackend::kKinematic;
+  } else if (a.sim == "bullet") {
+    options.sim = SimBackend::kBullet;
+  } else {
+    throw CliError(kExitBadInput, Format("--sim: {}: expected kinematic or bullet", a.sim));
+  }
+  if (a.stack && options.sim != SimBackend::kKinematic) {
+    throw CliError(kExitBadInput, "--sim: not with --stack (the stack's bridge plans with the kinematic SIM)");
+  }
   if (options.model && a.stack) {
     throw CliError(kExitBadInput, "--model, --model-only: run in this process; not with --stack");
   }
@@ -384,6 +395,11 @@ void RegisterStudyCommand(CLI::App& app, CliContext& ctx) {
                     "and perceived)");
   command->add_option("--initial-goal-margin", args->initial_goal_margin,
                       "[m] the executive's goal margin from the first plan, every strategy (docs/executive.md)")
+      ->capture_default_str();
+  command->add_option("--sim", args->sim,
+                      "kinematic or bullet: the SIM backend of every plan and belief update of the episodes on the "
+                      "simulated world, every strategy (options.sim); the model episodes (--model) keep the "
+                      "kinematic SIM")
       ->capture_default_str();
   command->add_flag("--plan-requests", args->plan_requests,
                     "also write every Plan request as DIR/plans/<object>-<trial>-<strategy>-plan-<n>.request.json "

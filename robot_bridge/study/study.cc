@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "core/scenarios/scenarios.h"
+#include "core/sim/simulator.h"
 #include "core/util/format.h"
 #include "robot_bridge/executive/kinematic_world.h"
 #include "robot_bridge/executive/render.h"
@@ -172,6 +173,8 @@ executive::EpisodeResult RunTrialEpisode(const Trial& trial, Strategy strategy, 
     }
   }
 
+  problem.options.sim = options.sim;
+
   simworld::SimWorld world(trial.world);
   executive::SimWorldAdapter adapter(world, observe);
   executive::InProcessPlanner in_process;
@@ -296,6 +299,11 @@ StudyResult RunStudy(const StudyOptions& options) {
   };
   if (!(options.locked_prior >= 0.0 && options.locked_prior < 1.0)) {
     throw InvalidArgument(Format("locked_prior: {} (expected 0 <= p < 1)", options.locked_prior));
+  }
+  if (options.world_episodes && !HasSimulatorBackend(options.sim)) {
+    throw InvalidArgument(Format("sim: {} (this backend is not registered in this process; expected KINEMATIC, or "
+                                 "BULLET after bullet::RegisterBulletBackend)",
+                                 SimBackendName(options.sim)));
   }
   executive::PerceiveOptions perceive;
   perceive.pipeline.locked_prior = options.locked_prior;

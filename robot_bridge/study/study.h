@@ -133,6 +133,14 @@ struct StudyOptions {
   /// Run the episodes on the simulated world (false: only the model
   /// episodes, which then must be on).
   bool world_episodes = true;
+  /// The SIM backend of every plan and belief update of the episodes on the
+  /// simulated world (each problem's `options.sim`, every strategy's, the
+  /// identify-first entropies' too). BULLET settles each candidate under the
+  /// simulated world's compliant hand (docs/worlds.md, "The physics model");
+  /// it must be registered in this process (bullet::RegisterBulletBackend).
+  /// The model episodes keep the kinematic SIM: their world is the
+  /// kinematic model itself.
+  SimBackend sim = SimBackend::kKinematic;
 };
 
 /// One model episode (RunModelEpisodes): a candidate of a trial's perceived
