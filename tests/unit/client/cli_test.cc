@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -369,6 +370,72 @@ TEST_F(CliTest, StudyModelOnlyWritesTheModelEpisodesAndTheirSummary) {
   EXPECT_THAT(csv, HasSubstr("maybe-locked,0,oracle,locked,0.100000,"));
   EXPECT_THAT(ReadFile(Path("s/model.md")), HasSubstr("| maybe-locked | oracle | 1 |"));
   EXPECT_THAT(run.out, HasSubstr("0 episodes and 6 model episodes"));
+}
+
+TEST_F(CliTest, StudyWithAnUnknownSimExitsTwoNamingTheFlagTheValueAndTheBackends) {
+  const ProcessResult run =
+      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--sim", "foo", "--out", Path("s")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, HasSubstr("--sim: foo: expected kinematic or bullet"));
+}
+
+TEST_F(CliTest, StudyWithTheBulletSimDoesNotRunWithTheStack) {
+  const ProcessResult run =
+      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--sim", "bullet", "--stack", "--out", Path("s")});
+  ExpectBadInput(run);
+  EXPECT_THAT(run.err, HasSubstr("--sim: not with --stack"));
+}
+
+/// The SIM backend of every Plan request a 1-trial maybe-locked study wrote
+/// with `sim_flag`, and how many requests there were.
+struct WrittenSims {
+  int requests = 0;
+  int bullet = 0;
+};
+WrittenSims ReadWrittenSims(const std::string& plans_dir) {
+  WrittenSims w;
+  for (const auto& entry : std::filesystem::directory_iterator(plans_dir)) {
+    v1::PlanRequest request;
+    convert::ParseJson(ReadFile(entry.path().string()), &request, entry.path().string());
+    ++w.requests;
+    if (request.problem().options().sim() == v1::BULLET) ++w.bullet;
+  }
+  return w;
+}
+
+TEST_F(CliTest, StudyWithTheBulletSimPlansEveryStrategyWithTheBulletBackend) {
+  const ProcessResult bullet =
+      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--strategies", "gkplan,most-likely", "--sim",
+              "bullet", "--no-arm", "--quiet", "--plan-requests", "--episodes-json", "--out", Path("b")});
+  ASSERT_EQ(bullet.code, 0) << bullet.err;
+  const ProcessResult kinematic =
+      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--strategies", "gkplan,most-likely", "--no-arm",
+              "--quiet", "--plan-requests", "--episodes-json", "--out", Path("k")});
+  ASSERT_EQ(kinematic.code, 0) << kinematic.err;
+  // Every plan of both strategies asks for the Bullet SIM, and the in-process
+  // planner made them (both episodes reached the goal).
+  const WrittenSims b = ReadWrittenSims(Path("b/plans"));
+  EXPECT_GE(b.requests, 2);
+  EXPECT_EQ(b.bullet, b.requests);
+  const WrittenSims k = ReadWrittenSims(Path("k/plans"));
+  EXPECT_GE(k.requests, 2);
+  EXPECT_EQ(k.bullet, 0);
+  for (const std::string dir : {"b", "k"}) {
+    const std::string csv = ReadFile(Path(dir + "/episodes.csv"));
+    EXPECT_THAT(csv, HasSubstr("maybe-locked,0,gkplan,")) << dir;
+    EXPECT_THAT(csv, HasSubstr("maybe-locked,0,most-likely,")) << dir;
+  }
+  // The Bullet SIM settles each candidate under the compliant hand, so the
+  // plans (the same trial, the same requests but their SIM) predict other
+  // outcomes: the episode records differ beyond their planning times, which
+  // are the only thing that differs between two runs with the same SIM.
+  const std::regex timing(R"re("planningMs": (\[[^\]]*\]|[-0-9.e+]+))re");
+  for (const std::string s : {"gkplan", "most-likely"}) {
+    const std::string file = "/episodes/maybe-locked-0-" + s + ".json";
+    const std::string with_bullet = std::regex_replace(ReadFile(Path("b" + file)), timing, "");
+    const std::string with_kinematic = std::regex_replace(ReadFile(Path("k" + file)), timing, "");
+    EXPECT_NE(with_bullet, with_kinematic) << s;
+  }
 }
 
 }  // namespace
