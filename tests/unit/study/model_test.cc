@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "core/sim/simulator.h"
 #include "robot_bridge/study/study.h"
 
 namespace gkplan::study {
@@ -145,6 +146,21 @@ TEST(StudyModelTest, ALockedPriorOutsideZeroToOneIsRejectedNamingIt) {
     FAIL() << "no exception";
   } catch (const InvalidArgument& e) {
     EXPECT_THAT(e.what(), HasSubstr("locked_prior: 1 (expected 0 <= p < 1)"));
+  }
+}
+
+TEST(StudyModelTest, ASimBackendThisProcessLacksIsRejectedNamingIt) {
+  // This test binary never registers the Bullet backend.
+  ASSERT_FALSE(HasSimulatorBackend(SimBackend::kBullet));
+  StudyOptions o;
+  o.objects = {"maybe-locked"};
+  o.trials = 1;
+  o.sim = SimBackend::kBullet;
+  try {
+    RunStudy(o);
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("sim: BULLET (this backend is not registered in this process"));
   }
 }
 
