@@ -55,6 +55,15 @@ class CliTest : public ::testing::Test {
     return RunProcess(GKPLAN_CLI_PATH, args, dir_, options);
   }
 
+  /// Runs `gkplan study --object maybe-locked --trials 1 flags... --out <out>`
+  /// with `out` a folder in the test's directory.
+  ProcessResult StudyOfOneMaybeLockedTrial(const std::vector<std::string>& flags, const std::string& out = "s") {
+    std::vector<std::string> args{"study", "--object", "maybe-locked", "--trials", "1"};
+    args.insert(args.end(), flags.begin(), flags.end());
+    args.insert(args.end(), {"--out", Path(out)});
+    return Gkplan(args);
+  }
+
   std::string dir_;
 };
 
@@ -340,29 +349,26 @@ TEST_F(CliTest, CheckPolicyOfBadFilesExitsTwo) {
 }
 
 TEST_F(CliTest, StudyWithALockedPriorOutsideZeroToOneExitsTwoNamingTheFlag) {
-  const ProcessResult run =
-      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--locked-prior", "1.5", "--out", Path("s")});
+  const ProcessResult run = StudyOfOneMaybeLockedTrial({"--locked-prior", "1.5"});
   ExpectBadInput(run);
   EXPECT_THAT(run.err, HasSubstr("--locked-prior: 1.5: expected 0 <= p < 1"));
 }
 
 TEST_F(CliTest, StudyWithANegativeInitialGoalMarginExitsTwoNamingTheFlag) {
-  const ProcessResult run = Gkplan(
-      {"study", "--object", "maybe-locked", "--trials", "1", "--initial-goal-margin", "-0.002", "--out", Path("s")});
+  const ProcessResult run = StudyOfOneMaybeLockedTrial({"--initial-goal-margin", "-0.002"});
   ExpectBadInput(run);
   EXPECT_THAT(run.err, HasSubstr("--initial-goal-margin: -0.002: expected a finite distance >= 0 m"));
 }
 
 TEST_F(CliTest, StudyModelEpisodesDoNotRunWithTheStack) {
-  const ProcessResult run =
-      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--model", "--stack", "--out", Path("s")});
+  const ProcessResult run = StudyOfOneMaybeLockedTrial({"--model", "--stack"});
   ExpectBadInput(run);
   EXPECT_THAT(run.err, HasSubstr("--model, --model-only: run in this process; not with --stack"));
 }
 
 TEST_F(CliTest, StudyModelOnlyWritesTheModelEpisodesAndTheirSummary) {
-  const ProcessResult run = Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--strategies", "oracle",
-                                    "--model-only", "--no-arm", "--quiet", "--out", Path("s")});
+  const ProcessResult run =
+      StudyOfOneMaybeLockedTrial({"--strategies", "oracle", "--model-only", "--no-arm", "--quiet"});
   ASSERT_EQ(run.code, 0) << run.err;
   const std::string csv = ReadFile(Path("s/model.csv"));
   EXPECT_THAT(csv, StartsWith("object,trial,strategy,candidate,prior,truth,success,reason,actions,replans,"
@@ -373,15 +379,13 @@ TEST_F(CliTest, StudyModelOnlyWritesTheModelEpisodesAndTheirSummary) {
 }
 
 TEST_F(CliTest, StudyWithAnUnknownSimExitsTwoNamingTheFlagTheValueAndTheBackends) {
-  const ProcessResult run =
-      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--sim", "foo", "--out", Path("s")});
+  const ProcessResult run = StudyOfOneMaybeLockedTrial({"--sim", "foo"});
   ExpectBadInput(run);
   EXPECT_THAT(run.err, HasSubstr("--sim: foo: expected kinematic or bullet"));
 }
 
 TEST_F(CliTest, StudyWithTheBulletSimDoesNotRunWithTheStack) {
-  const ProcessResult run =
-      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--sim", "bullet", "--stack", "--out", Path("s")});
+  const ProcessResult run = StudyOfOneMaybeLockedTrial({"--sim", "bullet", "--stack"});
   ExpectBadInput(run);
   EXPECT_THAT(run.err, HasSubstr("--sim: not with --stack"));
 }
@@ -404,13 +408,12 @@ WrittenSims ReadWrittenSims(const std::string& plans_dir) {
 }
 
 TEST_F(CliTest, StudyWithTheBulletSimPlansEveryStrategyWithTheBulletBackend) {
-  const ProcessResult bullet =
-      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--strategies", "gkplan,most-likely", "--sim",
-              "bullet", "--no-arm", "--quiet", "--plan-requests", "--episodes-json", "--out", Path("b")});
+  const ProcessResult bullet = StudyOfOneMaybeLockedTrial({"--strategies", "gkplan,most-likely", "--sim", "bullet",
+                                                           "--no-arm", "--quiet", "--plan-requests", "--episodes-json"},
+                                                          "b");
   ASSERT_EQ(bullet.code, 0) << bullet.err;
-  const ProcessResult kinematic =
-      Gkplan({"study", "--object", "maybe-locked", "--trials", "1", "--strategies", "gkplan,most-likely", "--no-arm",
-              "--quiet", "--plan-requests", "--episodes-json", "--out", Path("k")});
+  const ProcessResult kinematic = StudyOfOneMaybeLockedTrial(
+      {"--strategies", "gkplan,most-likely", "--no-arm", "--quiet", "--plan-requests", "--episodes-json"}, "k");
   ASSERT_EQ(kinematic.code, 0) << kinematic.err;
   // Every plan of both strategies asks for the Bullet SIM, and the in-process
   // planner made them (both episodes reached the goal).

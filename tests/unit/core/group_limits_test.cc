@@ -21,12 +21,8 @@ namespace gkplan {
 namespace {
 
 using testing::At;
+using testing::RandomUnit;
 using testing::RigidEdge;
-
-Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  return Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
-}
 
 /// Fixed vertices "w1" and "w2" (0.1 m apart, W-aligned), a body with the
 /// vertex "a" and the grasp "g". Each candidate joins the fixed body to the

@@ -19,12 +19,8 @@ namespace gkplan {
 namespace {
 
 using testing::At;
+using testing::RandomUnit;
 using testing::RigidEdge;
-
-Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  return Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
-}
 
 /// A joint in its `from` vertex frame (the vertices below are axis-aligned
 /// translations, so frame and W directions agree).

@@ -21,13 +21,8 @@ namespace {
 
 using testing::At;
 using testing::JointEdge;
+using testing::RandomUnit;
 using testing::RigidEdge;
-
-Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Vector3d v(n(rng), n(rng), n(rng));
-  return v.normalized();
-}
 
 Eigen::Isometry3d RandomPose(std::mt19937_64& rng, double extent) {
   std::uniform_real_distribution<double> u(-extent, extent);

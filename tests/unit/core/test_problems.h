@@ -2,6 +2,7 @@
 // Small hand-built problems shared by the core tests.
 #pragma once
 
+#include <random>
 #include <string>
 
 #include "core/problem.h"
@@ -12,6 +13,12 @@ inline Eigen::Isometry3d At(double x, double y, double z) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Eigen::Vector3d(x, y, z);
   return X;
+}
+
+/// A direction drawn uniformly on the unit sphere.
+inline Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  return Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
 }
 
 inline Edge RigidEdge(const std::string& id, const std::string& from, const std::string& to) {

@@ -13,9 +13,12 @@
 #include <string>
 
 #include "core/gkgraph/types.h"
+#include "tests/unit/error_of.h"
 
 namespace gkplan::reach {
 namespace {
+
+using ::gkplan::testing::ErrorOf;
 
 constexpr double kShoulderOffset = 0.1;   // [m] shoulder pan axis to shoulder lift axis
 constexpr double kUpperArm = 0.4;         // [m] shoulder to elbow flex axis
@@ -34,7 +37,7 @@ ArmModel LoadArm(const Eigen::Isometry3d& X_W_base = Eigen::Isometry3d::Identity
 
 /// Writes `text` to a fresh file under the test's temporary directory.
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const std::string path = testing::TempDir() + name;
+  const std::string path = ::testing::TempDir() + name;
   std::ofstream(path) << text;
   return path;
 }
@@ -59,16 +62,6 @@ Eigen::VectorXd RandomWithinLimits(const ArmModel& arm, std::mt19937_64& rng) {
 
 double Angle(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
   return Eigen::AngleAxisd(A.transpose() * B).angle();
-}
-
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "(no InvalidArgument thrown)";
 }
 
 TEST(ArmModelTest, TheChainHasThePr2ArmJointsInOrderWithTheirLimits) {

@@ -8,21 +8,13 @@
 
 #include "core/gkgraph/types.h"
 #include "robot_bridge/dds/image.h"
+#include "tests/unit/error_of.h"
 
 namespace gkplan::dds {
 namespace {
 
+using ::gkplan::testing::ErrorOf;
 using ::testing::HasSubstr;
-
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 TEST(ImageConversionTest, BgrMatRoundTripsThroughAnImage) {
   cv::Mat bgr(3, 5, CV_8UC3);

@@ -19,10 +19,12 @@
 
 #include "core/sim/simulator.h"
 #include "robot_bridge/study/study.h"
+#include "tests/unit/error_of.h"
 
 namespace gkplan::study {
 namespace {
 
+using ::gkplan::testing::ErrorOf;
 using ::testing::HasSubstr;
 
 constexpr std::uint64_t kSeed = 1;
@@ -141,12 +143,7 @@ TEST(StudyModelTest, ALockedPriorOutsideZeroToOneIsRejectedNamingIt) {
   o.objects = {"maybe-locked"};
   o.trials = 1;
   o.locked_prior = 1.0;
-  try {
-    RunStudy(o);
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("locked_prior: 1 (expected 0 <= p < 1)"));
-  }
+  EXPECT_THAT(ErrorOf([&] { RunStudy(o); }), HasSubstr("locked_prior: 1 (expected 0 <= p < 1)"));
 }
 
 TEST(StudyModelTest, ASimBackendThisProcessLacksIsRejectedNamingIt) {
@@ -156,12 +153,7 @@ TEST(StudyModelTest, ASimBackendThisProcessLacksIsRejectedNamingIt) {
   o.objects = {"maybe-locked"};
   o.trials = 1;
   o.sim = SimBackend::kBullet;
-  try {
-    RunStudy(o);
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("sim: BULLET (this backend is not registered in this process"));
-  }
+  EXPECT_THAT(ErrorOf([&] { RunStudy(o); }), HasSubstr("sim: BULLET (this backend is not registered in this process"));
 }
 
 TEST(StudyModelTest, WithOnlyModelEpisodesNoEpisodeRunsOnTheSimulatedWorld) {
@@ -179,12 +171,7 @@ TEST(StudyModelTest, WithOnlyModelEpisodesNoEpisodeRunsOnTheSimulatedWorld) {
   ASSERT_EQ(r.model.size(), r.trials[0].problem.candidates.size());
   for (const ModelRow& m : r.model) EXPECT_TRUE(m.success) << m.candidate << ": " << m.reason;
   o.model = false;
-  try {
-    RunStudy(o);
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("world_episodes: false and model: false"));
-  }
+  EXPECT_THAT(ErrorOf([&] { RunStudy(o); }), HasSubstr("world_episodes: false and model: false"));
 }
 
 TEST(StudyModelTest, TheTrialsCsvReadsBackTheTruthsOfItsTrials) {

@@ -15,10 +15,12 @@
 #include "core/scenarios/scenarios.h"
 #include "core/util/format.h"
 #include "proto/convert/convert.h"
+#include "tests/unit/error_of.h"
 
 namespace gkplan::study {
 namespace {
 
+using ::gkplan::testing::ErrorOf;
 using ::testing::HasSubstr;
 
 constexpr std::uint64_t kMaxExpansions = 20000;  // per plan: deterministic, no clock
@@ -58,35 +60,23 @@ TEST(StrategiesTest, EveryStrategyNameParsesBackToItself) {
 }
 
 TEST(StrategiesTest, AnUnknownStrategyIsRejectedWithTheKnownNames) {
-  try {
-    ParseStrategy("greedy", "--strategies");
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--strategies: unknown strategy 'greedy'"));
-    EXPECT_THAT(e.what(), HasSubstr("gkplan, value-iteration, most-likely, identify-first, oracle"));
-  }
+  const std::string error = ErrorOf([&] { ParseStrategy("greedy", "--strategies"); });
+  EXPECT_THAT(error, HasSubstr("--strategies: unknown strategy 'greedy'"));
+  EXPECT_THAT(error, HasSubstr("gkplan, value-iteration, most-likely, identify-first, oracle"));
 }
 
 TEST(StrategiesTest, TheOracleNeedsTheTrueCandidatesIndex) {
   Recording inner;
-  try {
-    MakeStrategyPlanner(Strategy::kOracle, inner, Options());
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("oracle_candidate: -1"));
-  }
+  EXPECT_THAT(ErrorOf([&] { MakeStrategyPlanner(Strategy::kOracle, inner, Options()); }),
+              HasSubstr("oracle_candidate: -1"));
 }
 
 TEST(StrategiesTest, AnIdentifyThresholdOutsideZeroToOneIsRejected) {
   Recording inner;
   StrategyOptions o = Options();
   o.identify_threshold = 1.5;
-  try {
-    MakeStrategyPlanner(Strategy::kIdentifyFirst, inner, o);
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("identify_threshold: 1.5"));
-  }
+  EXPECT_THAT(ErrorOf([&] { MakeStrategyPlanner(Strategy::kIdentifyFirst, inner, o); }),
+              HasSubstr("identify_threshold: 1.5"));
 }
 
 /// A planner that waits `sleep` and then spins until its thread has used

@@ -19,10 +19,12 @@
 #include <tuple>
 
 #include "core/util/format.h"
+#include "tests/unit/error_of.h"
 
 namespace gkplan::study {
 namespace {
 
+using ::gkplan::testing::ErrorOf;
 using ::testing::HasSubstr;
 
 constexpr int kTrials = 3;
@@ -223,13 +225,9 @@ TEST(StudyTest, AMaybeLockedCabinetThatIsLockedHasLockedAsItsTrueCandidate) {
 TEST(StudyTest, AnUnknownObjectIsRejectedWithTheKnownOnes) {
   StudyOptions o;
   o.objects = {"wardrobe"};
-  try {
-    RunStudy(o);
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("objects[0]: unknown object 'wardrobe'"));
-    EXPECT_THAT(e.what(), HasSubstr("cabinet, drawer, latched-door, fridge, maybe-locked"));
-  }
+  const std::string error = ErrorOf([&] { RunStudy(o); });
+  EXPECT_THAT(error, HasSubstr("objects[0]: unknown object 'wardrobe'"));
+  EXPECT_THAT(error, HasSubstr("cabinet, drawer, latched-door, fridge, maybe-locked"));
 }
 
 TEST(StudyTest, OnlyTheChosenTrialsRunWithTheTrialsTheyWouldHaveHad) {
@@ -253,12 +251,7 @@ TEST(StudyTest, AChosenTrialOutsideTheTrialsIsRejectedNamingIt) {
   o.objects = {"cabinet"};
   o.trials = 3;
   o.only_trials = {1, 3};
-  try {
-    RunStudy(o);
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("only_trials[1]: 3 (expected in [0, 3))"));
-  }
+  EXPECT_THAT(ErrorOf([&] { RunStudy(o); }), HasSubstr("only_trials[1]: 3 (expected in [0, 3))"));
 }
 
 TEST(StudyTest, AReasonWithACommaIsQuotedInTheCsv) {
@@ -298,12 +291,8 @@ TEST(StudyTest, TheCsvFilesReadBackToTheSameRows) {
 }
 
 TEST(StudyTest, ACsvWithAnotherHeaderIsRejectedNamingTheFile) {
-  try {
-    ParsePlansCsv("object,trial\ncabinet,1\n", "runs/plans.csv");
-    FAIL() << "no exception";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("runs/plans.csv: line 1: header 'object,trial' (expected 'object,trial,strategy"));
-  }
+  EXPECT_THAT(ErrorOf([&] { ParsePlansCsv("object,trial\ncabinet,1\n", "runs/plans.csv"); }),
+              HasSubstr("runs/plans.csv: line 1: header 'object,trial' (expected 'object,trial,strategy"));
 }
 
 TEST(StudyTest, SummaryCountsSuccessesAndTheNinetiethPercentileOfActions) {
