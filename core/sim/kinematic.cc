@@ -627,16 +627,29 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
   std::vector<int> points(m);
   std::vector<double> delta(m);
   double scale = 1.0;
-  for (int attempt = 0; attempt < 64; ++attempt) {
-    std::size_t total = 1;
-    for (std::size_t k = 0; k < m; ++k) {
+  // Coarser by halves until the grid fits: at most max_points points, each
+  // costing the leafward joints' motions (m - 1 of them), so a longer chain
+  // gets proportionally fewer. A grid can fail to fit at any spacing: every
+  // coordinate with a range has at least its two ends (a long chain), or a
+  // non-finite Lipschitz constant (coordinates beyond double range) asks for
+  // a zero spacing. Then the outer bounds above stand alone, and the one
+  // configuration known to be attained is the current one (every coordinate
+  // 0).
+  max_points /= std::max<std::size_t>(1, m - 1);
+  std::size_t total = max_points + 1;
+  for (int attempt = 0; attempt < 64 && total > max_points; ++attempt, scale *= 2.0) {
+    total = 1;
+    for (std::size_t k = 0; k < m && total <= max_points; ++k) {
       const double range = chain[k].hi - chain[k].lo;
       const double want = 2.0 * resolution * scale / (static_cast<double>(m) * std::max(chain[k].lipschitz, 1e-12));
       points[k] = range <= 0.0 ? 1 : static_cast<int>(std::min(1e6, std::ceil(range / want))) + 1;
-      total = total > max_points ? total : total * static_cast<std::size_t>(points[k]);
+      total *= static_cast<std::size_t>(points[k]);
     }
-    if (total <= max_points) break;
-    scale *= 2.0;
+  }
+  if (total > max_points) {
+    if (attained_min != nullptr) *attained_min = now;
+    if (attained_max != nullptr) *attained_max = now;
+    return;
   }
   double error = 0.0;
   for (std::size_t k = 0; k < m; ++k) {

@@ -139,7 +139,11 @@ bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes);
 /// `resolution` = 0 the cheap bound |p − anchor| ± Σ (most each joint can
 /// move the vertex); with `resolution` > 0 [m] the extremes over a grid of
 /// the chain's coordinates, widened by the grid's Lipschitz error (at most
-/// about `resolution` unless that would take more than `max_points` points).
+/// about `resolution` unless that would take more than `max_points` points,
+/// divided by the chain's joints beyond the first: each point costs their
+/// motions). When no grid fits (a chain too long for the points even at its
+/// coarsest, or coordinates so far out that a bound overflows) the outer
+/// bounds stand alone and the attained extremes are the current distance.
 /// `attained_min` and `attained_max`, when given and `resolution` > 0, get the
 /// extremes over the grid's points themselves: distances some configuration
 /// has (inner bounds, where dmin and dmax are outer ones). `limits` =

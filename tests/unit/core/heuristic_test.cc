@@ -252,5 +252,89 @@ TEST(Heuristic, CoarseReachabilityGridFirstFindsTheFineGridsDeadEndsAndNoOthers)
   EXPECT_GT(out_of_reach, 3);
 }
 
+/// A serial chain w → v1 → … → vn of `n` revolute joints about z, each 0.05 m
+/// beyond the last along x and turning [0, 0.5] rad; the last vertex is
+/// grasped and must move `goal` [m]. Each joint's axis passes through
+/// `point_x` [m] along x in its parent vertex's frame.
+Problem LongChainProblem(int n, double goal, double point_x) {
+  Problem p;
+  p.vertices.push_back(Vertex{"w", At(0, 0, 0), true});
+  Mechanism m;
+  m.name = "chain";
+  for (int i = 1; i <= n; ++i) {
+    p.vertices.push_back(Vertex{"v" + std::to_string(i), At(0.05 * i, 0, 0), false});
+    const std::string from = i == 1 ? "w" : "v" + std::to_string(i - 1);
+    m.edges.push_back(testing::JointEdge("e" + std::to_string(i), from, "v" + std::to_string(i),
+                                         JointType::kRevolute, Eigen::Vector3d::UnitZ(), Eigen::Vector3d(point_x, 0, 0),
+                                         0.0, 0.5));
+  }
+  p.candidates.push_back(m);
+  p.goal.vertex = "v" + std::to_string(n);
+  p.goal.displacement = goal;
+  p.actions.vertex = p.goal.vertex;
+  p.actions.step = 0.05;
+  p.options.max_expansions = 50;
+  return p;
+}
+
+/// CalcChainReach of `p`'s only candidate from its start at `resolution` [m]
+/// with at most `max_points` grid points.
+struct Reach {
+  double dmin = 0.0, dmax = 0.0, attained_min = -1.0, attained_max = -1.0;
+};
+Reach ChainReachOf(const Problem& p, double resolution, std::size_t max_points) {
+  const BeliefMdp mdp(p);
+  const GkGraph& graph = mdp.graphs()[0];
+  std::vector<int> modes;
+  EXPECT_TRUE(RelaxedModes(graph, &modes));
+  const BodyTreeResult tree = graph.BuildBodyTree(mdp.start(), modes);
+  EXPECT_EQ(tree.error, TreeError::kNone);
+  const Eigen::Vector3d anchor = mdp.start()[mdp.goal_vertex()].translation();
+  Reach r;
+  CalcChainReach(graph, tree.tree, mdp.start(), mdp.goal_vertex(), anchor, resolution, max_points, &r.dmin, &r.dmax,
+                 &r.attained_min, &r.attained_max);
+  return r;
+}
+
+TEST(Heuristic, ReachabilityGridTooLargeForItsPointsAtAnySpacingKeepsTheOuterBounds) {
+  // Twenty-four joints with a range each need 2^24 grid points at the least
+  // (both ends of every coordinate), more than 200,000 (or the 8,695 a chain
+  // with 23 leafward joints to move per point gets): the grid is skipped,
+  // not run (it once was, for ever, on a fuzzed request), and the bounds are
+  // the Lipschitz ones, which contain the start and every configuration.
+  const Problem p = LongChainProblem(24, 0.3, 0.0);
+  const Reach outer = ChainReachOf(p, 0.0, 0);
+  const Reach fine = ChainReachOf(p, 1e-3, 200000);
+  EXPECT_EQ(fine.dmin, outer.dmin);
+  EXPECT_EQ(fine.dmax, outer.dmax);
+  EXPECT_EQ(fine.attained_min, 0.0);  // the start: every coordinate 0
+  EXPECT_EQ(fine.attained_max, 0.0);
+  EXPECT_GT(outer.dmax, 0.3);
+  // The chain is planned for (a budget-capped search), not declared hopeless.
+  const BeliefMdp mdp(p);
+  EXPECT_FALSE(mdp.Hopeless(CandidateMask{1}));
+  const PlanResult plan = Plan(p);
+  EXPECT_GT(plan.stats.expansions, 0u);
+  // Twelve joints still fit (2^12 = 4,096 of 200,000 / 11, coarser than 1 mm) and
+  // their grid attains distances beyond the start.
+  const Reach twelve = ChainReachOf(LongChainProblem(12, 0.3, 0.0), 1e-3, 200000);
+  EXPECT_GT(twelve.attained_max, 0.1);
+  EXPECT_LE(twelve.attained_max, twelve.dmax);
+  EXPECT_GE(twelve.attained_min, twelve.dmin);
+}
+
+TEST(Heuristic, ReachabilityGridOfCoordinatesBeyondDoubleRangeKeepsTheOuterBounds) {
+  // Axes 1.7e308 m from the vertex: the root joint's Lipschitz constant (its
+  // radius plus what the leafward joint can move the vertex) overflows, and
+  // an infinite constant asks for a grid of zero spacing (once 10^12 points,
+  // a fuzzed request). The bounds are the outer ones.
+  const Problem p = LongChainProblem(2, 0.3, -1.7e308);
+  const Reach outer = ChainReachOf(p, 0.0, 0);
+  const Reach coarse = ChainReachOf(p, 1e-2, 2000);
+  EXPECT_EQ(coarse.dmin, outer.dmin);
+  EXPECT_EQ(coarse.dmax, outer.dmax);
+  EXPECT_EQ(coarse.attained_min, coarse.attained_max);
+}
+
 }  // namespace
 }  // namespace gkplan
