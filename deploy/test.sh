@@ -10,18 +10,15 @@
 #   fuzz  libFuzzer (clang-14): every fuzz target for 20 000 executions.
 #
 # GKPLAN_HARDEN says how much of the hardening runs:
-#   auto (default) the asan and tsan steps, within CI's time budget:
+#   auto (default) every step (asan, tsan, fuzz), within CI's time budget:
 #        GKPLAN_CI_BUDGET_MIN minutes (45) for the whole run. A step that
 #        would end past it is stopped and named, with the steps after it, as
-#        not run, and that alone does not fail the run; a sanitizer finding or
-#        a failed test of a step that ran does. Cold, the sanitizer builds take
-#        ~7-13 minutes each of a 2-core machine; ccache makes later runs (and
-#        fresh clones on the same machine) cost only their tests
-#        (docs/reliability.md, "CI time").
-#   all  every step (asan, tsan, fuzz) within the budget. The fuzz step is
-#        not in auto: a libFuzzer run of 2026-12-18 found a plan request whose
-#        reachability grid (core's CalcChainReach) runs for over 20 s, not
-#        fixed yet (docs/reliability.md, "Fuzzing");
+#        not run, and that alone does not fail the run; a sanitizer finding,
+#        a fuzz finding or a failed test of a step that ran does. Cold, the
+#        sanitizer builds take ~7-13 minutes each of a 2-core machine; ccache
+#        makes later runs (and fresh clones on the same machine) cost only
+#        their tests (docs/reliability.md, "CI time").
+#   all  the same as auto;
 #   1    every step to its end, whatever the time;
 #   0    none.
 # Each step prints its wall time.
@@ -89,11 +86,6 @@ hstep "tsan build" sh -c 'cmake --preset tsan >/dev/null && cmake --build --pres
 # setarch -R: ThreadSanitizer of GCC 12 cannot map its shadow memory under
 # the kernel's full address-space randomisation (vm.mmap_rnd_bits = 32).
 hstep "tsan tests" setarch "$(uname -m)" -R ctest --preset tsan -j "$jobs"
-if [[ "$harden" == "auto" ]]; then
-  echo "== fuzz: not run by default (GKPLAN_HARDEN=all or 1 runs it; docs/reliability.md, \"CI time\")"
-  [[ -z "$over_budget" ]] && echo "== hardening: the asan and tsan steps ran and passed" || echo "== hardening: not finished within CI's budget (stopped at: $over_budget)"
-  exit 0
-fi
 hstep "fuzz build" sh -c 'cmake --preset fuzz >/dev/null && cmake --build --preset fuzz -j "${GKPLAN_JOBS:-2}"'
 hstep "fuzz runs" ctest --preset fuzz -j "$jobs"
 if [[ -n "$over_budget" ]]; then
