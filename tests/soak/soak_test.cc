@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // 64 closed-loop clients (`gkplan bench-server`) against one gkplan-server for
 // GKPLAN_SOAK_SECONDS: no error but the RESOURCE_EXHAUSTED the limits promise,
-// and the server's resident memory flat over the second half (under 10 %). Latency is
+// and the server's resident memory flat over the second half (under 10 %, or
+// one step that stopped; see below). Latency is
 // printed per interval (p99 first and last) for docs/reliability.md, not
 // asserted: speed is measured, never tested against the clock.
 #include <gtest/gtest.h>
@@ -64,11 +65,21 @@ TEST(Soak, SixtyFourClientsGetNoErrorsAndTheServerMemoryStaysFlat) {
   // allocator's arenas and gRPC's per-thread caches still grow to their
   // working size (a 2 MiB step at ~25 MiB is over 10 % there; the 10-minute
   // soak, docs/reliability.md, shows such steps early and then a flat line).
+  // On a loaded machine such a step can still land in the second half (once
+  // 10 % + 20 KiB at load 10): a leak grows every interval, a step once, so
+  // growth past 10 % passes only if it stopped (the last interval within 2 %
+  // of the one before) and stayed under 25 %.
   const Interval& middle = intervals[kIntervals / 2 - 1];
+  const Interval& before_last = intervals[kIntervals - 2];
   ASSERT_GT(middle.rss_kib, 0);
-  EXPECT_LT(static_cast<double>(last.rss_kib), 1.10 * static_cast<double>(middle.rss_kib))
-      << "the server's memory grew by more than 10 % over the second half: " << middle.rss_kib << " KiB -> "
-      << last.rss_kib << " KiB";
+  const double mid = static_cast<double>(middle.rss_kib);
+  const double end = static_cast<double>(last.rss_kib);
+  const bool flat = end < 1.10 * mid;
+  const bool one_step = end < 1.25 * mid && end - static_cast<double>(before_last.rss_kib) < 0.02 * mid;
+  EXPECT_TRUE(flat || one_step) << "the server's memory grew by more than 10 % over the second half and was still "
+                                   "growing at the end: "
+                                << middle.rss_kib << " KiB -> " << before_last.rss_kib << " KiB -> " << last.rss_kib
+                                << " KiB";
   EXPECT_EQ(server.Stop(), 0);
 }
 
