@@ -65,21 +65,27 @@ TEST(Soak, SixtyFourClientsGetNoErrorsAndTheServerMemoryStaysFlat) {
   // allocator's arenas and gRPC's per-thread caches still grow to their
   // working size (a 2 MiB step at ~25 MiB is over 10 % there; the 10-minute
   // soak, docs/reliability.md, shows such steps early and then a flat line).
-  // On a loaded machine such a step can still land in the second half (once
-  // 10 % + 20 KiB at load 10): a leak grows every interval, a step once, so
-  // growth past 10 % passes only if it stopped (the last interval within 2 %
-  // of the one before) and stayed under 25 %.
-  const Interval& middle = intervals[kIntervals / 2 - 1];
-  const Interval& before_last = intervals[kIntervals - 2];
+  // On a loaded machine such a step can still land in the second half (10 %
+  // + 20 KiB once at load 10, 9 % in the last interval once): a leak grows
+  // in every interval, a step in one, so growth past 10 % passes only if all
+  // of it but 2 % an interval came in one interval, and stayed under 25 %.
+  const std::size_t half = kIntervals / 2 - 1;
+  const Interval& middle = intervals[half];
   ASSERT_GT(middle.rss_kib, 0);
   const double mid = static_cast<double>(middle.rss_kib);
   const double end = static_cast<double>(last.rss_kib);
+  int growing = 0;  // intervals of the second half that grew by over 2 %
+  std::ostringstream trace;
+  trace << middle.rss_kib;
+  for (std::size_t k = half + 1; k < intervals.size(); ++k) {
+    if (static_cast<double>(intervals[k].rss_kib - intervals[k - 1].rss_kib) > 0.02 * mid) ++growing;
+    trace << " -> " << intervals[k].rss_kib;
+  }
   const bool flat = end < 1.10 * mid;
-  const bool one_step = end < 1.25 * mid && end - static_cast<double>(before_last.rss_kib) < 0.02 * mid;
-  EXPECT_TRUE(flat || one_step) << "the server's memory grew by more than 10 % over the second half and was still "
-                                   "growing at the end: "
-                                << middle.rss_kib << " KiB -> " << before_last.rss_kib << " KiB -> " << last.rss_kib
-                                << " KiB";
+  const bool one_step = end < 1.25 * mid && growing <= 1;
+  EXPECT_TRUE(flat || one_step) << "the server's memory grew by more than 10 % over the second half, in more than "
+                                   "one step: "
+                                << trace.str() << " KiB";
   EXPECT_EQ(server.Stop(), 0);
 }
 
