@@ -51,11 +51,7 @@ State Simulate(const Problem& problem, std::uint32_t candidate, const Eigen::Vec
     throw InvalidArgument(Format("candidate: {} (expected an index below {}, the number of candidates)", candidate,
                                  mdp.num_candidates()));
   }
-  if (!force.allFinite()) {
-    throw InvalidArgument(
-        Format("force: not finite ({}, {}, {}) (expected finite components)", FormatDouble(force.x()),
-               FormatDouble(force.y()), FormatDouble(force.z())));
-  }
+  CheckActionForce(force, problem.actions.step, "force");
   return mdp.simulator().Step(mdp.graphs()[candidate], mdp.start(), mdp.action_vertex(), force);
 }
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/util/format.h"
+
 namespace gkplan {
 
 std::vector<Eigen::Vector3d> SphereForces(std::uint32_t n) {
@@ -24,6 +26,20 @@ std::vector<Eigen::Vector3d> SphereForces(std::uint32_t n) {
 std::vector<Eigen::Vector3d> ResolveForces(const ActionSet& actions) {
   if (!actions.forces.empty()) return actions.forces;
   return SphereForces(actions.sphere_samples);
+}
+
+void CheckActionForce(const Eigen::Vector3d& force, double step, const std::string& path) {
+  if (!force.allFinite()) {
+    throw InvalidArgument(Format("{}: not finite ({}, {}, {}) (expected finite components)", path,
+                                 FormatDouble(force.x()), FormatDouble(force.y()), FormatDouble(force.z())));
+  }
+  const double travel = step * force.stableNorm();  // no overflow for |f| past 1e154
+  if (!(travel <= kMaxActionTravel)) {
+    throw InvalidArgument(Format("{}: ({}, {}, {}) moves its vertex {} m per action at actions.step {} m (expected "
+                                 "step x |force| at most {} m)",
+                                 path, FormatDouble(force.x()), FormatDouble(force.y()), FormatDouble(force.z()),
+                                 FormatDouble(travel), FormatDouble(step), FormatDouble(kMaxActionTravel)));
+  }
 }
 
 }  // namespace gkplan

@@ -53,6 +53,10 @@ struct PlannerOptions {
 
 inline constexpr std::uint64_t kDefaultMaxExpansions = 200000;
 inline constexpr std::size_t kMaxCandidates = 64;
+/// [m] the most one action may move its vertex: actions.step × |force|. The
+/// kinematic SIM moves in sub-steps of 5 mm, so this bounds one SIM call to
+/// 2,000 of them (articulated objects travel well under a metre).
+inline constexpr double kMaxActionTravel = 10.0;
 
 struct Problem {
   std::vector<Vertex> vertices;
@@ -70,5 +74,11 @@ std::vector<Eigen::Vector3d> SphereForces(std::uint32_t n);
 
 /// The forces of an action set, in action-index order.
 std::vector<Eigen::Vector3d> ResolveForces(const ActionSet& actions);
+
+/// Checks a force to apply with actions.step = `step` [m per unit force]
+/// (itself already checked finite and > 0): finite components, and step ×
+/// |force| at most kMaxActionTravel.
+/// @throws InvalidArgument naming `path`, the force, the travel and the limit.
+void CheckActionForce(const Eigen::Vector3d& force, double step, const std::string& path);
 
 }  // namespace gkplan

@@ -48,12 +48,8 @@ BeliefUpdate UpdateBelief(const Problem& problem, const Eigen::Vector3d& force,
   if (!(orientation_sigma > 0.0)) {
     throw InvalidArgument(Format("orientation_sigma: must be > 0 (got {})", FormatDouble(orientation_sigma)));
   }
-  if (!force.allFinite()) {
-    throw InvalidArgument(
-        Format("force: not finite ({}, {}, {}) (expected finite components)", FormatDouble(force.x()),
-               FormatDouble(force.y()), FormatDouble(force.z())));
-  }
   ValidateProblem(problem);
+  CheckActionForce(force, problem.actions.step, "force");
 
   const VertexTable table(problem.vertices);
   std::vector<int> observed_index(observed.size());

@@ -68,15 +68,16 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
   if (actions.forces.empty() && actions.sphere_samples == 0) {
     throw InvalidArgument("actions.sphere_samples: 0 (expected at least one action)");
   }
-  for (std::size_t k = 0; k < actions.forces.size(); ++k) {
-    const Eigen::Vector3d& f = actions.forces[k];
-    if (!f.allFinite()) {
-      throw InvalidArgument(
-          Format("actions.forces[{}]: not finite ({}, {}, {}) (expected finite components)", k, FormatDouble(f.x()),
-                 FormatDouble(f.y()), FormatDouble(f.z())));
-    }
-  }
   CheckPositive(actions.step, "actions.step");
+  for (std::size_t k = 0; k < actions.forces.size(); ++k) {
+    CheckActionForce(actions.forces[k], actions.step, Format("actions.forces[{}]", k));
+  }
+  if (actions.forces.empty() && actions.step > kMaxActionTravel) {
+    // The sphere's forces are unit vectors: each moves the vertex one step.
+    throw InvalidArgument(Format("actions.step: {} m (expected at most {} m: the sphere's unit forces move the vertex "
+                                 "one step per action)",
+                                 FormatDouble(actions.step), FormatDouble(kMaxActionTravel)));
+  }
   CheckPositive(problem.cost.per_action, "cost.per_action");
   if (!std::isfinite(problem.cost.per_meter) || problem.cost.per_meter < 0.0) {
     throw InvalidArgument(Format("cost.per_meter: must be a finite number >= 0 (got {})",

@@ -276,6 +276,20 @@ TEST(BeliefTest, NonFiniteForceIsRejected) {
             "force: not finite (nan, 0, 0) (expected finite components)");
 }
 
+TEST(BeliefTest, AForceMovingTheVertexMoreThanTenMetresIsRejected) {
+  // 0.05 m x 1e6: 50 km of travel, 10^7 of the SIM's 5 mm sub-steps (a fuzzed
+  // request once asked for 10^241 and overflowed the sub-step count).
+  const Scenario s = MakeScenario("drawer", 0);
+  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d(1e6, 0, 0), {}); }),
+            "force: (1e+06, 0, 0) moves its vertex 50000 m per action at actions.step 0.05 m (expected step x "
+            "|force| at most 10 m)");
+  EXPECT_EQ(Expect([&] { Simulate(s.problem, 0, Eigen::Vector3d(0, 0, -1e6)); }),
+            "force: (0, 0, -1e+06) moves its vertex 50000 m per action at actions.step 0.05 m (expected step x "
+            "|force| at most 10 m)");
+  // 200 x 0.05 m = 10 m is the limit itself, and still simulated.
+  EXPECT_NO_THROW(Simulate(s.problem, 0, Eigen::Vector3d(200, 0, 0)));
+}
+
 TEST(BeliefTest, AnInvalidProblemIsRejected) {
   Scenario s = MakeScenario("drawer", 0);
   s.problem.belief = {1.0, 1.0, 0.0, 0.0, 0.0};

@@ -153,6 +153,20 @@ TEST(GkGraphValidation, NonPositiveStepIsRejected) {
   EXPECT_EQ(ErrorOf(p), "actions.step: must be a finite number > 0 (got 0)");
 }
 
+TEST(GkGraphValidation, ActionsMovingTheVertexMoreThanTenMetresAreRejected) {
+  Problem p = SlideProblem(0, 0.5);
+  p.actions.step = 20.0;  // the sphere's unit forces: 20 m per action
+  EXPECT_EQ(ErrorOf(p),
+            "actions.step: 20 m (expected at most 10 m: the sphere's unit forces move the vertex one step per action)");
+  p.actions.step = 0.05;
+  p.actions.forces = {Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, 4e241, 0)};
+  EXPECT_EQ(ErrorOf(p),
+            "actions.forces[1]: (0, 4e+241, 0) moves its vertex 2e+240 m per action at actions.step 0.05 m "
+            "(expected step x |force| at most 10 m)");
+  p.actions.forces = {Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, 200, 0)};  // exactly 10 m
+  EXPECT_EQ(ErrorOf(p), "");
+}
+
 TEST(GkGraphValidation, NoCandidatesIsRejected) {
   Problem p = SlideProblem(0, 0.5);
   p.candidates.clear();
