@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/boykov_kolmogorov_max_flow.hpp>
+#include <boost/pending/disjoint_sets.hpp>
 #include <cmath>
 #include <limits>
 #include <iterator>
@@ -44,6 +45,50 @@ double Weight(const Eigen::Vector3d& xi, const Eigen::Vector3d& xj, const Axis& 
     kinematic = n > 1e-12 ? std::min(1.0, ri.cross(rj).norm() / n) : 0.0;
   }
   return std::exp(-(o.alpha * d + o.beta * kinematic));
+}
+
+/// The rigid links that make each side of a cut one body. The vertex graph
+/// (`pairs`) is connected as a whole, but a side of a cut need not be: two
+/// markers far apart on a tall door (farther than the radius) may each hang
+/// on the frame by their own cut edge, and a door split so is two bodies, of
+/// which the push moves only the grasped one. For each side, its parts
+/// joined by `pairs` edges within it (the fixed vertices, one body anyway,
+/// count as joined) are linked by their shortest pairs (Kruskal over the
+/// side's pairs by distance), as the whole graph's minimum spanning tree
+/// joins far groups. Empty when each side is one part already.
+std::vector<NeighbourPair> SideLinks(const std::vector<Eigen::Vector3d>& positions,
+                                     const std::vector<NeighbourPair>& pairs, const std::vector<bool>& moving,
+                                     const std::vector<bool>& fixed) {
+  const std::size_t n = positions.size();
+  boost::disjoint_sets_with_storage<> parts(n);
+  int first_fixed = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!fixed[i] || moving[i]) continue;
+    if (first_fixed < 0) {
+      first_fixed = static_cast<int>(i);
+    } else {
+      parts.union_set(first_fixed, static_cast<int>(i));
+    }
+  }
+  for (const NeighbourPair& p : pairs) {
+    if (moving[p.i] == moving[p.j]) parts.union_set(p.i, p.j);
+  }
+  std::vector<NeighbourPair> side_pairs;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (moving[i] != moving[j]) continue;
+      side_pairs.push_back({static_cast<int>(i), static_cast<int>(j), (positions[i] - positions[j]).norm()});
+    }
+  }
+  std::stable_sort(side_pairs.begin(), side_pairs.end(),
+                   [](const NeighbourPair& a, const NeighbourPair& b) { return a.distance < b.distance; });
+  std::vector<NeighbourPair> links;
+  for (const NeighbourPair& p : side_pairs) {
+    if (parts.find_set(p.i) == parts.find_set(p.j)) continue;
+    parts.union_set(p.i, p.j);
+    links.push_back(p);
+  }
+  return links;
 }
 
 /// Minimum s–t cut: true for the vertices that end on the sink (moving) side.
@@ -512,6 +557,20 @@ CandidateSet BuildCandidates(const std::vector<Vertex>& markers, const std::vect
     fixed = fixed_in_all();
   }
   for (int i = 0; i < n; ++i) out.vertices[static_cast<std::size_t>(i)].fixed = fixed[i];
+  // Each side of each cut one body: rigid links, numbered on after the
+  // graph's edges, before the grasp's.
+  for (std::size_t c = 0; c < kept.size(); ++c) {
+    std::vector<Edge>& edges = out.candidates[c].edges;
+    std::size_t next = pairs.size();
+    for (const NeighbourPair& p : SideLinks(positions, pairs, kept[c].moving, fixed)) {
+      Edge e;
+      e.id = "e" + std::to_string(next++);
+      e.from = markers[p.i].id;
+      e.to = markers[p.j].id;
+      e.modes.push_back(Always(Joint{}));
+      edges.insert(edges.end() - 1, std::move(e));
+    }
+  }
   return out;
 }
 
