@@ -17,7 +17,10 @@
 #include <set>
 #include <sstream>
 #include <tuple>
+#include <utility>
+#include <vector>
 
+#include "core/gkgraph/gkgraph.h"
 #include "core/util/format.h"
 
 namespace gkplan::study {
@@ -246,6 +249,54 @@ TEST(StudyTest, OnlyTheChosenTrialsRunWithTheTrialsTheyWouldHaveHad) {
   ASSERT_EQ(r.episodes.size(), 1u);
   EXPECT_EQ(r.episodes[0].trial, 2);
   EXPECT_TRUE(r.episodes[0].success) << r.episodes[0].reason;
+}
+
+// Perception's candidates move a door as one body: every movable marker
+// (the grasp aside: on the latched door it rides the handle) lies on one
+// body of each candidate's tree at the start. Seeds 1 and 3 hold trials
+// whose door markers are farther apart than the 0.5 m radius and were each
+// joined to the frame alone (seed 3 trial 6 of the fridge and the latched
+// door, seed 1 trial 18 of the fridge), so the door was two bodies.
+TEST(StudyTest, EveryPerceivedCandidateMovesItsMovableMarkersAsOneBody) {
+  for (const char* object : {"fridge", "latched-door", "cabinet", "drawer", "maybe-locked"}) {
+    for (const auto& [seed, trial] : std::vector<std::pair<std::uint64_t, int>>{
+             {1, 17}, {1, 18}, {1, 19}, {3, 5}, {3, 6}, {3, 7}}) {
+      const Trial t = MakeTrial(object, seed, trial);
+      const VertexTable table(t.problem.vertices);
+      const State x = table.start_state();
+      for (std::size_t c = 0; c < t.problem.candidates.size(); ++c) {
+        const GkGraph graph(table, t.problem.candidates[c], "candidate");
+        const BodyTreeResult tree = graph.BuildBodyTree(x, graph.ActiveModes(x));
+        ASSERT_EQ(tree.error, TreeError::kNone) << object << " seed " << seed << " trial " << trial;
+        std::set<int> bodies;
+        for (std::size_t k = 0; k < t.problem.vertices.size(); ++k) {
+          const Vertex& v = t.problem.vertices[k];
+          if (!v.fixed && v.id != "grasp") bodies.insert(tree.tree.body_of_vertex[k]);
+        }
+        EXPECT_EQ(bodies.size(), 1u) << object << " seed " << seed << " trial " << trial << " candidate "
+                                     << t.problem.candidates[c].name;
+      }
+    }
+  }
+}
+
+// The episodes those split doors failed (UNEXPLAINED: the push moved only
+// the grasped part) now reach the goal, the oracle's and gkplan's.
+TEST(StudyTest, TheFridgesWithDoorMarkersFartherApartThanTheRadiusOpen) {
+  for (const auto& [seed, trial] : std::vector<std::pair<std::uint64_t, int>>{{3, 6}, {1, 18}}) {
+    StudyOptions o;
+    o.objects = {"fridge"};
+    o.trials = 25;
+    o.seed = seed;
+    o.strategies = {Strategy::kGkplan, Strategy::kOracle};
+    o.only_trials = {trial};
+    o.robot_urdf = GKPLAN_PR2_ARM_URDF;
+    const StudyResult r = RunStudy(o);
+    ASSERT_EQ(r.episodes.size(), 2u);
+    for (const EpisodeRow& e : r.episodes) {
+      EXPECT_TRUE(e.success) << "seed " << seed << " trial " << trial << " " << e.strategy << ": " << e.reason;
+    }
+  }
 }
 
 TEST(StudyTest, AChosenTrialOutsideTheTrialsIsRejectedNamingIt) {
