@@ -71,7 +71,9 @@ struct CandidateSet {
 /// but outside it. Vertices on the fixed side of every kept candidate get
 /// fixed = true (none when there is no candidate). Cut edges get the axis (expressed in
 /// the edge's `from` vertex frame, `from` on the fixed side), others are
-/// rigid. The grasp vertex at p_C `grasp` [m] joins its nearest marker
+/// rigid; each side is one body (parts of a side the graph leaves apart are
+/// joined by rigid edges between their nearest vertices, ids "e<N>" after the
+/// graph's). The grasp vertex at p_C `grasp` [m] joins its nearest marker
 /// rigidly — its nearest moving marker when it lies over the rectangle. A
 /// grasp over a rectangle (inside it, at most grasp_standoff in front) names
 /// the panel to move: only that rectangle's axes are used (the frontmost, if
