@@ -106,6 +106,10 @@ void BuildChain(const GkGraph& graph, const BodyTree& tree, int vertex, const St
     chain->push_back(MakeChainJoint(graph, tree, g, x));
     body = tree.groups[g].parent_body;
   }
+  // The chain's Jacobian and its solves live in fixed buffers of kMaxChain
+  // columns: a longer chain (no articulated object has one; a fuzzed or
+  // hand-made request can) is not moved, as a state whose bodies form no tree.
+  if (chain->size() > static_cast<std::size_t>(kMaxChain)) chain->clear();
 }
 
 // Bit-identical states (the inputs of a SIM call).

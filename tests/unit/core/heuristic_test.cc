@@ -319,6 +319,22 @@ TEST(Heuristic, ReachabilityGridTooLargeForItsPointsAtAnySpacingKeepsTheOuterBou
   EXPECT_GE(twelve.attained_min, twelve.dmin);
 }
 
+TEST(Heuristic, KinematicSimMovesChainsOfUpToEightJointsAndLeavesLongerOnesWhereTheyAre) {
+  // The SIM's Jacobian has room for eight joints; a ninth once wrote past its
+  // buffer (AddressSanitizer, the 24-joint chain below).
+  for (const int n : {8, 9, 24}) {
+    const Problem p = LongChainProblem(n, 0.3, 0.0);
+    const State start = BeliefMdp(p).start();
+    const State y = Simulate(p, 0, Eigen::Vector3d::UnitY());
+    const double moved = (y.back().translation() - start.back().translation()).norm();
+    if (n <= 8) {
+      EXPECT_GT(moved, 0.01) << n << " joints";
+    } else {
+      EXPECT_EQ(moved, 0.0) << n << " joints";
+    }
+  }
+}
+
 TEST(Heuristic, ReachabilityGridOfCoordinatesBeyondDoubleRangeKeepsTheOuterBounds) {
   // Axes 1.7e308 m from the vertex: the root joint's Lipschitz constant (its
   // radius plus what the leafward joint can move the vertex) overflows, and
