@@ -226,6 +226,12 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     }
   }
   without_closed_form_ &= full_mask_;
+  // The chain bound needs the relaxed tree and counts the goal vertex's own
+  // travel, as the other bounds of actions do.
+  for (std::size_t k = 0; k < n; ++k) {
+    const CandidateMask bit = CandidateMask{1} << k;
+    if ((without_closed_form_ & bit) && relaxed_[k] && forces_at_goal) chain_bound_ |= bit;
+  }
   sim_peers_.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     for (std::size_t j = 0; j < k; ++j) {
@@ -261,7 +267,13 @@ double BeliefMdp::CalcDistanceToGo(const State& x) const {
   return std::max(0.0, to_go);
 }
 
-double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
+namespace {
+// The grid of CalcChainGoalActions at every new state [m, points].
+constexpr double kGoalGridResolution = 0.005;
+constexpr std::size_t kGoalGridPoints = 2000;
+}  // namespace
+
+double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tight) const {
   const Goal& goal = problem_.goal;
   const Eigen::Vector3d& p = x[goal_vertex_].translation();
   const double dead_end = problem_.options.dead_end_cost;
@@ -306,6 +318,18 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
     } else {
       const double actions = std::max(0.0, std::ceil(remaining / (step * max_force_ + drift) - 1e-6));
       euclidean = actions * per_action + per_meter * std::max(0.0, remaining - actions * drift);
+      if (tight && (chain_bound_ & (CandidateMask{1} << k))) {
+        // The way to a configuration that satisfies the goal, not the
+        // displacement still missing: a latched door's handle turns down
+        // first, and the door's arc then carries it away from the anchor
+        // more slowly than it moves. States shared by several candidates
+        // agree only within the tolerance, as for the closed form below.
+        const int to_goal =
+            CalcChainGoalActions(graphs_[k], *relaxed_[k], x, goal_vertex_, travel_goal_, step * max_force_,
+                                 2.0 * problem_.options.state_tolerance, kGoalGridResolution, kGoalGridPoints,
+                                 GroupLimits::kRepresentative);
+        euclidean = std::max(euclidean, to_goal * per_action);
+      }
     }
   }
   // States shared by several candidates agree only within the tolerance.
@@ -326,7 +350,7 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k) const {
   return std::min(h_k, dead_end);
 }
 
-double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask) const {
+double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask, bool tight) const {
   const double dead_end = problem_.options.dead_end_cost;
   double total = 0.0;
   double h = 0.0;
@@ -334,7 +358,7 @@ double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask) const {
     const CandidateMask bit = CandidateMask{1} << k;
     if (!(mask & bit)) continue;
     total += prior_[k];
-    h += prior_[k] * EvalCandidateHeuristic(x, k);
+    h += prior_[k] * EvalCandidateHeuristic(x, k, tight);
   }
   if (total > 0.0) h /= total;
   return std::min(h, dead_end);

@@ -78,10 +78,19 @@ class BeliefMdp {
   /// vertex along it per step; else the
   /// paper's distance bound (docs/design.md §5, with its typo fixed), using the
   /// straight-line remaining distance and max |f|. Capped at the dead-end cost.
-  double EvalHeuristic(const State& x, CandidateMask mask) const;
+  /// With `tight`, the candidates of chain_bound() also count the way to a
+  /// configuration of their relaxed chain that satisfies the goal
+  /// (CalcChainGoalActions): a larger bound, still admissible, but a grid of
+  /// up to 2 000 points per such candidate, so the solvers ask for it only at
+  /// a state they are about to expand.
+  double EvalHeuristic(const State& x, CandidateMask mask, bool tight = false) const;
   /// h_θ of candidate `k` alone: the term of EvalHeuristic, before the
   /// belief weighting; at most the dead-end cost.
-  double EvalCandidateHeuristic(const State& x, std::size_t k) const;
+  double EvalCandidateHeuristic(const State& x, std::size_t k, bool tight = false) const;
+  /// The candidates whose h_θ EvalHeuristic's `tight` raises: those without
+  /// the closed form that have a relaxed tree, with the forces at the goal
+  /// vertex.
+  CandidateMask chain_bound() const { return chain_bound_; }
   /// The candidates whose h_θ is not the closed form (state-dependent
   /// mechanisms, chains, forces applied away from the goal vertex) and whose
   /// goal is not known to be out of reach: their h_θ is the reachability bound
@@ -140,6 +149,7 @@ class BeliefMdp {
   CandidateMask unreachable_ = 0;
   TravelGoal travel_goal_;
   CandidateMask without_closed_form_ = 0;
+  CandidateMask chain_bound_ = 0;
   /// Per candidate: its body tree with every edge as its relaxed joint
   /// (RelaxedModes), when that is a tree: for reachability bounds.
   std::vector<std::optional<BodyTree>> relaxed_;

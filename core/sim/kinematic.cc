@@ -586,29 +586,33 @@ bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes) {
   return true;
 }
 
-void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
-                    const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
-                    double* dmax, double* attained_min, double* attained_max, GroupLimits limits) {
+namespace {
+
+// The chain of joint groups that carries `vertex` from the fixed body in
+// `tree`, leaf first, each with its coordinate range (containing 0) and
+// Lipschitz constant, and the most all of them together can move the vertex.
+struct ReachLink {
+  const JointGroup* group;
+  ChainJoint joint;
+  double lo, hi;
+  double lipschitz;  // most |dp/dq| of the vertex [m/rad or 1]
+};
+
+double MakeReachChain(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex, GroupLimits limits,
+                      std::vector<ReachLink>* chain) {
   const Eigen::Vector3d p = x[vertex].translation();
-  // The chain, leaf first, with each group's coordinate range (containing 0).
-  struct Link {
-    const JointGroup* group;
-    ChainJoint joint;
-    double lo, hi;
-    double lipschitz;  // most |dp/dq| of the vertex [m/rad or 1]
-  };
-  std::vector<Link> chain;
+  chain->clear();
   for (int body = tree.body_of_vertex[vertex]; tree.parent_group[body] >= 0;) {
     const int g = tree.parent_group[body];
     const ChainJoint cj = MakeChainJoint(graph, tree, g, x, limits);
-    chain.push_back({&tree.groups[g], cj, std::min(0.0, cj.lo), std::max(0.0, cj.hi), 0.0});
+    chain->push_back({&tree.groups[g], cj, std::min(0.0, cj.lo), std::max(0.0, cj.hi), 0.0});
     body = tree.groups[g].parent_body;
   }
   // Lipschitz constants and reach, leaf to root: joint k's motion of the
   // vertex is at most its distance from the axis, which the leafward joints
   // change by at most what they can move it.
   double moved = 0.0;  // most the leafward joints can move the vertex [m]
-  for (Link& l : chain) {
+  for (ReachLink& l : *chain) {
     const double range = std::max(-l.lo, l.hi);
     if (l.group->type == JointType::kPrismatic) {
       l.lipschitz = 1.0;
@@ -620,25 +624,29 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
       moved += std::min(2.0 * radius, radius * range);
     }
   }
-  const double now = (p - anchor).norm();
-  *dmin = std::max(0.0, now - moved);
-  *dmax = now + moved;
-  if (resolution <= 0.0 || chain.empty()) return;
+  return moved;
+}
 
-  // A grid over the coordinates: every configuration is within half a cell of
-  // a grid point in each coordinate, so within Σ L_k Δ_k / 2 of its vertex.
+// A grid over a chain's coordinates: every configuration is within half a
+// cell of a grid point in each coordinate, so its vertex within
+// error = Σ L_k Δ_k / 2 of that point's.
+struct ReachGrid {
+  std::vector<int> points;
+  std::vector<double> delta;
+  double error = 0.0;
+};
+
+// Sizes the grid: spacing about `resolution` [m] of vertex motion, coarser by
+// halves until it has at most `max_points` points, each costing the leafward
+// joints' motions (m - 1 of them), so a longer chain gets proportionally
+// fewer. False when no grid fits at any spacing: every coordinate with a
+// range has at least its two ends (a long chain), or a non-finite Lipschitz
+// constant (coordinates beyond double range) asks for a zero spacing.
+bool SizeReachGrid(const std::vector<ReachLink>& chain, double resolution, std::size_t max_points, ReachGrid* grid) {
   const std::size_t m = chain.size();
-  std::vector<int> points(m);
-  std::vector<double> delta(m);
+  grid->points.assign(m, 1);
+  grid->delta.assign(m, 0.0);
   double scale = 1.0;
-  // Coarser by halves until the grid fits: at most max_points points, each
-  // costing the leafward joints' motions (m - 1 of them), so a longer chain
-  // gets proportionally fewer. A grid can fail to fit at any spacing: every
-  // coordinate with a range has at least its two ends (a long chain), or a
-  // non-finite Lipschitz constant (coordinates beyond double range) asks for
-  // a zero spacing. Then the outer bounds above stand alone, and the one
-  // configuration known to be attained is the current one (every coordinate
-  // 0).
   max_points /= std::max<std::size_t>(1, m - 1);
   std::size_t total = max_points + 1;
   for (int attempt = 0; attempt < 64 && total > max_points; ++attempt, scale *= 2.0) {
@@ -646,52 +654,110 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
     for (std::size_t k = 0; k < m && total <= max_points; ++k) {
       const double range = chain[k].hi - chain[k].lo;
       const double want = 2.0 * resolution * scale / (static_cast<double>(m) * std::max(chain[k].lipschitz, 1e-12));
-      points[k] = range <= 0.0 ? 1 : static_cast<int>(std::min(1e6, std::ceil(range / want))) + 1;
-      total *= static_cast<std::size_t>(points[k]);
+      grid->points[k] = range <= 0.0 ? 1 : static_cast<int>(std::min(1e6, std::ceil(range / want))) + 1;
+      total *= static_cast<std::size_t>(grid->points[k]);
     }
   }
-  if (total > max_points) {
-    if (attained_min != nullptr) *attained_min = now;
-    if (attained_max != nullptr) *attained_max = now;
-    return;
-  }
-  double error = 0.0;
+  if (total > max_points) return false;
+  grid->error = 0.0;
   for (std::size_t k = 0; k < m; ++k) {
-    delta[k] = points[k] > 1 ? (chain[k].hi - chain[k].lo) / (points[k] - 1) : 0.0;
-    error += 0.5 * chain[k].lipschitz * delta[k];
+    grid->delta[k] = grid->points[k] > 1 ? (chain[k].hi - chain[k].lo) / (grid->points[k] - 1) : 0.0;
+    grid->error += 0.5 * chain[k].lipschitz * grid->delta[k];
   }
-  double lo_d = std::numeric_limits<double>::infinity();
-  double hi_d = 0.0;
-  // Leaf first: each joint moves the point about its axis in the current
-  // configuration, then its parents carry it. The root joint's index runs
-  // innermost, over its motions computed once.
+  return true;
+}
+
+// Calls visit(q) for every point of `grid`, q the vertex (at p now) moved
+// there. Leaf first: each joint moves the point about its axis in the current
+// configuration, then its parents carry it. The root joint's index runs
+// innermost, over its motions computed once.
+template <typename Visit>
+void VisitReachGrid(const std::vector<ReachLink>& chain, const Eigen::Vector3d& p, const ReachGrid& grid,
+                    Visit&& visit) {
+  const std::size_t m = chain.size();
   const std::size_t root = m - 1;
-  std::vector<Eigen::Isometry3d> root_motion(static_cast<std::size_t>(points[root]));
-  for (int i = 0; i < points[root]; ++i) {
+  thread_local std::vector<Eigen::Isometry3d> root_motion;
+  root_motion.resize(static_cast<std::size_t>(grid.points[root]));
+  for (int i = 0; i < grid.points[root]; ++i) {
     root_motion[static_cast<std::size_t>(i)] =
-        GroupMotion(*chain[root].group, chain[root].joint, chain[root].lo + delta[root] * i);
+        GroupMotion(*chain[root].group, chain[root].joint, chain[root].lo + grid.delta[root] * i);
   }
   std::vector<int> index(m, 0);
   std::vector<Eigen::Vector3d> partial(m);  // partial[k]: p moved by joints 0..k-1
   partial[0] = p;
   while (true) {
     for (std::size_t k = 0; k < root; ++k) {
-      partial[k + 1] = GroupMotion(*chain[k].group, chain[k].joint, chain[k].lo + delta[k] * index[k]) * partial[k];
+      partial[k + 1] =
+          GroupMotion(*chain[k].group, chain[k].joint, chain[k].lo + grid.delta[k] * index[k]) * partial[k];
     }
     const Eigen::Vector3d& leafward = partial[root];
-    for (const Eigen::Isometry3d& T : root_motion) {
-      const double d = (T * leafward - anchor).norm();
-      lo_d = std::min(lo_d, d);
-      hi_d = std::max(hi_d, d);
-    }
+    for (const Eigen::Isometry3d& T : root_motion) visit(Eigen::Vector3d(T * leafward));
     std::size_t k = 0;
-    while (k < root && ++index[k] == points[k]) index[k++] = 0;
+    while (k < root && ++index[k] == grid.points[k]) index[k++] = 0;
     if (k == root) break;
   }
-  *dmin = std::max(*dmin, lo_d - error);
-  *dmax = std::min(*dmax, hi_d + error);
+}
+
+}  // namespace
+
+void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
+                    const Eigen::Vector3d& anchor, double resolution, std::size_t max_points, double* dmin,
+                    double* dmax, double* attained_min, double* attained_max, GroupLimits limits) {
+  const Eigen::Vector3d p = x[vertex].translation();
+  thread_local std::vector<ReachLink> chain;
+  const double moved = MakeReachChain(graph, tree, x, vertex, limits, &chain);
+  const double now = (p - anchor).norm();
+  *dmin = std::max(0.0, now - moved);
+  *dmax = now + moved;
+  if (resolution <= 0.0 || chain.empty()) return;
+  thread_local ReachGrid grid;
+  if (!SizeReachGrid(chain, resolution, max_points, &grid)) {
+    // No grid fits: the outer bounds stand alone, and the one configuration
+    // known to be attained is the current one (every coordinate 0).
+    if (attained_min != nullptr) *attained_min = now;
+    if (attained_max != nullptr) *attained_max = now;
+    return;
+  }
+  double lo_d = std::numeric_limits<double>::infinity();
+  double hi_d = 0.0;
+  VisitReachGrid(chain, p, grid, [&](const Eigen::Vector3d& q) {
+    const double d = (q - anchor).norm();
+    lo_d = std::min(lo_d, d);
+    hi_d = std::max(hi_d, d);
+  });
+  *dmin = std::max(*dmin, lo_d - grid.error);
+  *dmax = std::min(*dmax, hi_d + grid.error);
   if (attained_min != nullptr) *attained_min = lo_d;
   if (attained_max != nullptr) *attained_max = hi_d;
+}
+
+int CalcChainGoalActions(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
+                         const TravelGoal& goal, double reach, double slack, double resolution,
+                         std::size_t max_points, GroupLimits limits) {
+  const Eigen::Vector3d p = x[vertex].translation();
+  thread_local std::vector<ReachLink> chain;
+  MakeReachChain(graph, tree, x, vertex, limits, &chain);
+  if (chain.empty() || !(reach > 0.0)) return 0;
+  thread_local ReachGrid grid;
+  if (!SizeReachGrid(chain, resolution, max_points, &grid)) return 0;
+  // A grid point's cell may hold a configuration that satisfies the goal when
+  // its distance from the anchor is within error + slack of the goal's. The
+  // bound is the least chord to such a point, less error + slack; compared
+  // squared, one square root per call instead of two per point.
+  const double margin = grid.error + slack;
+  const double far = goal.displacement ? goal.distance - margin : 0.0;  // at least this far from the anchor
+  const double near = goal.displacement ? 0.0 : goal.distance + margin;  // at most this far
+  const double far2 = far > 0.0 ? far * far : 0.0;
+  const double near2 = near * near;
+  double least2 = std::numeric_limits<double>::infinity();
+  VisitReachGrid(chain, p, grid, [&](const Eigen::Vector3d& q) {
+    const double d2 = (q - goal.anchor).squaredNorm();
+    if (goal.displacement ? d2 < far2 : d2 > near2) return;
+    least2 = std::min(least2, (q - p).squaredNorm());
+  });
+  if (std::isinf(least2)) return 0;  // no grid point near the goal: CalcChainReach decides reachability
+  const double chord = std::max(0.0, std::sqrt(least2) - margin);
+  return static_cast<int>(std::ceil(chord / reach - 1e-9));
 }
 
 std::unique_ptr<Simulator> MakeKinematicSimulator(double step, double max_substep) {

@@ -155,4 +155,22 @@ void CalcChainReach(const GkGraph& graph, const BodyTree& tree, const State& x, 
                     double* dmax, double* attained_min = nullptr, double* attained_max = nullptr,
                     GroupLimits limits = GroupLimits::kEveryMember);
 
+/// A lower bound on the actions that take `vertex` from state `x` to
+/// satisfy `goal` along the chain of joint groups that carries it in `tree`
+/// (as CalcChainReach: built at `x`, each group anywhere in its limits), when
+/// one action moves the vertex at most `reach` [m] and leaves it at most
+/// `drift` [m] off the configurations of the chain through x (a search's
+/// successor is its tolerance cell's representative, not SIM's own outcome):
+/// the least over the configurations that satisfy the goal within the drift
+/// of max(⌈|p(q) − p(x)| / (reach + drift)⌉, ⌈shortfall / drift⌉), on a grid of
+/// about `resolution` [m] (at most `max_points` points) widened by its
+/// Lipschitz error. The straight-line distance to the goal counts the
+/// displacement still missing; this counts the way to a configuration that has
+/// it (an arc of the door, not its chord from the anchor). 0 when no grid fits
+/// or no grid point is within reach of the goal (CalcChainReach decides
+/// reachability), and for `reach` or `drift` not positive.
+int CalcChainGoalActions(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex,
+                         const TravelGoal& goal, double reach, double slack, double resolution,
+                         std::size_t max_points, GroupLimits limits = GroupLimits::kEveryMember);
+
 }  // namespace gkplan

@@ -75,6 +75,20 @@ SolveStop RunLaoStar(SearchGraph& graph, std::uint32_t root, const Termination& 
         if (stop != Stop::kNone) break;
         const std::uint32_t tip = n;
         stack.pop_back();
+        if (SearchNode& t = graph.nodes()[tip]; !t.tightened && (t.mask & mdp.chain_bound())) {
+          // The tight bound costs a grid per chain candidate, so it is asked
+          // for here, of the few states the search is about to expand, not
+          // of every state generated. A tip it raises by more than epsilon
+          // waits: the backups may now prefer another action.
+          t.tightened = true;
+          const double h = mdp.EvalHeuristic(graph.state(tip), t.mask, true);
+          if (h > t.value + epsilon) {
+            residual = std::max(residual, h - t.value);
+            t.value = h;
+            continue;
+          }
+          t.value = std::max(t.value, h);
+        }
         graph.Expand(tip);
         ++expanded_this_pass;
         // A new tip gets its first best action now; its successors wait for

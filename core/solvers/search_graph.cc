@@ -111,6 +111,7 @@ void SearchGraph::ForgetExpansions() {
   arcs_.clear();
   for (SearchNode& node : nodes_) {
     node.expanded = false;
+    node.tightened = false;
     node.best = -1;
     node.stamp = 0;
     node.actions_begin = node.actions_end = 0;

@@ -36,6 +36,9 @@ struct SearchNode {
   bool goal = false;
   bool hopeless = false;  ///< the goal is out of reach under every candidate in mask
   bool expanded = false;
+  /// `value` has had BeliefMdp::EvalHeuristic's tight bound (LAO* asks for it
+  /// before expanding a tip whose mask holds a chain candidate).
+  bool tightened = false;
   std::uint32_t actions_begin = 0;
   std::uint32_t actions_end = 0;
   /// Index into SearchGraph::actions() of the best action; -1 = give up (or

@@ -6,12 +6,17 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <random>
 
 #include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
 #include "core/solvers/solvers.h"
+#include "proto/convert/convert.h"
 #include "checked_plan.h"
 #include "test_problems.h"
 
@@ -113,6 +118,7 @@ Problem RandomStateDependentProblem(std::uint64_t seed, Kind* kind_out) {
 TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
   int checked = 0;
   int dead_ends = 0;  // candidates the reachability bound proves out of reach at the start
+  int tightened = 0;  // states whose tight bound is above the cheap one
   int solved_problems = 0;
   int reached_goal = 0;
   std::uint64_t lao_expansions = 0;
@@ -132,6 +138,12 @@ TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
       const SearchNode& node = graph.nodes()[n];
       const double h = mdp.EvalHeuristic(graph.state(n), node.mask);
       EXPECT_LE(h, node.value + 1e-6) << "seed " << seed << ", node " << n << ", mask " << node.mask;
+      // The tight bound LAO* asks for before an expansion: never below the
+      // cheap one, never above the value.
+      const double tight = mdp.EvalHeuristic(graph.state(n), node.mask, true);
+      EXPECT_LE(tight, node.value + 1e-6) << "seed " << seed << ", node " << n << ", mask " << node.mask;
+      EXPECT_GE(tight, h - 1e-9) << "seed " << seed << ", node " << n << ", mask " << node.mask;
+      if (tight > h + 1e-9) ++tightened;
       ++checked;
     }
     graph.ForgetExpansions();
@@ -148,7 +160,9 @@ TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
   EXPECT_GE(reached_goal, 15);
   EXPECT_GT(checked, 1000);
   EXPECT_GT(dead_ends, 0);
+  EXPECT_GT(tightened, 0);
   EXPECT_LT(lao_expansions, vi_expansions);
+  std::printf("%d states checked, %d with the tight bound above the cheap one\n", checked, tightened);
 }
 
 TEST(Heuristic, LaoStarPicksValueIterationsPolicyOnRandomStateDependentProblems) {
@@ -189,6 +203,122 @@ TEST(Heuristic, LatchedDoorHingeOnTheHandleSideIsADeadEndFromTheStartAtThirtyCen
   // Below that swing the same hinge is not hopeless.
   s.problem.goal.displacement = 0.15;
   EXPECT_FALSE(BeliefMdp(s.problem).Hopeless(CandidateMask{1} << handle_side));
+}
+
+TEST(Heuristic, ChainGoalActionsCountTheArcsChordToTheNearestGoalConfigurationNotTheMissingDisplacement) {
+  // A door of radius 0.5 m hinged at the origin about z, free over [0, π];
+  // the goal: its edge 0.9 m from where it started, reached at 2 asin(0.9) =
+  // 128.3°. Opened to 90° the edge is 0.707 m away, 0.193 m short (4 actions
+  // of 0.05 m in straight line), but the nearest configuration that has the
+  // goal is 38.3° further: a chord of sin(19.15°) = 0.328 m, 7 actions.
+  Problem p;
+  p.vertices.push_back(Vertex{"w", testing::At(0, 0, 0), true});
+  p.vertices.push_back(Vertex{"g", testing::At(0.5, 0, 0), false});
+  Mechanism m;
+  m.name = "hinge-z";
+  m.edges.push_back(testing::JointEdge("e", "w", "g", JointType::kRevolute, Eigen::Vector3d::UnitZ(),
+                                       Eigen::Vector3d::Zero(), 0.0, 3.14159265358979323846));
+  p.candidates.push_back(m);
+  p.goal.vertex = "g";
+  p.goal.displacement = 0.9;
+  const BeliefMdp mdp(p);
+  const GkGraph& graph = mdp.graphs()[0];
+  std::vector<int> modes;
+  ASSERT_TRUE(RelaxedModes(graph, &modes));
+  const BodyTreeResult tree = graph.BuildBodyTree(mdp.start(), modes);
+  ASSERT_EQ(tree.error, TreeError::kNone);
+  TravelGoal goal;
+  goal.anchor = Eigen::Vector3d(0.5, 0, 0);
+  goal.distance = 0.9;
+  auto actions_at = [&](double angle) {
+    State x = mdp.start();
+    x[1] = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()) * x[1];
+    return CalcChainGoalActions(graph, tree.tree, x, 1, goal, 0.05, 0.0, 0.005, 2000);
+  };
+  EXPECT_EQ(actions_at(0.0), 18);                          // 0.9 m: the chord from the anchor itself
+  EXPECT_EQ(actions_at(0.5 * 3.14159265358979323846), 7);  // not 4
+  EXPECT_EQ(actions_at(2.3), 0);                           // 131.8°: past the goal
+  // Beyond the hinge's range no configuration has the goal: 0, reachability
+  // is CalcChainReach's to decide.
+  goal.distance = 1.1;
+  EXPECT_EQ(actions_at(0.0), 0);
+  // A slack as large as the way left counts nothing.
+  goal.distance = 0.9;
+  State x = mdp.start();
+  x[1] = Eigen::AngleAxisd(0.5 * 3.14159265358979323846, Eigen::Vector3d::UnitZ()) * x[1];
+  EXPECT_EQ(CalcChainGoalActions(graph, tree.tree, x, 1, goal, 0.05, 0.4, 0.005, 2000), 0);
+}
+
+/// The latched door's first plan of the study's trial 2 (tests/data/study,
+/// `gkplan study --object latched-door --plan-requests`): eleven perceived
+/// candidates, five of them latched hinges and a latched slide, chains
+/// without the closed form.
+Problem StudyLatchedDoor() {
+  const std::string file = std::string(GKPLAN_TEST_DATA) + "/study/latched-door-2-gkplan-plan-0.request.json";
+  std::ifstream in(file, std::ios::binary);
+  EXPECT_TRUE(in) << file;
+  std::ostringstream text;
+  text << in.rdbuf();
+  v1::PlanRequest request;
+  convert::ParseJson(text.str(), &request, file);
+  return convert::FromProto(request.problem());
+}
+
+TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRaisesTheStraightLineBound) {
+  // The cheap bound of a chain counts only the displacement still missing;
+  // the tight one the way to a configuration of the relaxed chain that has
+  // it: after the handle turns down, the door's arc carries it away from the
+  // anchor more slowly than it moves. On every belief state value iteration
+  // reaches it must stay at or below the value, and above the cheap bound on
+  // many. Each latched candidate alone (the sub-searches where the study's
+  // plans spend their expansions), with 5 mm and 0.1 rad cells, 12 directions
+  // and 0.2 m, so that value iteration can enumerate them; the slack the
+  // bound allows for states shared within a cell is five times the study's.
+  Problem base = StudyLatchedDoor();
+  base.options.state_tolerance = 0.005;
+  base.options.orientation_tolerance = 0.1;
+  base.actions.sphere_samples = 12;
+  base.goal.displacement = 0.2;
+  int candidates = 0;
+  int all_checked = 0;
+  int all_raised = 0;  // by half an action or more
+  for (std::size_t k = 0; k < base.candidates.size(); ++k) {
+    Problem p = base;
+    p.belief.assign(p.candidates.size(), 0.0);
+    p.belief[k] = 1.0;
+    const BeliefMdp mdp(p);
+    if (!(mdp.chain_bound() & (CandidateMask{1} << k))) continue;
+    ++candidates;
+    SearchGraph graph(mdp);
+    const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(100000));
+    ASSERT_NE(vi.status, PlanStatus::kBudgetExhausted) << p.candidates[k].name;
+    int checked = 0;
+    int raised = 0;
+    for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
+      const SearchNode& node = graph.nodes()[n];
+      if (node.hopeless) continue;
+      const double h = mdp.EvalHeuristic(graph.state(n), node.mask);
+      const double tight = mdp.EvalHeuristic(graph.state(n), node.mask, true);
+      ASSERT_LE(tight, node.value + 1e-6) << p.candidates[k].name << ", node " << n;
+      ASSERT_GE(tight, h - 1e-9) << p.candidates[k].name << ", node " << n;
+      if (tight > h + 0.5) ++raised;
+      ++checked;
+    }
+    std::printf("%s: %d belief states, the tight bound half an action or more above the cheap one on %d\n", p.candidates[k].name.c_str(),
+                checked, raised);
+    EXPECT_GT(checked, 100) << p.candidates[k].name;
+    EXPECT_GT(raised, 0) << p.candidates[k].name;
+    all_checked += checked;
+    all_raised += raised;
+    graph.ForgetExpansions();
+    const PlanResult lao = SolveLaoStar(graph, Termination());
+    EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6) << p.candidates[k].name;
+    EXPECT_EQ(convert::CheckPolicy(p, lao), "") << p.candidates[k].name;
+  }
+  EXPECT_GE(candidates, 5);
+  // Value iteration enumerates every state, most far from any good policy,
+  // where the two bounds agree; 2.8 % of them when this test was written.
+  EXPECT_GT(all_raised, all_checked / 100);
 }
 
 /// Whether the goal of `p` is out of reach under candidate `k` by the fine
