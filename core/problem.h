@@ -57,6 +57,11 @@ inline constexpr std::size_t kMaxCandidates = 64;
 /// kinematic SIM moves in sub-steps of 5 mm, so this bounds one SIM call to
 /// 2,000 of them (articulated objects travel well under a metre).
 inline constexpr double kMaxActionTravel = 10.0;
+/// The most joints any candidate may put between the fixed body and the
+/// action vertex (GkGraph::CalcMaxChainLength): the kinematic SIM solves the
+/// chain's Jacobian in buffers of this many columns (articulated objects have
+/// one or two joints on a chain).
+inline constexpr int kMaxChainJoints = 8;
 
 struct Problem {
   std::vector<Vertex> vertices;

@@ -90,6 +90,24 @@ void ValidateFields(const Problem& problem, const VertexTable& vertices) {
   CheckPositive(options.orientation_tolerance, "options.orientation_tolerance");
 }
 
+// The kinematic SIM moves a chain of at most kMaxChainJoints joints (longer
+// ones it leaves where they are): a candidate that could hang the action
+// vertex on a longer one is refused here, for every backend, so that a plan
+// does not depend on it.
+void CheckChainLengths(const Problem& problem, const VertexTable& vertices, const std::vector<GkGraph>& graphs,
+                       const std::vector<std::string>& paths) {
+  const std::string& id = problem.actions.vertex.empty() ? problem.goal.vertex : problem.actions.vertex;
+  const int vertex = vertices.Find(id);
+  for (std::size_t k = 0; k < graphs.size(); ++k) {
+    const int length = graphs[k].CalcMaxChainLength(vertex);
+    if (length > kMaxChainJoints) {
+      throw InvalidArgument(Format("{} ('{}'): the action vertex '{}' can hang on a chain of {} joints from the fixed "
+                                   "body (expected at most {})",
+                                   paths[k], graphs[k].name(), id, length, kMaxChainJoints));
+    }
+  }
+}
+
 inline std::size_t Mix(std::size_t h, std::uint64_t v) {
   // splitmix64 finaliser folded into a running hash.
   v += 0x9e3779b97f4a7c15ull + h;
@@ -151,6 +169,7 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
   for (std::size_t k = 0; k < problem_.candidates.size(); ++k) {
     graphs_.emplace_back(vertices_, problem_.candidates[k], paths[k]);
   }
+  CheckChainLengths(problem_, vertices_, graphs_, paths);
   forces_ = ResolveForces(problem_.actions);
   // After every field check: a malformed request is INVALID_ARGUMENT whatever
   // its backend; only a well-formed one can be refused for a missing backend.

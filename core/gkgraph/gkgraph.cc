@@ -6,6 +6,10 @@
 #include <atomic>
 #include <numeric>
 
+// Boost Graph is header-only: core links nothing for it (docs/design.md §2).
+#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/biconnected_components.hpp>
+
 #include "core/util/format.h"
 
 namespace gkplan {
@@ -64,6 +68,36 @@ void CheckJoint(const Joint& joint, const PathOf& path_of) {
 double AngleAbout(const Eigen::Matrix3d& R, const Eigen::Vector3d& n) {
   const Eigen::Vector3d vee(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
   return std::atan2(0.5 * n.dot(vee), 0.5 * (R.trace() - 1.0));
+}
+
+// Disjoint sets of vertex indices in `parent`, each set's root its smallest
+// member.
+int FindSet(std::vector<int>& parent, int a) {
+  while (parent[a] != a) {
+    parent[a] = parent[parent[a]];
+    a = parent[a];
+  }
+  return a;
+}
+
+void UniteSets(std::vector<int>& parent, int a, int b) {
+  a = FindSet(parent, a);
+  b = FindSet(parent, b);
+  if (a != b) parent[std::max(a, b)] = std::min(a, b);
+}
+
+// Starts `parent` with one set of all the fixed vertices and one per other
+// vertex; returns the first fixed vertex (-1 when none is).
+int SetsWithFixedJoined(const std::vector<char>& fixed, std::vector<int>& parent) {
+  parent.resize(fixed.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  int first_fixed = -1;
+  for (int v = 0; v < static_cast<int>(fixed.size()); ++v) {
+    if (!fixed[v]) continue;
+    if (first_fixed < 0) first_fixed = v;
+    UniteSets(parent, first_fixed, v);
+  }
+  return first_fixed;
 }
 
 }  // namespace
@@ -311,26 +345,9 @@ void GkGraph::BuildBodyTreeInto(const State& x, const std::vector<int>& modes, B
   const int n = static_cast<int>(num_vertices_);
   // Scratch kept per thread: state-dependent SIM calls build trees often.
   thread_local std::vector<int> parent;
-  parent.resize(static_cast<std::size_t>(n));
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int a) {
-    while (parent[a] != a) {
-      parent[a] = parent[parent[a]];
-      a = parent[a];
-    }
-    return a;
-  };
-  auto unite = [&](int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  };
-  int first_fixed = -1;
-  for (int v = 0; v < n; ++v) {
-    if (!fixed_[v]) continue;
-    if (first_fixed < 0) first_fixed = v;
-    unite(first_fixed, v);
-  }
+  const int first_fixed = SetsWithFixedJoined(fixed_, parent);
+  auto find = [&](int a) { return FindSet(parent, a); };
+  auto unite = [&](int a, int b) { UniteSets(parent, a, b); };
   thread_local std::vector<int> articulated;
   articulated.clear();
   for (int e = 0; e < static_cast<int>(edges_.size()); ++e) {
@@ -482,6 +499,64 @@ void GkGraph::BuildBodyTreeInto(const State& x, const std::vector<int>& modes, B
       body = tree.groups[g].parent_body;
     }
   }
+}
+
+int GkGraph::CalcMaxChainLength(int vertex) const {
+  if (static_tree_) {
+    int length = 0;
+    for (int body = static_tree_->body_of_vertex[vertex]; static_tree_->parent_group[body] >= 0; ++length) {
+      body = static_tree_->groups[static_tree_->parent_group[body]].parent_body;
+    }
+    return length;
+  }
+  // Every state's bodies are unions of these (BuildBodyTreeInto only ever
+  // unites more), and each joint group of a state's chain holds an edge that
+  // can articulate between two of them: so a chain of L groups is a simple
+  // path of L such edges between these bodies, from the fixed one to the
+  // vertex's.
+  const int n = static_cast<int>(num_vertices_);
+  std::vector<int> parent;
+  const int first_fixed = SetsWithFixedJoined(fixed_, parent);
+  auto find = [&](int a) { return FindSet(parent, a); };
+  auto can_articulate = [](const CompiledEdge& edge) {
+    return std::any_of(edge.modes.begin(), edge.modes.end(), [](const CompiledMode& mode) {
+      return mode.joint.type != JointType::kRigid && mode.joint.lower < mode.joint.upper;
+    });
+  };
+  for (const CompiledEdge& edge : edges_) {
+    if (!can_articulate(edge)) UniteSets(parent, edge.from, edge.to);
+  }
+  const int world = find(first_fixed);
+  const int target = find(vertex);
+  if (target == world) return 0;
+  // The bodies on some simple path from the world body to the target are
+  // those of the biconnected component that holds an added edge between the
+  // two (each lies on a cycle through it); a simple path visits each once.
+  using BodyGraph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS, boost::no_property,
+                                          boost::property<boost::edge_index_t, std::size_t>>;
+  BodyGraph bodies(static_cast<std::size_t>(n));
+  std::size_t num_edges = 0;
+  boost::add_edge(world, target, num_edges++, bodies);
+  for (const CompiledEdge& edge : edges_) {
+    const int a = find(edge.from);
+    const int b = find(edge.to);
+    if (a != b) boost::add_edge(a, b, num_edges++, bodies);
+  }
+  std::vector<std::size_t> component(num_edges);
+  boost::biconnected_components(
+      bodies, boost::make_iterator_property_map(component.begin(), boost::get(boost::edge_index, bodies)));
+  std::vector<char> on_path(static_cast<std::size_t>(n), 0);
+  int count = 0;
+  for (const auto& e : boost::make_iterator_range(boost::edges(bodies))) {
+    if (component[boost::get(boost::edge_index, bodies, e)] != component[0]) continue;
+    for (const auto v : {boost::source(e, bodies), boost::target(e, bodies)}) {
+      if (!on_path[v]) {
+        on_path[v] = 1;
+        ++count;
+      }
+    }
+  }
+  return count - 1;
 }
 
 bool SameState(const State& a, const State& b, double position_tolerance, double orientation_tolerance) {

@@ -103,6 +103,15 @@ class GkGraph {
   void BuildBodyTreeInto(const State& x, const std::vector<int>& modes, BodyTreeResult* out) const;
   /// The body tree when it cannot change (no state-dependent edge), else null.
   const BodyTree* static_tree() const { return static_tree_ ? &*static_tree_ : nullptr; }
+  /// The most joint groups any state's body tree can put between the fixed
+  /// body and vertex `vertex` (the chain the SIM moves when forces apply
+  /// there). Exact for a graph without state-dependent edges (its static
+  /// tree's chain). Otherwise an upper bound: bodies that no state splits are
+  /// joined by edges rigid in every mode, and the bound is the number of such
+  /// bodies lying on some path of the other edges from the fixed body to the
+  /// vertex, minus one (where those edges form a tree, the number of them on
+  /// its path).
+  int CalcMaxChainLength(int vertex) const;
 
  private:
   // The first mode of each edge whose conditions hold, reading coordinates

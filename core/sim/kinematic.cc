@@ -17,8 +17,10 @@
 namespace gkplan {
 namespace {
 
-// Chains longer than this are handled, just with heap-backed matrices.
-constexpr int kMaxChain = 8;
+// The chain Jacobian's and its solves' fixed capacity [joints]. BeliefMdp
+// refuses a problem whose action vertex can hang on a longer chain;
+// BuildChain still leaves one unmoved (a direct SIM call).
+constexpr int kMaxChain = kMaxChainJoints;
 
 using ChainMatrix = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxChain>;
 using ChainVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxChain, 1>;

@@ -2,6 +2,7 @@
 // Validation of GK-Graphs and problems: every error class with its message.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -15,6 +16,7 @@ namespace {
 
 using testing::At;
 using testing::JointEdge;
+using testing::LongChainProblem;
 using testing::RigidEdge;
 using testing::SlideProblem;
 
@@ -165,6 +167,74 @@ TEST(GkGraphValidation, ActionsMovingTheVertexMoreThanTenMetresAreRejected) {
             "(expected step x |force| at most 10 m)");
   p.actions.forces = {Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, 200, 0)};  // exactly 10 m
   EXPECT_EQ(ErrorOf(p), "");
+}
+
+TEST(GkGraphValidation, ActionVertexOnAChainOfMoreThanEightJointsIsRejected) {
+  EXPECT_EQ(ErrorOf(LongChainProblem(8, 0.3, 0.0)), "");
+  Problem p = LongChainProblem(9, 0.3, 0.0);
+  // A first candidate whose ninth edge is rigid: eight joints, accepted.
+  Mechanism eight = p.candidates[0];
+  eight.name = "eight";
+  eight.edges[8] = RigidEdge("e9", "v8", "v9");
+  p.candidates.insert(p.candidates.begin(), eight);
+  EXPECT_EQ(ErrorOf(p),
+            "candidates[1] ('chain'): the action vertex 'v9' can hang on a chain of 9 joints from the fixed body "
+            "(expected at most 8)");
+  // The goal vertex may hang further out than the forces' vertex.
+  p.actions.vertex = "v8";
+  EXPECT_EQ(ErrorOf(p), "");
+}
+
+// A 9-joint chain whose last edge is state-dependent: its mode `last` applies
+// while e8 is turned past 0.4 rad (none applies at the start: rigid).
+Problem ChainWithLatchedLastJoint(const Joint& last) {
+  Problem p = LongChainProblem(9, 0.3, 0.0);
+  p.candidates[0].edges[8].modes = {EdgeMode{{Condition{"e8", 0.4, 0.5}}, last}};
+  return p;
+}
+
+TEST(GkGraphValidation, ChainLengthCountsAJointThatOnlyLaterStatesArticulate) {
+  // Rigid at the start, a joint once e8 turns: nine joints then.
+  Joint hinge = LongChainProblem(1, 0.3, 0.0).candidates[0].edges[0].modes[0].joint;
+  EXPECT_EQ(ErrorOf(ChainWithLatchedLastJoint(hinge)),
+            "candidates[0] ('chain'): the action vertex 'v9' can hang on a chain of 9 joints from the fixed body "
+            "(expected at most 8)");
+  // A mode that is rigid, or a joint whose limits coincide, never articulates.
+  EXPECT_EQ(ErrorOf(ChainWithLatchedLastJoint(Joint{})), "");
+  hinge.upper = hinge.lower;
+  EXPECT_EQ(ErrorOf(ChainWithLatchedLastJoint(hinge)), "");
+}
+
+TEST(GkGraphValidation, ChainLengthOfALoopOfJointsCountsTheLongWayRound) {
+  // w → a and w → g hinge about the same axis, so at the start {a, b, g} is
+  // one body on one joint; a → b and b → g articulate once w → a turns past
+  // 0.2 rad, and then g can hang on w → a → b → g: three joints.
+  Problem p;
+  p.vertices = {Vertex{"w", At(0, 0, 0), true}, Vertex{"a", At(0.1, 0, 0), false}, Vertex{"b", At(0.2, 0, 0), false},
+                Vertex{"g", At(0.3, 0, 0), false}};
+  Mechanism m;
+  m.name = "loop";
+  m.edges.push_back(JointEdge("wa", "w", "a", JointType::kRevolute, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(),
+                              0.0, 0.5));
+  m.edges.push_back(JointEdge("wg", "w", "g", JointType::kRevolute, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(),
+                              0.0, 0.5));
+  for (const auto& [id, from, to] : {std::array<const char*, 3>{"ab", "a", "b"}, {"bg", "b", "g"}}) {
+    Edge e = JointEdge(id, from, to, JointType::kRevolute, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 0.0, 0.5);
+    e.modes[0].when = {Condition{"wa", 0.2, 0.5}};
+    m.edges.push_back(e);
+  }
+  p.candidates.push_back(m);
+  p.goal.vertex = "g";
+  p.goal.displacement = 0.1;
+  EXPECT_EQ(ErrorOf(p), "");
+  const VertexTable vertices(p.vertices);
+  const GkGraph graph(vertices, m, "candidates[0]");
+  EXPECT_EQ(graph.CalcMaxChainLength(vertices.Find("g")), 3);
+  EXPECT_EQ(graph.CalcMaxChainLength(vertices.Find("w")), 0);
+  // With a → b and b → g rigid for good, the static tree's chain: one group.
+  m.edges[2] = RigidEdge("ab", "a", "b");
+  m.edges[3] = RigidEdge("bg", "b", "g");
+  EXPECT_EQ(GkGraph(vertices, m, "candidates[0]").CalcMaxChainLength(vertices.Find("g")), 1);
 }
 
 TEST(GkGraphValidation, NoCandidatesIsRejected) {

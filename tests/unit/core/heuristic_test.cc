@@ -12,13 +12,17 @@
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
 #include "core/solvers/solvers.h"
+#include "core/util/format.h"
 #include "checked_plan.h"
 #include "test_problems.h"
+#include "tests/unit/error_of.h"
 
 namespace gkplan {
 namespace {
 
 using testing::At;
+using testing::ErrorOf;
+using testing::LongChainProblem;
 using testing::RandomUnit;
 using testing::RigidEdge;
 
@@ -248,47 +252,26 @@ TEST(Heuristic, CoarseReachabilityGridFirstFindsTheFineGridsDeadEndsAndNoOthers)
   EXPECT_GT(out_of_reach, 3);
 }
 
-/// A serial chain w → v1 → … → vn of `n` revolute joints about z, each 0.05 m
-/// beyond the last along x and turning [0, 0.5] rad; the last vertex is
-/// grasped and must move `goal` [m]. Each joint's axis passes through
-/// `point_x` [m] along x in its parent vertex's frame.
-Problem LongChainProblem(int n, double goal, double point_x) {
-  Problem p;
-  p.vertices.push_back(Vertex{"w", At(0, 0, 0), true});
-  Mechanism m;
-  m.name = "chain";
-  for (int i = 1; i <= n; ++i) {
-    p.vertices.push_back(Vertex{"v" + std::to_string(i), At(0.05 * i, 0, 0), false});
-    const std::string from = i == 1 ? "w" : "v" + std::to_string(i - 1);
-    m.edges.push_back(testing::JointEdge("e" + std::to_string(i), from, "v" + std::to_string(i),
-                                         JointType::kRevolute, Eigen::Vector3d::UnitZ(), Eigen::Vector3d(point_x, 0, 0),
-                                         0.0, 0.5));
-  }
-  p.candidates.push_back(m);
-  p.goal.vertex = "v" + std::to_string(n);
-  p.goal.displacement = goal;
-  p.actions.vertex = p.goal.vertex;
-  p.actions.step = 0.05;
-  p.options.max_expansions = 50;
-  return p;
-}
-
 /// CalcChainReach of `p`'s only candidate from its start at `resolution` [m]
 /// with at most `max_points` grid points.
 struct Reach {
   double dmin = 0.0, dmax = 0.0, attained_min = -1.0, attained_max = -1.0;
 };
 Reach ChainReachOf(const Problem& p, double resolution, std::size_t max_points) {
-  const BeliefMdp mdp(p);
-  const GkGraph& graph = mdp.graphs()[0];
+  // The graph alone: a BeliefMdp refuses forces on a chain of more than
+  // eight joints.
+  const VertexTable vertices(p.vertices);
+  const GkGraph graph(vertices, p.candidates[0], "candidates[0]");
+  const State start = vertices.start_state();
+  const int goal = vertices.Find(p.goal.vertex);
   std::vector<int> modes;
   EXPECT_TRUE(RelaxedModes(graph, &modes));
-  const BodyTreeResult tree = graph.BuildBodyTree(mdp.start(), modes);
+  const BodyTreeResult tree = graph.BuildBodyTree(start, modes);
   EXPECT_EQ(tree.error, TreeError::kNone);
-  const Eigen::Vector3d anchor = mdp.start()[mdp.goal_vertex()].translation();
+  const Eigen::Vector3d anchor = start[goal].translation();
   Reach r;
-  CalcChainReach(graph, tree.tree, mdp.start(), mdp.goal_vertex(), anchor, resolution, max_points, &r.dmin, &r.dmax,
-                 &r.attained_min, &r.attained_max);
+  CalcChainReach(graph, tree.tree, start, goal, anchor, resolution, max_points, &r.dmin, &r.dmax, &r.attained_min,
+                 &r.attained_max);
   return r;
 }
 
@@ -298,7 +281,7 @@ TEST(Heuristic, ReachabilityGridTooLargeForItsPointsAtAnySpacingKeepsTheOuterBou
   // with 23 leafward joints to move per point gets): the grid is skipped,
   // not run (it once was, for ever, on a fuzzed request), and the bounds are
   // the Lipschitz ones, which contain the start and every configuration.
-  const Problem p = LongChainProblem(24, 0.3, 0.0);
+  Problem p = LongChainProblem(24, 0.3, 0.0);
   const Reach outer = ChainReachOf(p, 0.0, 0);
   const Reach fine = ChainReachOf(p, 1e-3, 200000);
   EXPECT_EQ(fine.dmin, outer.dmin);
@@ -306,7 +289,10 @@ TEST(Heuristic, ReachabilityGridTooLargeForItsPointsAtAnySpacingKeepsTheOuterBou
   EXPECT_EQ(fine.attained_min, 0.0);  // the start: every coordinate 0
   EXPECT_EQ(fine.attained_max, 0.0);
   EXPECT_GT(outer.dmax, 0.3);
-  // The chain is planned for (a budget-capped search), not declared hopeless.
+  // The chain is planned for (a budget-capped search), not declared hopeless,
+  // with forces on its first link (forces on its tip, 24 joints out, are
+  // refused: Heuristic.ChainsOfUpToEightJointsMoveAndLongerOnesAreRefused).
+  p.actions.vertex = "v1";
   const BeliefMdp mdp(p);
   EXPECT_FALSE(mdp.Hopeless(CandidateMask{1}));
   const PlanResult plan = Plan(p);
@@ -319,18 +305,34 @@ TEST(Heuristic, ReachabilityGridTooLargeForItsPointsAtAnySpacingKeepsTheOuterBou
   EXPECT_GE(twelve.attained_min, twelve.dmin);
 }
 
-TEST(Heuristic, KinematicSimMovesChainsOfUpToEightJointsAndLeavesLongerOnesWhereTheyAre) {
+TEST(Heuristic, ChainsOfUpToEightJointsMoveAndLongerOnesAreRefused) {
   // The SIM's Jacobian has room for eight joints; a ninth once wrote past its
-  // buffer (AddressSanitizer, the 24-joint chain below).
+  // buffer (AddressSanitizer, the 24-joint chain of the test above), then was
+  // left unmoved without a word (docs/reliability.md, finding 9). Now the
+  // problem is refused; the SIM called directly still leaves it where it is.
+  const auto kinematic = MakeKinematicSimulator(0.05);
   for (const int n : {8, 9, 24}) {
     const Problem p = LongChainProblem(n, 0.3, 0.0);
-    const State start = BeliefMdp(p).start();
-    const State y = Simulate(p, 0, Eigen::Vector3d::UnitY());
-    const double moved = (y.back().translation() - start.back().translation()).norm();
+    const VertexTable vertices(p.vertices);
+    const GkGraph graph(vertices, p.candidates[0], "candidates[0]");
+    const State start = vertices.start_state();
+    const int tip = vertices.Find(p.actions.vertex);
+    const State y = kinematic->Step(graph, start, tip, Eigen::Vector3d::UnitY());
+    const double moved = (y[tip].translation() - start[tip].translation()).norm();
     if (n <= 8) {
       EXPECT_GT(moved, 0.01) << n << " joints";
+      EXPECT_GT((Simulate(p, 0, Eigen::Vector3d::UnitY())[tip].translation() - start[tip].translation()).norm(),
+                0.01);
+      EXPECT_GT(Plan(p).stats.expansions, 0u);
     } else {
       EXPECT_EQ(moved, 0.0) << n << " joints";
+      const std::string expected = Format(
+          "candidates[0] ('chain'): the action vertex 'v{}' can hang on a chain of {} joints from the fixed body "
+          "(expected at most 8)",
+          n, n);
+      EXPECT_EQ(ErrorOf([&] { Simulate(p, 0, Eigen::Vector3d::UnitY()); }), expected);
+      EXPECT_EQ(ErrorOf([&] { Plan(p); }), expected);
+      EXPECT_EQ(ErrorOf([&] { ValidateProblem(p); }), expected);
     }
   }
 }

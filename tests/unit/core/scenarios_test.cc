@@ -32,6 +32,24 @@ TEST(ScenariosTest, EveryScenarioValidates) {
   }
 }
 
+TEST(ScenariosTest, EveryCandidateHangsTheActionVertexOnAtMostTwoJoints) {
+  // Far inside the limit of eight (kMaxChainJoints), also by the bound a
+  // state-dependent candidate gets; a locked candidate hangs it on none.
+  int most = 0;
+  for (const std::string& name : ScenarioNames()) {
+    const Scenario s = MakeScenario(name, 3);
+    const VertexTable vertices(s.problem.vertices);
+    const std::string& id = s.problem.actions.vertex.empty() ? s.problem.goal.vertex : s.problem.actions.vertex;
+    for (std::size_t k = 0; k < s.problem.candidates.size(); ++k) {
+      const GkGraph graph(vertices, s.problem.candidates[k], "candidates[" + std::to_string(k) + "]");
+      const int length = graph.CalcMaxChainLength(vertices.Find(id));
+      EXPECT_LE(length, 2) << name << " candidate " << k;
+      most = std::max(most, length);
+    }
+  }
+  EXPECT_EQ(most, 2);  // some candidate hangs it on two
+}
+
 TEST(ScenariosTest, TheSameSeedGivesTheSameScenario) {
   for (const std::string& name : ScenarioNames()) {
     const Scenario a = MakeScenario(name, 42);

@@ -62,4 +62,28 @@ inline Problem SlideProblem(double lower, double upper) {
   return p;
 }
 
+/// A serial chain w → v1 → … → vn of `n` revolute joints about z, each 0.05 m
+/// beyond the last along x and turning [0, 0.5] rad; the last vertex is
+/// grasped and must move `goal` [m]. Each joint's axis passes through
+/// `point_x` [m] along x in its parent vertex's frame.
+inline Problem LongChainProblem(int n, double goal, double point_x) {
+  Problem p;
+  p.vertices.push_back(Vertex{"w", At(0, 0, 0), true});
+  Mechanism m;
+  m.name = "chain";
+  for (int i = 1; i <= n; ++i) {
+    p.vertices.push_back(Vertex{"v" + std::to_string(i), At(0.05 * i, 0, 0), false});
+    const std::string from = i == 1 ? "w" : "v" + std::to_string(i - 1);
+    m.edges.push_back(JointEdge("e" + std::to_string(i), from, "v" + std::to_string(i), JointType::kRevolute,
+                                Eigen::Vector3d::UnitZ(), Eigen::Vector3d(point_x, 0, 0), 0.0, 0.5));
+  }
+  p.candidates.push_back(m);
+  p.goal.vertex = "v" + std::to_string(n);
+  p.goal.displacement = goal;
+  p.actions.vertex = p.goal.vertex;
+  p.actions.step = 0.05;
+  p.options.max_expansions = 50;
+  return p;
+}
+
 }  // namespace gkplan::testing
