@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <random>
 #include <string>
@@ -12,9 +11,12 @@
 #include "core/scenarios/scenarios.h"
 #include "checked_plan.h"
 #include "test_problems.h"
+#include "tests/unit/error_of.h"
 
 namespace gkplan {
 namespace {
+
+using testing::ErrorOf;
 
 constexpr double kNoise = 0.003;        // [m] position noise of the simulated camera
 constexpr double kPositionSigma = 0.01;  // [m] the API default
@@ -32,15 +34,6 @@ std::vector<Observation> ObserveWithNoise(const Problem& p, const State& x, std:
   std::vector<Observation> z = ObserveAll(p, x);
   for (Observation& o : z) o.pose.translation() += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
   return z;
-}
-
-std::string Expect(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "(no InvalidArgument)";
 }
 
 /// The outcome of `node` whose predicted state is nearest to the observation
@@ -244,7 +237,7 @@ TEST(BeliefTest, WorstVertexIsSetWhenTheObservationIsExplained) {
 TEST(BeliefTest, UnknownObservedVertexIsRejected) {
   const Scenario s = MakeScenario("drawer", 0);
   const std::vector<Observation> z{{"v1", s.problem.vertices[0].pose}, {"foo", Eigen::Isometry3d::Identity()}};
-  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), z); }),
+  EXPECT_EQ(ErrorOf([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), z); }),
             "observed[1].id: unknown vertex 'foo' (expected the id of one of the problem's vertices)");
 }
 
@@ -253,26 +246,26 @@ TEST(BeliefTest, NonFiniteObservedPoseIsRejected) {
   Eigen::Isometry3d seen = Eigen::Isometry3d::Identity();
   seen.translation() = Eigen::Vector3d(0.3, std::nan(""), 0.1);
   const std::vector<Observation> z{{"v1", s.problem.vertices[0].pose}, {"v7", seen}};
-  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), z); }),
+  EXPECT_EQ(ErrorOf([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), z); }),
             "observed[1].pose: not finite (translation (0.3, nan, 0.1)) (expected finite numbers)");
 }
 
 TEST(BeliefTest, NonPositivePositionSigmaIsRejected) {
   const Scenario s = MakeScenario("drawer", 0);
-  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), {}, -1.0, 0.05); }),
+  EXPECT_EQ(ErrorOf([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), {}, -1.0, 0.05); }),
             "position_sigma: must be > 0 (got -1)");
 }
 
 TEST(BeliefTest, NonPositiveOrientationSigmaIsRejected) {
   const Scenario s = MakeScenario("drawer", 0);
-  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), {}, 0.01, 0.0); }),
+  EXPECT_EQ(ErrorOf([&] { UpdateBelief(s.problem, Eigen::Vector3d::UnitX(), {}, 0.01, 0.0); }),
             "orientation_sigma: must be > 0 (got 0)");
 }
 
 TEST(BeliefTest, NonFiniteForceIsRejected) {
   const Scenario s = MakeScenario("drawer", 0);
   const Eigen::Vector3d nan_force(std::nan(""), 0.0, 0.0);
-  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, nan_force, {}); }),
+  EXPECT_EQ(ErrorOf([&] { UpdateBelief(s.problem, nan_force, {}); }),
             "force: not finite (nan, 0, 0) (expected finite components)");
 }
 
@@ -280,10 +273,10 @@ TEST(BeliefTest, AForceMovingTheVertexMoreThanTenMetresIsRejected) {
   // 0.05 m x 1e6: 50 km of travel, 10^7 of the SIM's 5 mm sub-steps (a fuzzed
   // request once asked for 10^241 and overflowed the sub-step count).
   const Scenario s = MakeScenario("drawer", 0);
-  EXPECT_EQ(Expect([&] { UpdateBelief(s.problem, Eigen::Vector3d(1e6, 0, 0), {}); }),
+  EXPECT_EQ(ErrorOf([&] { UpdateBelief(s.problem, Eigen::Vector3d(1e6, 0, 0), {}); }),
             "force: (1e+06, 0, 0) moves its vertex 50000 m per action at actions.step 0.05 m (expected step x "
             "|force| at most 10 m)");
-  EXPECT_EQ(Expect([&] { Simulate(s.problem, 0, Eigen::Vector3d(0, 0, -1e6)); }),
+  EXPECT_EQ(ErrorOf([&] { Simulate(s.problem, 0, Eigen::Vector3d(0, 0, -1e6)); }),
             "force: (0, 0, -1e+06) moves its vertex 50000 m per action at actions.step 0.05 m (expected step x "
             "|force| at most 10 m)");
   // 200 x 0.05 m = 10 m is the limit itself, and still simulated.

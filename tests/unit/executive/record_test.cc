@@ -20,21 +20,13 @@
 #include "robot_bridge/executive/executive.h"
 #include "robot_bridge/executive/kinematic_world.h"
 #include "robot_bridge/executive/render.h"
+#include "tests/unit/error_of.h"
 
 namespace gkplan::executive {
 namespace {
 
+using ::gkplan::testing::ErrorOf;
 using ::testing::HasSubstr;
-
-template <typename F>
-std::string Expect(F&& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "(no InvalidArgument)";
-}
 
 EpisodeResult CabinetEpisode(std::uint64_t seed) {
   const Scenario s = MakeScenario("cabinet", seed);
@@ -129,7 +121,7 @@ TEST(EpisodeJsonTest, EpisodeFromProtoGivesBackTheResultAndItsPictures) {
 
   v1::Episode bad = EpisodeToProto(r);
   bad.set_stop("DONE");
-  EXPECT_THAT(Expect([&] { EpisodeFromProto(bad, "episode.json"); }),
+  EXPECT_THAT(ErrorOf([&] { EpisodeFromProto(bad, "episode.json"); }),
               HasSubstr("episode.json.stop: \"DONE\": expected one of GOAL_REACHED, CANNOT_OPEN"));
 }
 
@@ -327,22 +319,22 @@ TEST(KinematicWorldTest, OcclusionHidesTheVerticesInItsCommandRange) {
 TEST(KinematicWorldTest, BadInputIsRejectedNamingTheField) {
   const Scenario s = MakeScenario("drawer", 0);
   const Mechanism& truth = s.problem.candidates[s.truth];
-  EXPECT_EQ(Expect([&] { KinematicWorld(s.problem.vertices, truth, "v9"); }), "hand_vertex: unknown vertex 'v9'");
+  EXPECT_EQ(ErrorOf([&] { KinematicWorld(s.problem.vertices, truth, "v9"); }), "hand_vertex: unknown vertex 'v9'");
   KinematicWorldOptions noisy;
   noisy.position_noise = -1.0;
-  EXPECT_EQ(Expect([&] { KinematicWorld(s.problem.vertices, truth, "v7", noisy); }),
+  EXPECT_EQ(ErrorOf([&] { KinematicWorld(s.problem.vertices, truth, "v7", noisy); }),
             "position_noise: -1 (expected a finite standard deviation >= 0)");
   KinematicWorldOptions occluded;
   occluded.occlusions.push_back({{"v8"}, 3, 1});
-  EXPECT_EQ(Expect([&] { KinematicWorld(s.problem.vertices, truth, "v7", occluded); }),
+  EXPECT_EQ(ErrorOf([&] { KinematicWorld(s.problem.vertices, truth, "v7", occluded); }),
             "occlusions[0]: first = 3 > last = 1 (expected first <= last)");
   occluded.occlusions[0] = {{"tag9"}, 1, 1};
-  EXPECT_EQ(Expect([&] { KinematicWorld(s.problem.vertices, truth, "v7", occluded); }),
+  EXPECT_EQ(ErrorOf([&] { KinematicWorld(s.problem.vertices, truth, "v7", occluded); }),
             "occlusions[0].vertices[0]: unknown vertex 'tag9'");
   KinematicWorld world = MakeScenarioWorld(s);
   EeCommand c;
   c.step = 0.0;
-  EXPECT_EQ(Expect([&] { world.Execute(c); }), "step: 0 (expected a finite travel > 0 m)");
+  EXPECT_EQ(ErrorOf([&] { world.Execute(c); }), "step: 0 (expected a finite travel > 0 m)");
 }
 
 TEST(ExecutiveOptionsTest, BadOptionsAreRejectedNamingTheField) {
@@ -351,15 +343,15 @@ TEST(ExecutiveOptionsTest, BadOptionsAreRejectedNamingTheField) {
   InProcessPlanner planner;
   ExecutiveOptions options;
   options.match_tolerance = 0.0;
-  EXPECT_EQ(Expect([&] { RunEpisode(s.problem, world, planner, options); }),
+  EXPECT_EQ(ErrorOf([&] { RunEpisode(s.problem, world, planner, options); }),
             "match_tolerance: 0 (expected a finite distance > 0 m)");
   options = {};
   options.prune_below = 1.0;
-  EXPECT_EQ(Expect([&] { RunEpisode(s.problem, world, planner, options); }),
+  EXPECT_EQ(ErrorOf([&] { RunEpisode(s.problem, world, planner, options); }),
             "prune_below: 1 (expected a probability in [0, 1))");
   Problem bad = s.problem;
   bad.belief[0] = -1.0;
-  EXPECT_THAT(Expect([&] { RunEpisode(bad, world, planner); }), HasSubstr("belief[0]"));
+  EXPECT_THAT(ErrorOf([&] { RunEpisode(bad, world, planner); }), HasSubstr("belief[0]"));
   EXPECT_EQ(world.commands(), 0u);  // nothing was sent
 }
 
@@ -372,7 +364,7 @@ TEST(SphereReachabilityTest, RefusesPosesBeyondTheRadiusSayingHowFar) {
   X.translation() = Eigen::Vector3d(0.3, 0.4, 0.1);
   EXPECT_FALSE(arm.Check(X, &why));
   EXPECT_THAT(why, HasSubstr("m from the shoulder, beyond the 0.5 m reach"));
-  EXPECT_EQ(Expect([] { reach::SphereReachability(Eigen::Vector3d::Zero(), 0.0); }),
+  EXPECT_EQ(ErrorOf([] { reach::SphereReachability(Eigen::Vector3d::Zero(), 0.0); }),
             "radius: 0 (expected a finite reach > 0 m)");
 }
 

@@ -13,9 +13,12 @@
 #include <random>
 #include <sstream>
 
+#include "tests/unit/core/test_problems.h"
+
 namespace gkplan::fit {
 namespace {
 
+using ::gkplan::testing::RandomUnit;
 using ::testing::HasSubstr;
 
 const std::string kData = GKPLAN_TEST_DATA;
@@ -110,11 +113,6 @@ struct Synthetic {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
 };
-
-Eigen::Vector3d RandomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> g(0.0, 1.0);
-  return Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-}
 
 /// Rows 15-40, position noise 3 mm per coordinate, orientation noise 0.02 rad
 /// per rotation-vector coordinate (when `poses`), in shuffled order for odd
