@@ -250,7 +250,14 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
   for (std::size_t k = 0; k < n; ++k) {
     const CandidateMask bit = CandidateMask{1} << k;
     if ((without_closed_form_ & bit) && relaxed_[k] && forces_at_goal) chain_bound_ |= bit;
+    // The arc's rate is the kinematic SIM's motion law (the force's component
+    // along the tangent); Bullet's contacts need not keep to it.
+    if (!(without_closed_form_ & bit) && !(unreachable_ & bit) && (full_mask_ & bit) && forces_at_goal &&
+        problem_.options.sim == SimBackend::kKinematic) {
+      hinge_bound_ |= bit;
+    }
   }
+  tight_bound_ = chain_bound_ | hinge_bound_;
   sim_peers_.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     for (std::size_t j = 0; j < k; ++j) {
@@ -290,6 +297,8 @@ namespace {
 // The grid of CalcChainGoalActions at every new state [m, points].
 constexpr double kGoalGridResolution = 0.005;
 constexpr std::size_t kGoalGridPoints = 2000;
+// MakeKinematicSimulator's sub-step [m], which BeliefMdp's simulator keeps.
+constexpr double kKinematicSubstep = 0.005;
 }  // namespace
 
 double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tight) const {
@@ -362,22 +371,40 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tig
   // serves every state whose joint axis has not moved (a local copy: the MDP
   // is shared by concurrent solves).
   AxisRate known_rate = start_rates_[k];
+  HingeArc arc;
+  const bool hinge_bound = tight && (hinge_bound_ & (CandidateMask{1} << k));
   if (CalcMinTravel(graphs_[k], x, goal_vertex_, travel_goal_, forces_, &travel, &rate,
-                    GroupLimits::kRepresentative, &known_rate)) {
+                    GroupLimits::kRepresentative, &known_rate, hinge_bound ? &arc : nullptr)) {
     h_k = std::isinf(travel) ? dead_end : std::max(euclidean, actions_for(std::max(0.0, travel - slack), rate));
+    if (hinge_bound && std::isfinite(travel) && travel > 0.0) {
+      // Along the arc at the rate the forces have along its tangent, not
+      // the most any has in the hinge's plane.
+      const double along = CalcHingeArcActions(arc, forces_, step, slack, kKinematicSubstep);
+      h_k = std::max(h_k, std::max(0.0, std::ceil(along - 1e-6)) * per_action + per_meter * std::max(0.0, travel - slack));
+    }
   }
   return std::min(h_k, dead_end);
+}
+
+bool BeliefMdp::HasTightBound(CandidateMask mask) const {
+  return (mask & chain_bound_) != 0 || (std::has_single_bit(mask) && (mask & hinge_bound_) != 0);
 }
 
 double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask, bool tight) const {
   const double dead_end = problem_.options.dead_end_cost;
   double total = 0.0;
   double h = 0.0;
+  // The hinges' arcs only for a single candidate: the deterministic
+  // sub-searches where h one action short of V makes a plateau. In a mixed
+  // belief one candidate's action more moves h by its belief alone, and a
+  // pass over every candidate's arc at every tip cost the cabinet and the
+  // 64 × 200 benchmark 1.5–1.7× their planning time.
+  const bool single = std::has_single_bit(mask);
   for (std::size_t k = 0; k < prior_.size(); ++k) {
     const CandidateMask bit = CandidateMask{1} << k;
     if (!(mask & bit)) continue;
     total += prior_[k];
-    h += prior_[k] * EvalCandidateHeuristic(x, k, tight);
+    h += prior_[k] * EvalCandidateHeuristic(x, k, tight && (single || (chain_bound_ & bit)));
   }
   if (total > 0.0) h /= total;
   return std::min(h, dead_end);

@@ -91,6 +91,15 @@ class BeliefMdp {
   /// the closed form that have a relaxed tree, with the forces at the goal
   /// vertex.
   CandidateMask chain_bound() const { return chain_bound_; }
+  /// The candidates whose h_θ EvalCandidateHeuristic's `tight` can raise:
+  /// chain_bound() and, with the kinematic SIM, the single-joint candidates
+  /// of the closed form, whose hinge arcs it counts at the rate the forces
+  /// have along the arc's tangent (CalcHingeArcActions).
+  CandidateMask tight_bound() const { return tight_bound_; }
+  /// Whether EvalHeuristic's `tight` can raise h for `mask`: it holds a chain
+  /// candidate, or it is a single candidate of hinge_bound (the arcs are
+  /// counted only for single candidates).
+  bool HasTightBound(CandidateMask mask) const;
   /// The candidates whose h_θ is not the closed form (state-dependent
   /// mechanisms, chains, forces applied away from the goal vertex) and whose
   /// goal is not known to be out of reach: their h_θ is the reachability bound
@@ -150,6 +159,8 @@ class BeliefMdp {
   TravelGoal travel_goal_;
   CandidateMask without_closed_form_ = 0;
   CandidateMask chain_bound_ = 0;
+  CandidateMask hinge_bound_ = 0;
+  CandidateMask tight_bound_ = 0;
   /// Per candidate: its body tree with every edge as its relaxed joint
   /// (RelaxedModes), when that is a tree: for reachability bounds.
   std::vector<std::optional<BodyTree>> relaxed_;

@@ -479,12 +479,22 @@ double MinAbsInIntersection(double lo, double hi, double a, double b) {
   return std::min(std::abs(l), std::abs(u));
 }
 
+// The s of smallest |s| in [lo, hi] ∩ [a, b], signed; +inf if they do not meet.
+double NearestInIntersection(double lo, double hi, double a, double b) {
+  const double l = std::max(lo, a);
+  const double u = std::min(hi, b);
+  if (l > u) return std::numeric_limits<double>::infinity();
+  if (l <= 0.0 && u >= 0.0) return 0.0;
+  return l > 0.0 ? l : u;
+}
+
 }  // namespace
 
 bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
                    const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate, GroupLimits limits,
-                   AxisRate* known_rate) {
+                   AxisRate* known_rate, HingeArc* arc) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (arc != nullptr) *arc = HingeArc{};
   const BodyTree* tree = graph.static_tree();
   if (tree == nullptr) return false;
   const Eigen::Vector3d p = x[vertex].translation();
@@ -547,30 +557,106 @@ bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const Trave
       *travel = satisfied(p) ? 0.0 : kInf;
     } else {
       const double kappa = (A - D2) / B;
-      double best = kInf;
+      double best = kInf;  // the least |ψ| that satisfies the goal
+      // And the nearest such ψ on either side: the far side can take fewer
+      // actions when its forces are better aligned (CalcHingeArcActions).
+      double forward = kInf;
+      double backward = -kInf;
+      auto consider = [&](double a, double b) {
+        const double s = NearestInIntersection(lo, hi, a, b);
+        if (!std::isfinite(s)) return;
+        best = std::min(best, std::abs(s));
+        if (s >= 0.0) forward = std::min(forward, s);
+        if (s <= 0.0) backward = std::max(backward, s);
+      };
       constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
       if (goal.displacement) {
         // Need cos(ψ − φ) <= κ: ψ in [φ + β, φ + 2π − β] (mod 2π).
         if (kappa >= -1.0) {
           const double beta = kappa >= 1.0 ? 0.0 : std::acos(kappa);
-          for (int k = -2; k <= 1; ++k) {
-            best = std::min(best, MinAbsInIntersection(lo, hi, phi + beta + kTwoPi * k, phi + kTwoPi - beta + kTwoPi * k));
-          }
+          for (int k = -2; k <= 1; ++k) consider(phi + beta + kTwoPi * k, phi + kTwoPi - beta + kTwoPi * k);
         }
       } else {
         // Need cos(ψ − φ) >= κ: ψ in [φ − β, φ + β] (mod 2π).
         if (kappa <= 1.0) {
           const double beta = kappa <= -1.0 ? 3.14159265358979323846 : std::acos(kappa);
-          for (int k = -2; k <= 2; ++k) {
-            best = std::min(best, MinAbsInIntersection(lo, hi, phi - beta + kTwoPi * k, phi + beta + kTwoPi * k));
-          }
+          for (int k = -2; k <= 2; ++k) consider(phi - beta + kTwoPi * k, phi + beta + kTwoPi * k);
         }
       }
       *travel = best * r;  // arc length
+      if (arc != nullptr && std::isfinite(best)) *arc = HingeArc{c, u, n, forward, backward};
     }
   }
   *max_rate = rate;
   return true;
+}
+
+namespace {
+
+// CalcHingeArcActions along one direction, to the goal `angle` [rad] away.
+double ArcActions(const HingeArc& arc, double angle, const std::vector<Eigen::Vector3d>& forces, double step,
+                  double slack, double max_substep) {
+  const double r = arc.u.norm();
+  const double length = std::abs(angle) * r - slack;  // [m] along the arc
+  if (!(length > 0.0) || !(r > 0.0) || !(step > 0.0) || !(max_substep > 0.0)) return 0.0;
+  // Per sub-step the vertex moves along the tangent t by (t·f) × h, t taken
+  // where the sub-step starts, and a sub-step covers at most max_substep.
+  // Forward along the arc the tangent at angle θ from now is
+  // σ n × û(θ), so t·f = σ û(θ)·(f × n) = σ |g| cos(θ − α) with g = f × n
+  // (its angle α measured from û(0) about n). Over windows of max_substep of
+  // arc, a sub-step that starts in window j − 1 or j moves at most at the
+  // best rate R over both; crossing window j takes at least w / (step × R)
+  // actions of sub-steps that all run (one that stops early only adds).
+  const double sigma = angle > 0.0 ? 1.0 : -1.0;
+  const Eigen::Vector3d e1 = arc.u / r;
+  const Eigen::Vector3d e2 = arc.axis.cross(e1);
+  // σ g_k in the plane (e1, e2): σ g_k·û(θ) = gx cos θ + gy sin θ.
+  thread_local std::vector<std::pair<double, double>> g;
+  g.clear();
+  for (const Eigen::Vector3d& f : forces) {
+    const Eigen::Vector3d gk = f.cross(arc.axis);
+    g.emplace_back(sigma * gk.dot(e1), sigma * gk.dot(e2));
+  }
+  if (g.empty()) return 0.0;
+  // Per window, the best σ g_k·û(θ) at its centre plus what any force can
+  // gain over half the window (|d(g·û)/dθ| <= |g|): no trigonometry per
+  // force, one sincos per window.
+  double most = 0.0;
+  for (const auto& [gx, gy] : g) most = std::max(most, std::hypot(gx, gy));
+  const double w = max_substep;  // [m] of arc per window
+  const int windows = static_cast<int>(std::ceil(length / w));
+  if (windows > 100000) return 0.0;
+  double actions = 0.0;
+  double previous = -std::numeric_limits<double>::infinity();
+  for (int j = 0; j < windows; ++j) {
+    const double s0 = j * w;
+    const double s1 = std::min(length, s0 + w);
+    const double centre = sigma * 0.5 * (s0 + s1) / r;  // [rad]
+    const double c = std::cos(centre);
+    const double sn = std::sin(centre);
+    double best = -std::numeric_limits<double>::infinity();
+    for (const auto& [gx, gy] : g) best = std::max(best, gx * c + gy * sn);
+    const double rate = best + most * 0.5 * (s1 - s0) / r;
+    const double R = std::max(rate, previous);
+    previous = rate;
+    // No force moves the vertex forward here: leave it to the other bounds.
+    if (!(R > 1e-9)) return 0.0;
+    actions += (s1 - s0) / (step * R);
+  }
+  return actions;
+}
+
+}  // namespace
+
+double CalcHingeArcActions(const HingeArc& arc, const std::vector<Eigen::Vector3d>& forces, double step, double slack,
+                           double max_substep) {
+  // The fewer of the two ways round: each side's nearest goal angle.
+  double best = std::numeric_limits<double>::infinity();
+  if (std::isfinite(arc.forward)) best = std::min(best, ArcActions(arc, arc.forward, forces, step, slack, max_substep));
+  if (std::isfinite(arc.backward)) {
+    best = std::min(best, ArcActions(arc, arc.backward, forces, step, slack, max_substep));
+  }
+  return std::isfinite(best) ? best : 0.0;
 }
 
 bool RelaxedModes(const GkGraph& graph, std::vector<int>* modes) {

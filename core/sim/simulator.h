@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -121,9 +122,37 @@ struct AxisRate {
 /// `known_rate`, when given, is used as max_rate if it holds this joint's type
 /// and world axis bit for bit (it must come from a call with the same
 /// `forces`), and gets the rate found otherwise.
+/// A single hinge's vertex on its circle and the nearest configurations that
+/// satisfy the goal on either side: the circle's centre, the vertex's offset
+/// from it now, the world axis, and the angles about it [rad] of the nearest
+/// goal configuration turning positively (≥ 0, +inf when none) and
+/// negatively (≤ 0, −inf when none).
+struct HingeArc {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Vector3d u = Eigen::Vector3d::Zero();  ///< vertex − centre [m]
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  double forward = std::numeric_limits<double>::infinity();
+  double backward = -std::numeric_limits<double>::infinity();
+};
+
 bool CalcMinTravel(const GkGraph& graph, const State& x, int vertex, const TravelGoal& goal,
                    const std::vector<Eigen::Vector3d>& forces, double* travel, double* max_rate,
-                   GroupLimits limits = GroupLimits::kEveryMember, AxisRate* known_rate = nullptr);
+                   GroupLimits limits = GroupLimits::kEveryMember, AxisRate* known_rate = nullptr,
+                   HingeArc* arc = nullptr);
+
+/// A lower bound on the actions of the kinematic SIM (MakeKinematicSimulator:
+/// the vertex moves by the force's component along the hinge's tangent, in
+/// sub-steps of at most `max_substep` [m]) that carry a vertex along `arc`
+/// less `slack` [m] to the goal, the fewer of its two ways round, with
+/// `forces` of step `step` [m]: each way in windows of
+/// `max_substep`, each crossed at no more than the best rate any force has
+/// along the tangent over it and the window before (not the most any force
+/// has in the hinge's plane, CalcMinTravel's rate, which a force of the
+/// set reaches only where the tangent points its way). Real-valued; 0 when
+/// no force moves the vertex forward somewhere on the arc (the other bounds
+/// decide then).
+double CalcHingeArcActions(const HingeArc& arc, const std::vector<Eigen::Vector3d>& forces, double step, double slack,
+                           double max_substep);
 
 /// Relaxation for reachability bounds of state-dependent mechanisms: per
 /// edge, the index of its only non-rigid mode (0 when every mode is rigid).

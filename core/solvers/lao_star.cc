@@ -75,8 +75,9 @@ SolveStop RunLaoStar(SearchGraph& graph, std::uint32_t root, const Termination& 
         if (stop != Stop::kNone) break;
         const std::uint32_t tip = n;
         stack.pop_back();
-        if (SearchNode& t = graph.nodes()[tip]; !t.tightened && (t.mask & mdp.chain_bound())) {
-          // The tight bound costs a grid per chain candidate, so it is asked
+        if (SearchNode& t = graph.nodes()[tip]; !t.tightened && mdp.HasTightBound(t.mask)) {
+          // The tight bound costs a grid per chain candidate (and a pass over
+          // each hinge's arc), so it is asked
           // for here, of the few states the search is about to expand, not
           // of every state generated. A tip it raises by more than epsilon
           // waits: the backups may now prefer another action.

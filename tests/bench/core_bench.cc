@@ -320,6 +320,12 @@ BENCHMARK_CAPTURE(BM_PlanLatchedDoorStudy, trial5_replan1, "latched-door-5-gkpla
     ->Unit(benchmark::kMillisecond)
     ->MinTime(0.5);
 
+/// 3b''. The fridge as the study plans it: its slowest first plan (trial 5 of
+/// `gkplan study --object fridge --trials 25 --seed 1`), five perceived axes
+/// and `locked`, 20 directions, 0.404 m.
+void BM_PlanFridgeStudy(benchmark::State& state) { RunPlan(state, StudyProblem("fridge-5-gkplan-plan-0")); }
+BENCHMARK(BM_PlanFridgeStudy)->Unit(benchmark::kMillisecond)->MinTime(0.5);
+
 /// 3c. Planning time per SIM call, search included: the cabinet's plan CPU
 /// time over its SIM calls (`plan_us_per_sim`), against one SIM call from the
 /// start state (`sim_us`, as BM_SimCall) measured in the same process.

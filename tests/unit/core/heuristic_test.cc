@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -15,6 +16,7 @@
 #include "core/bmdp/belief_mdp.h"
 #include "core/planner.h"
 #include "core/scenarios/scenarios.h"
+#include "core/sim/simulator.h"
 #include "core/solvers/solvers.h"
 #include "core/util/format.h"
 #include "proto/convert/convert.h"
@@ -251,6 +253,55 @@ TEST(Heuristic, ChainGoalActionsCountTheArcsChordToTheNearestGoalConfigurationNo
   State x = mdp.start();
   x[1] = Eigen::AngleAxisd(0.5 * 3.14159265358979323846, Eigen::Vector3d::UnitZ()) * x[1];
   EXPECT_EQ(CalcChainGoalActions(graph, tree.tree, x, 1, goal, 0.05, 0.4, 0.005, 2000), 0);
+}
+
+TEST(Heuristic, HingeArcActionsCountTheRateAlongTheTangentAndNeverExceedTheKinematicSimsCount) {
+  // A door of radius 0.5 m about z, to open 0.4 rad (0.2 m of arc), pushed by
+  // one unit force in its plane at 60° to its start tangent: the in-plane
+  // rate is 1 (4 actions of 0.05 m), but along the tangent the force has
+  // only cos(60° − θ), 0.5 to 0.83, and the kinematic SIM takes more.
+  Problem p;
+  p.vertices.push_back(Vertex{"w", testing::At(0, 0, 0), true});
+  p.vertices.push_back(Vertex{"g", testing::At(0.5, 0, 0), false});
+  Mechanism m;
+  m.name = "hinge-z";
+  m.edges.push_back(testing::JointEdge("e", "w", "g", JointType::kRevolute, Eigen::Vector3d::UnitZ(),
+                                       Eigen::Vector3d::Zero(), 0.0, 1.5));
+  p.candidates.push_back(m);
+  p.goal.vertex = "g";
+  p.goal.displacement = 2.0 * 0.5 * std::sin(0.2);  // the chord of 0.4 rad
+  p.actions.step = 0.05;
+  const BeliefMdp mdp(p);
+  const GkGraph& graph = mdp.graphs()[0];
+  TravelGoal goal;
+  goal.anchor = Eigen::Vector3d(0.5, 0, 0);
+  goal.distance = p.goal.displacement;
+  const auto sim = MakeKinematicSimulator(0.05);
+  for (const double degrees : {0.0, 30.0, 60.0, 75.0}) {
+    const double a = degrees * 3.14159265358979323846 / 180.0;
+    const Eigen::Vector3d f(-std::sin(a), std::cos(a), 0.0);  // `degrees` from the start tangent, toward the axis
+    double travel = 0.0;
+    double rate = 0.0;
+    HingeArc arc;
+    ASSERT_TRUE(CalcMinTravel(graph, mdp.start(), 1, goal, {f}, &travel, &rate, GroupLimits::kEveryMember, nullptr,
+                              &arc));
+    EXPECT_NEAR(travel, 0.2, 1e-9);
+    EXPECT_NEAR(rate, 1.0, 1e-12);
+    const double bound = CalcHingeArcActions(arc, {f}, 0.05, 0.0, 0.005);
+    // The kinematic SIM's own count with that force.
+    State x = mdp.start();
+    int actions = 0;
+    while ((x[1].translation() - goal.anchor).norm() < goal.distance && actions < 100) {
+      x = sim->Step(graph, x, 1, f);
+      ++actions;
+    }
+    EXPECT_LE(std::ceil(bound - 1e-6), actions) << degrees << "°";
+    if (degrees >= 60.0) {
+      EXPECT_GT(std::ceil(bound - 1e-6), 4.0) << degrees << "°: tighter than the in-plane rate";
+    }
+    std::printf("%.0f°: %.2f actions by the arc's rate, %d by the SIM, 4 by the in-plane rate\n", degrees, bound,
+                actions);
+  }
 }
 
 /// The latched door's first plan of the study's trial 2 (tests/data/study,

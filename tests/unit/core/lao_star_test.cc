@@ -3,6 +3,8 @@
 // space, on random small problems; plus budgets and cancellation.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -102,6 +104,9 @@ Problem RandomProblem(std::uint64_t seed) {
 
 TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
   int reached_goal = 0;
+  int checked = 0;
+  int tightened = 0;  // belief states whose tight bound is above the cheap one
+  int cheap_over = 0;  // belief states where the cheap bound is above the value
   std::uint64_t lao_expansions = 0;
   std::uint64_t vi_expansions = 0;
   for (std::uint64_t seed = 0; seed < 220; ++seed) {
@@ -113,6 +118,26 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
     SearchGraph graph(mdp);
     const PlanResult vi = SolveValueIteration(graph, Termination());
     EXPECT_EQ(convert::CheckPolicy(p, vi), "") << "seed " << seed << ", value iteration";
+    // The tight bound LAO* asks for at its tips (a hinge's arc at the rate
+    // along its tangent): never below the cheap one, and never above the
+    // value where the cheap one is not. The cheap closed form itself exceeds
+    // the value on a few states off their candidate's circle (49 of the
+    // ~500,000 when this was written: a representative another candidate's
+    // motion made, where the 2 × tolerance slack falls short; docs/planner.md,
+    // "Known limitations"); LAO* still finds value iteration's cost.
+    for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
+      const SearchNode& node = graph.nodes()[n];
+      const double h = mdp.EvalHeuristic(graph.state(n), node.mask);
+      const double tight = mdp.EvalHeuristic(graph.state(n), node.mask, true);
+      EXPECT_GE(tight, h - 1e-9) << "seed " << seed << ", node " << n;
+      if (h <= node.value + 1e-6) {
+        EXPECT_LE(tight, node.value + 1e-6) << "seed " << seed << ", node " << n << ", h " << h;
+      } else {
+        ++cheap_over;
+      }
+      if (tight > h + 1e-9) ++tightened;
+      ++checked;
+    }
     graph.ForgetExpansions();
     const PlanResult lao = SolveLaoStar(graph, Termination());
     EXPECT_EQ(convert::CheckPolicy(p, lao), "") << "seed " << seed << ", LAO*";
@@ -127,6 +152,10 @@ TEST(LaoStar, MatchesValueIterationOnRandomSmallProblems) {
   // The set must exercise real planning, not only trivially infeasible problems.
   EXPECT_GT(reached_goal, 100);
   EXPECT_LT(static_cast<double>(lao_expansions), 0.6 * static_cast<double>(vi_expansions));
+  EXPECT_GT(tightened, checked / 100);
+  EXPECT_LT(cheap_over, checked / 5000);
+  std::printf("%d belief states, the tight bound above the cheap one on %d, the cheap one above the value on %d\n",
+              checked, tightened, cheap_over);
 }
 
 TEST(LaoStar, PicksValueIterationsActionAtEveryPolicyNodeOnRandomSmallProblems) {
