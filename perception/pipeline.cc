@@ -91,6 +91,20 @@ PerceptionResult RunPipeline(const cv::Mat& color, const cv::Mat& depth, const I
   }
   if (set.candidates.empty() && !vertices.empty() && !r.rectangles.empty()) {
     r.warnings.push_back("no axis moves the grasp vertex: no candidates");
+    // The usual cause: the grasped panel carries no marker in view, so no cut
+    // has a moving marker to hang the grasp on. Say so.
+    const int grasped = GraspedRectangle(r.rectangles, r.grasp_C, options.candidates);
+    if (grasped >= 0) {
+      const Rectangle& rect = r.rectangles[static_cast<std::size_t>(grasped)];
+      const bool marked = std::any_of(vertices.begin(), vertices.end(), [&](const Vertex& v) {
+        return rect.Contains(v.pose.translation(), options.candidates.plane_tolerance, options.candidates.margin);
+      });
+      if (!marked) {
+        r.warnings.push_back("no marker seen on the grasped panel (rectangle " + std::to_string(grasped) + ", " +
+                             std::to_string(vertices.size()) +
+                             " markers seen, all off it): expected at least one marker on the part that moves");
+      }
+    }
   }
   if (!set.candidates.empty()) {
     const Eigen::Vector3d down_C = options.X_WC.linear().transpose() * options.down_W;

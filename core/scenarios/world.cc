@@ -227,10 +227,12 @@ bool Acceptable(const CameraView& view) {
 /// The camera of MakeWorld: from in front (+x), a little to the robot's left
 /// and above, as the perception tests look at a panel. The aims: the middle
 /// of the moving vertices first, then the midpoint of the grasp and each
-/// fixed marker, nearest first; the distance: kCameraDistance, then farther
+/// fixed marker, nearest first, then the middle of the box around the grasp,
+/// a fixed and a moving marker; the distance: kCameraDistance, then farther
 /// in kCameraStep steps. The first distance at which some aim is Acceptable
-/// wins, with the aim whose view holds most tags (the first on a tie). No
-/// acceptable pose at all (a world without fixed markers, say): the first
+/// wins, with the aim whose view holds most tags (the first on a tie);
+/// views that also show a marker of the moving part are searched first (all
+/// distances), the others only when none does. No acceptable pose at all (a world without fixed markers, say): the first
 /// aim at kCameraDistance.
 Eigen::Isometry3d PlaceCamera(const WorldSpec& world) {
   const Eigen::Vector3d offset = Eigen::Vector3d(1.3, -0.3, 0.3).normalized();
@@ -257,21 +259,49 @@ Eigen::Isometry3d PlaceCamera(const WorldSpec& world) {
     }
     std::stable_sort(fixed.begin(), fixed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     for (const auto& f : fixed) targets.push_back(0.5 * (grasp + f.second));
-  }
-  for (int step = 0; step < kCameraSteps; ++step) {
-    const double distance = kCameraDistance + step * kCameraStep;
-    int best_count = -1;
-    Eigen::Isometry3d best = Eigen::Isometry3d::Identity();
-    for (const Eigen::Vector3d& target : targets) {
-      const Eigen::Isometry3d X = LookAtTarget(target + distance * offset, target);
-      const CameraView view = ViewOf(world, X);
-      if (!Acceptable(view)) continue;
-      if (view.fixed_in_view + view.moving_in_view > best_count) {
-        best_count = view.fixed_in_view + view.moving_in_view;
-        best = X;
+    // Then the middle of the box around the grasp, a fixed marker and a
+    // moving marker (both nearest the grasp first): a view that shows the
+    // three when the moving markers lie away from the grasp and the frame.
+    std::vector<std::pair<double, Eigen::Vector3d>> movers;
+    for (const SceneMarker& m : world.markers) {
+      const int k = table.Find(m.vertex);
+      if (k < 0 || world.vertices[static_cast<std::size_t>(k)].fixed) continue;
+      const Eigen::Vector3d p = world.vertices[static_cast<std::size_t>(k)].pose.translation();
+      movers.push_back({(p - grasp).norm(), p});
+    }
+    std::stable_sort(movers.begin(), movers.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& f : fixed) {
+      for (const auto& m : movers) {
+        const Eigen::Vector3d lo = grasp.cwiseMin(f.second).cwiseMin(m.second);
+        const Eigen::Vector3d hi = grasp.cwiseMax(f.second).cwiseMax(m.second);
+        targets.push_back(0.5 * (lo + hi));
       }
     }
-    if (best_count >= 0) return best;
+  }
+  // A view that shows no marker of the moving part leaves perception
+  // nothing to hang the grasp on (no candidate): such views are taken only
+  // when no distance gives one that shows a moving marker too (or the world
+  // has none).
+  const bool any_moving_marker = std::any_of(world.markers.begin(), world.markers.end(), [&](const SceneMarker& m) {
+    const int k = table.Find(m.vertex);
+    return k >= 0 && !world.vertices[static_cast<std::size_t>(k)].fixed;
+  });
+  for (const int min_moving : {any_moving_marker ? 1 : 0, 0}) {
+    for (int step = 0; step < kCameraSteps; ++step) {
+      const double distance = kCameraDistance + step * kCameraStep;
+      int best_count = -1;
+      Eigen::Isometry3d best = Eigen::Isometry3d::Identity();
+      for (const Eigen::Vector3d& target : targets) {
+        const Eigen::Isometry3d X = LookAtTarget(target + distance * offset, target);
+        const CameraView view = ViewOf(world, X);
+        if (!Acceptable(view) || view.moving_in_view < min_moving) continue;
+        if (view.fixed_in_view + view.moving_in_view > best_count) {
+          best_count = view.fixed_in_view + view.moving_in_view;
+          best = X;
+        }
+      }
+      if (best_count >= 0) return best;
+    }
   }
   return LookAtTarget(targets.front() + kCameraDistance * offset, targets.front());
 }

@@ -119,7 +119,9 @@ CameraView ViewOf(const WorldSpec& world, const Eigen::Isometry3d& X_WC);
 /// (ViewOf): it aims at the middle of the moving vertices or at the midpoint
 /// of the grasp and a fixed marker, from 1.37 m or, where that shows no
 /// fixed marker, from the nearest distance (0.1 m steps) that does, with
-/// the aim that shows most tags.
+/// the aim that shows most tags. Views that also show a marker of a moving
+/// vertex come first (at any distance): without one perception has nothing
+/// on the moving part to hang the grasp on.
 WorldSpec MakeWorld(const Scenario& scenario);
 
 /// A planning problem over the world's vertices whose only candidate is the
