@@ -21,6 +21,10 @@
 #include <vector>
 
 #include "core/gkgraph/gkgraph.h"
+#include "core/scenarios/scenarios.h"
+#include "core/scenarios/world.h"
+#include "robot_bridge/executive/sim_world.h"
+#include "robot_bridge/simworld/world.h"
 #include "core/util/format.h"
 #include "tests/unit/error_of.h"
 
@@ -295,6 +299,60 @@ TEST(StudyTest, TheFridgesWithDoorMarkersFartherApartThanTheRadiusOpen) {
       EXPECT_TRUE(e.success) << "seed " << seed << " trial " << trial << " " << e.strategy << ": " << e.reason;
     }
   }
+}
+
+// MakeWorld's camera shows a marker of the moving part wherever it can:
+// without one perception has nothing on the door to hang the grasp on. The
+// latched door's seed 10 trial 5 put all four door tags below the view (they
+// lie 0.3-0.9 m under the lever, the frame tags 0.9-1.1 m above it), and every
+// strategy stopped before acting ("no candidates perceived").
+TEST(StudyTest, EveryStudyWorldsCameraShowsAMarkerOfTheMovingPart) {
+  for (const std::string& name : ScenarioNames()) {
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+      for (int trial = 0; trial < 10; ++trial) {
+        const WorldSpec w = MakeWorld(MakeScenario(name, TrialSeed(seed, trial)));
+        const CameraView view = ViewOf(w, w.camera.X_WC);
+        EXPECT_TRUE(view.grasp_in_view) << name << " seed " << seed << " trial " << trial;
+        EXPECT_GE(view.fixed_in_view, 1) << name << " seed " << seed << " trial " << trial;
+        EXPECT_GE(view.moving_in_view, 1) << name << " seed " << seed << " trial " << trial;
+      }
+    }
+  }
+}
+
+TEST(StudyTest, TheLatchedDoorWhoseDoorTagsLieBelowTheLeverIsPerceivedAndOpens) {
+  const Trial t = MakeTrial("latched-door", 10, 5);
+  EXPECT_FALSE(t.problem.candidates.empty()) << ::testing::PrintToString(t.warnings);
+  EXPECT_FALSE(t.true_candidate.empty());
+  StudyOptions o;
+  o.objects = {"latched-door"};
+  o.trials = 10;
+  o.seed = 10;
+  o.strategies = {Strategy::kGkplan, Strategy::kOracle};
+  o.only_trials = {5};
+  o.robot_urdf = GKPLAN_PR2_ARM_URDF;
+  const StudyResult r = RunStudy(o);
+  ASSERT_EQ(r.episodes.size(), 2u);
+  for (const EpisodeRow& e : r.episodes) EXPECT_TRUE(e.success) << e.strategy << ": " << e.reason;
+}
+
+// A door whose markers are all out of sight gives no candidates, and the
+// warning names what is missing.
+TEST(StudyTest, ADoorWithNoMarkerInSightIsReportedAsSuch) {
+  WorldSpec w = MakeWorld(MakeScenario("latched-door", TrialSeed(1, 0)));
+  std::vector<SceneMarker> frame_only;
+  for (const SceneMarker& m : w.markers) {
+    for (const Vertex& v : w.vertices) {
+      if (v.id == m.vertex && v.fixed) frame_only.push_back(m);
+    }
+  }
+  ASSERT_LT(frame_only.size(), w.markers.size());
+  w.markers = frame_only;
+  const simworld::SimWorld world(w);
+  const executive::PerceivedProblem p = executive::PerceiveProblem(world);
+  EXPECT_TRUE(p.problem.candidates.empty());
+  EXPECT_THAT(p.warnings, ::testing::Contains(HasSubstr("no marker seen on the grasped panel (rectangle ")));
+  EXPECT_THAT(p.warnings, ::testing::Contains(HasSubstr("expected at least one marker on the part that moves")));
 }
 
 TEST(StudyTest, AChosenTrialOutsideTheTrialsIsRejectedNamingIt) {
