@@ -14,6 +14,7 @@
 #include "core/gkgraph/types.h"
 #include "robot_bridge/dds/candidates.h"
 #include "robot_bridge/dds/image.h"
+#include "robot_bridge/dds/internal.h"
 #include "robot_bridge/dds/messages.h"
 #include "tests/fuzz/fuzz_input.h"
 
@@ -51,10 +52,18 @@ void FuzzCandidateSet(fuzz::ByteReader& in) {
       set.prior.assign(static_cast<std::size_t>(problem.candidates_size()), 1.0 / problem.candidates_size());
     }
   }
+  // Validate is the message's own fields (header, names, prior: internal::
+  // CheckCandidateFields) and then UnpackProblem, which decodes and checks
+  // only the problem: a set UnpackProblem accepts is valid exactly when its
+  // fields are (a bad header stamp with a good problem is rejected by
+  // Validate alone).
   const auto error = Validate(set);
+  const auto fields = dds::internal::CheckCandidateFields(set);
   try {
     const v1::PlanningProblem unpacked = dds::UnpackProblem(set);
-    fuzz::Require(!error.has_value(), "UnpackProblem accepted a set Validate rejects: " + error.value_or(""));
+    fuzz::Require(error.has_value() == fields.has_value(),
+                  "UnpackProblem accepted a set whose fields " + std::string(fields ? "are bad" : "are good") +
+                      " and Validate " + (error ? "rejects: " + *error : std::string("accepts")));
   } catch (const InvalidArgument& e) {
     fuzz::Require(error.has_value(), std::string("Validate accepted a set UnpackProblem rejects: ") + e.what());
   }
