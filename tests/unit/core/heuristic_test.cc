@@ -211,22 +211,29 @@ TEST(Heuristic, LatchedDoorHingeOnTheHandleSideIsADeadEndFromTheStartAtThirtyCen
   EXPECT_FALSE(BeliefMdp(s.problem).Hopeless(CandidateMask{1} << handle_side));
 }
 
-TEST(Heuristic, ChainGoalActionsCountTheArcsChordToTheNearestGoalConfigurationNotTheMissingDisplacement) {
-  // A door of radius 0.5 m hinged at the origin about z, free over [0, π];
-  // the goal: its edge 0.9 m from where it started, reached at 2 asin(0.9) =
-  // 128.3°. Opened to 90° the edge is 0.707 m away, 0.193 m short (4 actions
-  // of 0.05 m in straight line), but the nearest configuration that has the
-  // goal is 38.3° further: a chord of sin(19.15°) = 0.328 m, 7 actions.
+/// A door edge "g" 0.5 m from a hinge about z at the origin of the fixed "w",
+/// open over [0, `upper`] [rad]; the goal: "g" `displacement` [m] from its start.
+Problem HingeZDoor(double upper, double displacement) {
   Problem p;
   p.vertices.push_back(Vertex{"w", testing::At(0, 0, 0), true});
   p.vertices.push_back(Vertex{"g", testing::At(0.5, 0, 0), false});
   Mechanism m;
   m.name = "hinge-z";
   m.edges.push_back(testing::JointEdge("e", "w", "g", JointType::kRevolute, Eigen::Vector3d::UnitZ(),
-                                       Eigen::Vector3d::Zero(), 0.0, 3.14159265358979323846));
+                                       Eigen::Vector3d::Zero(), 0.0, upper));
   p.candidates.push_back(m);
   p.goal.vertex = "g";
-  p.goal.displacement = 0.9;
+  p.goal.displacement = displacement;
+  return p;
+}
+
+TEST(Heuristic, ChainGoalActionsCountTheArcsChordToTheNearestGoalConfigurationNotTheMissingDisplacement) {
+  // A door of radius 0.5 m hinged at the origin about z, free over [0, π];
+  // the goal: its edge 0.9 m from where it started, reached at 2 asin(0.9) =
+  // 128.3°. Opened to 90° the edge is 0.707 m away, 0.193 m short (4 actions
+  // of 0.05 m in straight line), but the nearest configuration that has the
+  // goal is 38.3° further: a chord of sin(19.15°) = 0.328 m, 7 actions.
+  const Problem p = HingeZDoor(3.14159265358979323846, 0.9);
   const BeliefMdp mdp(p);
   const GkGraph& graph = mdp.graphs()[0];
   std::vector<int> modes;
@@ -260,16 +267,7 @@ TEST(Heuristic, HingeArcActionsCountTheRateAlongTheTangentAndNeverExceedTheKinem
   // one unit force in its plane at 60° to its start tangent: the in-plane
   // rate is 1 (4 actions of 0.05 m), but along the tangent the force has
   // only cos(60° − θ), 0.5 to 0.83, and the kinematic SIM takes more.
-  Problem p;
-  p.vertices.push_back(Vertex{"w", testing::At(0, 0, 0), true});
-  p.vertices.push_back(Vertex{"g", testing::At(0.5, 0, 0), false});
-  Mechanism m;
-  m.name = "hinge-z";
-  m.edges.push_back(testing::JointEdge("e", "w", "g", JointType::kRevolute, Eigen::Vector3d::UnitZ(),
-                                       Eigen::Vector3d::Zero(), 0.0, 1.5));
-  p.candidates.push_back(m);
-  p.goal.vertex = "g";
-  p.goal.displacement = 2.0 * 0.5 * std::sin(0.2);  // the chord of 0.4 rad
+  Problem p = HingeZDoor(1.5, 2.0 * 0.5 * std::sin(0.2));  // the chord of 0.4 rad
   p.actions.step = 0.05;
   const BeliefMdp mdp(p);
   const GkGraph& graph = mdp.graphs()[0];
