@@ -159,6 +159,17 @@ bool SimPeerOf(const GkGraph& a, const GkGraph& b, std::vector<std::uint64_t>* d
 
 }  // namespace
 
+namespace {
+// The grid of CalcChainGoalActions at every new state [m, points].
+constexpr double kGoalGridResolution = 0.005;
+constexpr std::size_t kGoalGridPoints = 2000;
+// The grid of BuildChainArcBound, once per chain candidate [m, points].
+constexpr double kArcGridResolution = 0.0025;
+constexpr std::size_t kArcGridPoints = 16000;
+// MakeKinematicSimulator's sub-step [m], which BeliefMdp's simulator keeps.
+constexpr double kKinematicSubstep = 0.005;
+}  // namespace
+
 BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(problem.vertices) {
   ValidateFields(problem_, vertices_);
   graphs_.reserve(problem_.candidates.size());
@@ -258,6 +269,15 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
     }
   }
   tight_bound_ = chain_bound_ | hinge_bound_;
+  chain_arc_.resize(n);
+  if (problem_.options.sim == SimBackend::kKinematic) {
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!(chain_bound_ & (CandidateMask{1} << k))) continue;
+      BuildChainArcBound(graphs_[k], *relaxed_[k], start_, goal_vertex_, travel_goal_, forces_, problem_.actions.step,
+                         kKinematicSubstep, kArcGridResolution, kArcGridPoints, problem_.options.state_tolerance,
+                         problem_.options.orientation_tolerance, &chain_arc_[k]);
+    }
+  }
   sim_peers_.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     for (std::size_t j = 0; j < k; ++j) {
@@ -292,14 +312,6 @@ double BeliefMdp::CalcDistanceToGo(const State& x) const {
                            : (p - goal.target.translation()).norm() - goal.position_tolerance;
   return std::max(0.0, to_go);
 }
-
-namespace {
-// The grid of CalcChainGoalActions at every new state [m, points].
-constexpr double kGoalGridResolution = 0.005;
-constexpr std::size_t kGoalGridPoints = 2000;
-// MakeKinematicSimulator's sub-step [m], which BeliefMdp's simulator keeps.
-constexpr double kKinematicSubstep = 0.005;
-}  // namespace
 
 double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tight) const {
   const Goal& goal = problem_.goal;
@@ -357,6 +369,12 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tig
                                  2.0 * problem_.options.state_tolerance, kGoalGridResolution, kGoalGridPoints,
                                  GroupLimits::kRepresentative);
         euclidean = std::max(euclidean, to_goal * per_action);
+      }
+      if (chain_arc_[k].valid) {
+        // The root's turn at the rate the forces have along it, after the
+        // leaf's turn that lets it go.
+        const double time = CalcChainArcTime(graphs_[k], chain_arc_[k], x);
+        euclidean = std::max(euclidean, std::max(0.0, std::ceil(time / step - 1e-6)) * per_action);
       }
     }
   }

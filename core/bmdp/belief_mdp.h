@@ -96,6 +96,10 @@ class BeliefMdp {
   /// of the closed form, whose hinge arcs it counts at the rate the forces
   /// have along the arc's tangent (CalcHingeArcActions).
   CandidateMask tight_bound() const { return tight_bound_; }
+  /// Candidate `k`'s ChainArcBound (valid for the candidates of
+  /// chain_bound() under the kinematic SIM whose chain it covers): counted
+  /// by EvalHeuristic at every state, tight or not.
+  const ChainArcBound& chain_arc(std::size_t k) const { return chain_arc_[k]; }
   /// Whether EvalHeuristic's `tight` can raise h for `mask`: it holds a chain
   /// candidate, or it is a single candidate of hinge_bound (the arcs are
   /// counted only for single candidates).
@@ -164,6 +168,9 @@ class BeliefMdp {
   /// Per candidate: its body tree with every edge as its relaxed joint
   /// (RelaxedModes), when that is a tree: for reachability bounds.
   std::vector<std::optional<BodyTree>> relaxed_;
+  /// Per candidate of chain_bound_ under the kinematic SIM (a chain of one
+  /// or two joint groups): its root's way to the goal (BuildChainArcBound).
+  std::vector<ChainArcBound> chain_arc_;
   std::vector<std::vector<SimPeer>> sim_peers_;
   /// Candidates some later candidate is a SimPeer of: their SIM calls are traced.
   CandidateMask sim_leaders_ = 0;

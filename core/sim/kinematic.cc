@@ -848,6 +848,428 @@ int CalcChainGoalActions(const GkGraph& graph, const BodyTree& tree, const State
   return static_cast<int>(std::ceil(chord / reach - 1e-9));
 }
 
+namespace {
+
+// Into (−π, π], as JointCoordinate measures a revolute joint.
+double WrapAngle(double q) {
+  constexpr double kPi = 3.14159265358979323846;
+  q = std::remainder(q, 2.0 * kPi);
+  return q <= -kPi ? q + 2.0 * kPi : q;
+}
+
+// The most and least f·v over `forces`.
+void SupportBoth(const std::vector<Eigen::Vector3d>& forces, const Eigen::Vector3d& v, double* most, double* least) {
+  *most = -std::numeric_limits<double>::infinity();
+  *least = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& f : forces) {
+    const double d = f.dot(v);
+    *most = std::max(*most, d);
+    *least = std::min(*least, d);
+  }
+}
+
+// Per line of a grid: its rate widened by as much as it changes to the
+// neighbouring lines `stride` apart (within [0, n)), to cover the cell.
+double Widened(const std::vector<double>& rate, std::size_t at, int index, int n, std::size_t stride) {
+  double change = 0.0;
+  if (index > 0) change = std::max(change, std::abs(rate[at] - rate[at - stride]));
+  if (index + 1 < n) change = std::max(change, std::abs(rate[at] - rate[at + stride]));
+  return change;
+}
+
+// Lines [first, last] of a window's rate: the most of `line_rate` there, +inf
+// when some line is unknown (not computed) or the rate is about zero.
+double WindowRate(const std::vector<double>& line_rate, int first, int last) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double r = 0.0;
+  for (int l = first; l <= last; ++l) {
+    const double v = line_rate[static_cast<std::size_t>(l)];
+    if (std::isnan(v)) return kInf;
+    r = std::max(r, v);
+  }
+  return r > 1e-9 ? r : kInf;
+}
+
+// Time [force × m] to move a coordinate between `from` and `to` over windows
+// of `delta` from `lo`, the first `windows` of them, window k at rate(k).
+template <typename Rate>
+double TimeAlong(double lo, double delta, int windows, const Rate& rate, double from, double to) {
+  if (!(delta > 0.0) || windows <= 0) return 0.0;
+  const double a = std::min(from, to);
+  const double b = std::max(from, to);
+  double time = 0.0;
+  for (int k = std::clamp(static_cast<int>(std::floor((a - lo) / delta)), 0, windows - 1); k < windows; ++k) {
+    const double w0 = std::max(a, lo + k * delta);
+    const double w1 = std::min(b, lo + (k + 1) * delta);
+    if (w1 > w0) time += (w1 - w0) / rate(k);
+    if (lo + (k + 1) * delta >= b) break;
+  }
+  return time;
+}
+
+}  // namespace
+
+bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex, const TravelGoal& goal,
+                        const std::vector<Eigen::Vector3d>& forces, double step, double max_substep, double resolution,
+                        std::size_t max_points, double tolerance, double angle_tolerance, ChainArcBound* out) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  constexpr int kLook = 3;  // the most lines a sub-step may cross
+  *out = ChainArcBound{};
+  if (forces.empty() || !(step > 0.0) || !(max_substep > 0.0)) return false;
+  thread_local std::vector<ReachLink> chain;
+  MakeReachChain(graph, tree, x, vertex, GroupLimits::kRepresentative, &chain);
+  const int m = static_cast<int>(chain.size());
+  if (m < 1 || m > 2) return false;
+  ReachGrid grid;
+  if (!SizeReachGrid(chain, resolution, max_points, &grid)) return false;
+  double h = 0.0;  // the longest sub-step [force × m]: SIM's h for the weakest force
+  for (const Eigen::Vector3d& f : forces) {
+    const double magnitude = f.norm();
+    if (!std::isfinite(magnitude)) return false;
+    if (magnitude == 0.0) continue;
+    const int substeps = std::max(1, static_cast<int>(std::ceil(step * magnitude / max_substep - 1e-9)));
+    h = std::max(h, step / substeps);
+  }
+  if (!(h > 0.0)) return false;
+  const ReachLink& root = chain[static_cast<std::size_t>(m - 1)];
+  const ReachLink& leaf = chain[0];
+  auto axis_of = [&](const ReachLink& l, int k) {
+    ChainArcBound::Axis a;
+    a.type = l.group->type;
+    a.sign = l.group->sign;
+    a.axis = l.joint.axis;
+    a.point = l.joint.point;
+    a.lo = l.lo;
+    a.delta = grid.delta[static_cast<std::size_t>(k)];
+    a.lines = grid.points[static_cast<std::size_t>(k)];
+    return a;
+  };
+  out->m = m;
+  out->root = axis_of(root, m - 1);
+  if (m == 2) out->leaf = axis_of(leaf, 0);
+  const int nr = out->root.lines;
+  const int nl = m == 2 ? out->leaf.lines : 1;
+  if (nr < 2 || !(out->root.delta > 0.0)) return false;
+  // The representatives' coordinates: a member's coordinate changes by
+  // sigma × the group's (GroupRange).
+  double root_radius = -1.0;
+  for (std::size_t v = 0; v < tree.body_of_vertex.size(); ++v) {
+    if (tree.body_of_vertex[v] != root.group->child_body) continue;
+    const Eigen::Vector3d w = x[v].translation() - root.joint.point;
+    const double r =
+        root.group->type == JointType::kPrismatic ? 1.0 : (w - w.dot(root.joint.axis) * root.joint.axis).norm();
+    if (r > root_radius) {
+      root_radius = r;
+      out->root_vertex = static_cast<int>(v);
+    }
+  }
+  if (out->root_vertex < 0 || !(root_radius > 1e-3)) return false;
+  // Its angle is read in (−π, π]: a wider range would be ambiguous.
+  if (root.group->type == JointType::kRevolute && (root.lo < -3.1 || root.hi > 3.1)) return false;
+  out->root_vertex_start = x[out->root_vertex].translation();
+  if (m == 2) {
+    const JointMember& leaf_rep = leaf.group->members[0];
+    out->leaf_edge = leaf_rep.edge;
+    out->leaf_edge_sign = leaf_rep.sigma;
+    out->leaf_edge_start = graph.JointCoordinate(leaf_rep.edge, x);
+  }
+  const Eigen::Vector3d p0 = x[vertex].translation();
+  // Coordinates the conditions read, at each configuration: the chain's
+  // members move with their group, every other edge keeps its coordinate.
+  const std::vector<int>& reads = graph.condition_edges();
+  std::vector<double> coordinate(graph.edges().size(), 0.0);
+  for (const int e : reads) coordinate[static_cast<std::size_t>(e)] = graph.JointCoordinate(e, x);
+  struct Moved {
+    int edge, link;
+    double sigma, start;
+    bool revolute;
+  };
+  std::vector<Moved> moved;
+  for (int k = 0; k < m; ++k) {
+    for (const JointMember& member : chain[static_cast<std::size_t>(k)].group->members) {
+      if (std::find(reads.begin(), reads.end(), member.edge) == reads.end()) continue;
+      moved.push_back({member.edge, k, member.sigma, coordinate[static_cast<std::size_t>(member.edge)],
+                       chain[static_cast<std::size_t>(k)].group->type == JointType::kRevolute});
+    }
+  }
+  std::vector<int> modes;
+  const std::size_t points = static_cast<std::size_t>(nr) * static_cast<std::size_t>(nl);
+  std::vector<char> raw(points, 1);  // the root may move there
+  std::vector<char> near_goal(points, 0);
+  std::vector<Eigen::Vector3d> position(points);
+  std::vector<Eigen::Isometry3d> root_motion(static_cast<std::size_t>(nr));
+  const double margin = grid.error;
+  for (int i = 0; i < nr; ++i) {
+    const double qr = root.lo + out->root.delta * i;
+    root_motion[static_cast<std::size_t>(i)] = GroupMotion(*root.group, root.joint, qr);
+    for (int j = 0; j < nl; ++j) {
+      const double ql = m == 2 ? leaf.lo + out->leaf.delta * j : 0.0;
+      const std::size_t at = static_cast<std::size_t>(i) * nl + j;
+      const Eigen::Vector3d p = m == 2 ? Eigen::Vector3d(root_motion[static_cast<std::size_t>(i)] *
+                                                         (GroupMotion(*leaf.group, leaf.joint, ql) * p0))
+                                       : Eigen::Vector3d(root_motion[static_cast<std::size_t>(i)] * p0);
+      position[at] = p;
+      const double d = (p - goal.anchor).norm();
+      near_goal[at] = goal.displacement ? d >= goal.distance - margin : d <= goal.distance + margin;
+      if (reads.empty()) continue;
+      for (const Moved& mv : moved) {
+        const double offset = mv.link == m - 1 ? qr : ql;
+        double q = mv.start + mv.sigma * offset;
+        if (mv.revolute) q = WrapAngle(q);
+        coordinate[static_cast<std::size_t>(mv.edge)] = q;
+      }
+      graph.ActiveModesFromCoordinatesInto(coordinate.data(), &modes);
+      for (const JointMember& member : root.group->members) {
+        if (modes[static_cast<std::size_t>(member.edge)] != member.mode) raw[at] = 0;
+      }
+    }
+  }
+  // Dilated by one point each way in both coordinates: a configuration
+  // between grid points may be released where its neighbours are not.
+  out->released.assign(points, 0);
+  for (int i = 0; i < nr; ++i) {
+    for (int j = 0; j < nl; ++j) {
+      char r = 0;
+      for (int di = -1; di <= 1 && !r; ++di) {
+        for (int dj = -1; dj <= 1 && !r; ++dj) {
+          const int a = i + di;
+          const int b = j + dj;
+          if (a < 0 || a >= nr || b < 0 || b >= nl) continue;
+          r = raw[static_cast<std::size_t>(a) * nl + b];
+        }
+      }
+      out->released[static_cast<std::size_t>(i) * nl + j] = r;
+    }
+  }
+  std::vector<char> goal_line(static_cast<std::size_t>(nr), 0);
+  for (std::size_t at = 0; at < points; ++at) goal_line[at / nl] |= near_goal[at];
+  // Lines whose rates some window outside the goal may read.
+  std::vector<char> needed(static_cast<std::size_t>(nr), 0);
+  for (int i = 0; i < nr; ++i) {
+    if (goal_line[static_cast<std::size_t>(i)]) continue;
+    for (int l = std::max(0, i - kLook - 2); l <= std::min(nr - 1, i + kLook + 2); ++l)
+      needed[static_cast<std::size_t>(l)] = 1;
+  }
+  // Per point: the root's rates (forward, backward) and the leaf's alone.
+  std::vector<double> rf(points, kNaN), rb(points, kNaN), lf(points, kNaN), lb(points, kNaN);
+  for (int i = 0; i < nr; ++i) {
+    if (!needed[static_cast<std::size_t>(i)]) continue;
+    const Eigen::Isometry3d& T = root_motion[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d leaf_axis = T.linear() * leaf.joint.axis;
+    const Eigen::Vector3d leaf_point = T * leaf.joint.point;
+    for (int j = 0; j < nl; ++j) {
+      const std::size_t at = static_cast<std::size_t>(i) * nl + j;
+      const Eigen::Vector3d& p = position[at];
+      const Eigen::Vector3d J1 =
+          root.group->sign * (root.group->type == JointType::kPrismatic
+                                  ? Eigen::Vector3d(root.joint.axis)
+                                  : Eigen::Vector3d(root.joint.axis.cross(p - root.joint.point)));
+      const double c = J1.squaredNorm();
+      if (!(c > 1e-18)) return false;
+      double most = 0.0;
+      double least = 0.0;
+      SupportBoth(forces, J1 / c, &most, &least);
+      double forward = most;
+      double backward = -least;
+      if (m == 2) {
+        const Eigen::Vector3d J0 =
+            leaf.group->sign *
+            (leaf.group->type == JointType::kPrismatic ? leaf_axis : Eigen::Vector3d(leaf_axis.cross(p - leaf_point)));
+        const double a = J0.squaredNorm();
+        if (!(a > 1e-18)) return false;
+        SupportBoth(forces, J0 / a, &most, &least);
+        lf[at] = std::max(0.0, most);
+        lb[at] = std::max(0.0, -least);
+        const double b = J0.dot(J1);
+        const double det = a * c - b * b;
+        // Nearly parallel motions: SIM's solve is unbounded there.
+        if (!(det > 1e-4 * a * c)) {
+          if (out->released[at]) return false;
+        } else {
+          SupportBoth(forces, (a * J1 - b * J0) / det, &most, &least);
+          forward = std::max(forward, most);
+          backward = std::max(backward, -least);
+        }
+      }
+      rf[at] = std::max(0.0, forward);
+      rb[at] = std::max(0.0, backward);
+    }
+  }
+  // Per root line: the most over its released points, each widened to its cell.
+  std::vector<double> line_f(static_cast<std::size_t>(nr), kNaN), line_b(static_cast<std::size_t>(nr), kNaN);
+  double fastest = 0.0;
+  for (int i = 0; i < nr; ++i) {
+    if (!needed[static_cast<std::size_t>(i)]) continue;
+    const bool inner_below = i == 0 || needed[static_cast<std::size_t>(i - 1)];
+    const bool inner_above = i + 1 == nr || needed[static_cast<std::size_t>(i + 1)];
+    if (!inner_below || !inner_above) continue;  // its root neighbours are unknown: leave the line unknown
+    double best_f = 0.0;
+    double best_b = 0.0;
+    for (int j = 0; j < nl; ++j) {
+      const std::size_t at = static_cast<std::size_t>(i) * nl + j;
+      if (!out->released[at]) continue;
+      const double wf = Widened(rf, at, i, nr, static_cast<std::size_t>(nl)) + Widened(rf, at, j, nl, 1);
+      const double wb = Widened(rb, at, i, nr, static_cast<std::size_t>(nl)) + Widened(rb, at, j, nl, 1);
+      best_f = std::max(best_f, rf[at] + wf);
+      best_b = std::max(best_b, rb[at] + wb);
+    }
+    line_f[static_cast<std::size_t>(i)] = best_f;
+    line_b[static_cast<std::size_t>(i)] = best_b;
+    fastest = std::max({fastest, best_f, best_b});
+  }
+  const int look = static_cast<int>(std::ceil(h * fastest / out->root.delta - 1e-12));
+  if (look > kLook) return false;
+  const int nw = nr - 1;
+  out->forward_rate.resize(static_cast<std::size_t>(nw));
+  out->backward_rate.resize(static_cast<std::size_t>(nw));
+  for (int k = 0; k < nw; ++k) {
+    // Moving up into window k a sub-step starts at most `look` lines below
+    // it; moving down, as far above.
+    out->forward_rate[static_cast<std::size_t>(k)] = WindowRate(line_f, std::max(0, k - look), std::min(nr - 1, k + 1));
+    out->backward_rate[static_cast<std::size_t>(k)] =
+        WindowRate(line_b, std::max(0, k), std::min(nr - 1, k + 1 + look));
+  }
+  out->goal_above.assign(static_cast<std::size_t>(nr), -1);
+  out->goal_below.assign(static_cast<std::size_t>(nr), -1);
+  for (int i = nr - 1, g = -1; i >= 0; --i) {
+    if (goal_line[static_cast<std::size_t>(i)]) g = i;
+    out->goal_above[static_cast<std::size_t>(i)] = g;
+  }
+  for (int i = 0, g = -1; i < nr; ++i) {
+    if (goal_line[static_cast<std::size_t>(i)]) g = i;
+    out->goal_below[static_cast<std::size_t>(i)] = g;
+  }
+  // The leaf's windows per root line, for the turn before the root is let go.
+  if (m == 2) {
+    std::vector<double> leaf_line_f(points, kNaN), leaf_line_b(points, kNaN);
+    double leaf_fastest = 0.0;
+    for (std::size_t at = 0; at < points; ++at) {
+      if (std::isnan(lf[at])) continue;
+      const int i = static_cast<int>(at / nl);
+      const int j = static_cast<int>(at % nl);
+      const bool rows = (i == 0 || !std::isnan(lf[at - nl])) && (i + 1 == nr || !std::isnan(lf[at + nl]));
+      if (!rows) continue;
+      leaf_line_f[at] = lf[at] + Widened(lf, at, i, nr, static_cast<std::size_t>(nl)) + Widened(lf, at, j, nl, 1);
+      leaf_line_b[at] = lb[at] + Widened(lb, at, i, nr, static_cast<std::size_t>(nl)) + Widened(lb, at, j, nl, 1);
+      leaf_fastest = std::max({leaf_fastest, leaf_line_f[at], leaf_line_b[at]});
+    }
+    const int leaf_look =
+        out->leaf.delta > 0.0 ? static_cast<int>(std::ceil(h * leaf_fastest / out->leaf.delta - 1e-12)) : kLook + 1;
+    const int lw = nl - 1;
+    out->leaf_forward.assign(static_cast<std::size_t>(nr) * std::max(lw, 0), kInf);
+    out->leaf_backward.assign(out->leaf_forward.size(), kInf);
+    if (leaf_look <= kLook && lw > 0) {
+      std::vector<double> row_f(static_cast<std::size_t>(nl)), row_b(static_cast<std::size_t>(nl));
+      for (int i = 0; i < nr; ++i) {
+        for (int j = 0; j < nl; ++j) {
+          row_f[static_cast<std::size_t>(j)] = leaf_line_f[static_cast<std::size_t>(i) * nl + j];
+          row_b[static_cast<std::size_t>(j)] = leaf_line_b[static_cast<std::size_t>(i) * nl + j];
+        }
+        for (int w = 0; w < lw; ++w) {
+          const std::size_t at = static_cast<std::size_t>(i) * lw + w;
+          out->leaf_forward[at] = WindowRate(row_f, std::max(0, w - leaf_look), std::min(nl - 1, w + 1));
+          out->leaf_backward[at] = WindowRate(row_b, w, std::min(nl - 1, w + 1 + leaf_look));
+        }
+      }
+    }
+  }
+  // The coordinates of two states of one cell: positions within 2 × tolerance,
+  // orientations within about 2 × angle_tolerance.
+  out->root_slack = root.group->type == JointType::kPrismatic ? 2.0 * tolerance : 2.0 * tolerance / root_radius;
+  out->leaf_slack = m < 2 ? 0.0 : leaf.group->type == JointType::kPrismatic ? 2.0 * tolerance : 2.0 * angle_tolerance;
+  out->valid = true;
+  return true;
+}
+
+double CalcChainArcTime(const GkGraph& graph, const ChainArcBound& bound, const State& x) {
+  if (!bound.valid) return 0.0;
+  const ChainArcBound::Axis& R = bound.root;
+  auto group_coordinate = [&](int edge, double sign, double start, const ChainArcBound::Axis& a) {
+    double dq = graph.JointCoordinate(edge, x) - start;
+    if (a.type == JointType::kRevolute) dq = WrapAngle(dq);
+    return sign * dq;
+  };
+  // The root vertex's motion about (along) the root's axis since the start.
+  const Eigen::Vector3d v = x[bound.root_vertex].translation();
+  double phi = 0.0;
+  if (R.type == JointType::kPrismatic) {
+    phi = R.sign * (v - bound.root_vertex_start).dot(R.axis);
+  } else {
+    const Eigen::Vector3d& n = R.axis;
+    Eigen::Vector3d u0 = bound.root_vertex_start - R.point;
+    Eigen::Vector3d u = v - R.point;
+    u0 -= u0.dot(n) * n;
+    u -= u.dot(n) * n;
+    phi = R.sign * std::atan2(n.dot(u0.cross(u)), u0.dot(u));
+  }
+  const int nr = R.lines;
+  const double t = (phi - R.lo) / R.delta;
+  if (!(t >= 0.0) || t > nr - 1) return 0.0;  // off the grid
+  const int below = static_cast<int>(std::floor(t));
+  const int above = std::min(nr - 1, below + 1);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double door = kInf;
+  const int up = bound.goal_above[static_cast<std::size_t>(above)];
+  const int down = bound.goal_below[static_cast<std::size_t>(below)];
+  // A goal line's configurations lie within half a spacing of it.
+  if (up >= 0) {
+    const double target = R.lo + R.delta * (up - 0.5) - bound.root_slack;
+    if (phi >= target) return 0.0;
+    door = std::min(door, TimeAlong(
+                              R.lo, R.delta, nr - 1,
+                              [&](int k) { return bound.forward_rate[static_cast<std::size_t>(k)]; }, phi, target));
+  }
+  if (down >= 0) {
+    const double target = R.lo + R.delta * (down + 0.5) + bound.root_slack;
+    if (phi <= target) return 0.0;
+    door = std::min(door, TimeAlong(
+                              R.lo, R.delta, nr - 1,
+                              [&](int k) { return bound.backward_rate[static_cast<std::size_t>(k)]; }, phi, target));
+  }
+  if (!std::isfinite(door) || door <= 0.0) return 0.0;
+  if (bound.m < 2 || bound.leaf_forward.empty()) return door;
+  // Where the conditions hold the root, the leaf must first turn to where
+  // they let it go.
+  const ChainArcBound::Axis& L = bound.leaf;
+  const int nl = L.lines;
+  const double psi = group_coordinate(bound.leaf_edge, bound.leaf_edge_sign, bound.leaf_edge_start, L);
+  const double s = (psi - L.lo) / L.delta;
+  if (!(s >= 0.0) || s > nl - 1) return door;
+  const int j0 = static_cast<int>(std::floor(s));
+  const int j1 = std::min(nl - 1, j0 + 1);
+  auto released = [&](int i, int j) { return bound.released[static_cast<std::size_t>(i) * nl + j] != 0; };
+  for (const int i : {below, above}) {
+    if (released(i, j0) || released(i, j1)) return door;
+  }
+  const int lw = nl - 1;
+  auto leaf_time = [&](double from, double to, bool forward) {
+    const std::vector<double>& r = forward ? bound.leaf_forward : bound.leaf_backward;
+    return TimeAlong(
+        L.lo, L.delta, lw,
+        [&](int w) {
+          return std::max(r[static_cast<std::size_t>(below) * lw + w], r[static_cast<std::size_t>(above) * lw + w]);
+        },
+        from, to);
+  };
+  double turn = kInf;
+  for (int j = j1 + 1; j < nl; ++j) {
+    if (released(below, j) || released(above, j)) {
+      const double target = L.lo + L.delta * j - bound.leaf_slack;
+      turn = psi >= target ? 0.0 : leaf_time(psi, target, true);
+      break;
+    }
+  }
+  for (int j = j0 - 1; j >= 0; --j) {
+    if (released(below, j) || released(above, j)) {
+      const double target = L.lo + L.delta * j + bound.leaf_slack;
+      turn = std::min(turn, psi <= target ? 0.0 : leaf_time(psi, target, false));
+      break;
+    }
+  }
+  return std::isfinite(turn) ? door + turn : door;
+}
+
 std::unique_ptr<Simulator> MakeKinematicSimulator(double step, double max_substep) {
   return std::make_unique<KinematicSimulator>(step, max_substep);
 }

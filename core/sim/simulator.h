@@ -202,4 +202,78 @@ int CalcChainGoalActions(const GkGraph& graph, const BodyTree& tree, const State
                          const TravelGoal& goal, double reach, double slack, double resolution,
                          std::size_t max_points, GroupLimits limits = GroupLimits::kEveryMember);
 
+/// The root joint's way to the goal for a chain of one or two joint groups
+/// (a door on its hinge, a lever on the door) under the kinematic SIM, with
+/// what the mechanism's conditions allow (a latch holds the door until the
+/// lever has turned). BuildChainArcBound tabulates it once, over a grid of
+/// the chain's coordinates built at the start; CalcChainArcTime bounds, at a
+/// state, the time [force × m; an action is `step` of it] that
+///  - the root needs to turn (or slide) to the nearest coordinate at which
+///    some configuration satisfies the goal: per window of its coordinate, at
+///    the most any force moves it there (alone, or with the leaf, each
+///    possibly stopped at a limit), over the configurations whose
+///    conditions let it move;
+///  - before that, while the conditions hold the root, the leaf needs to
+///    reach a coordinate at which they let it go (the lever's turn), at the
+///    most any force moves the leaf alone.
+/// Rates are taken at the grid's points, widened by as much as they change to
+/// the neighbouring points and over the window before (a sub-step's motion).
+struct ChainArcBound {
+  bool valid = false;
+  int m = 0;  ///< joint groups: 1 (the root alone) or 2 (leaf, root)
+  struct Axis {
+    JointType type = JointType::kRevolute;
+    int sign = 1;
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();
+    double lo = 0.0;     ///< the grid's first coordinate, relative to the start
+    double delta = 0.0;  ///< its spacing
+    int lines = 1;
+  };
+  Axis root, leaf;
+  /// The root's coordinate is read from the position of `root_vertex` (the
+  /// vertex of its child body farthest from its axis): positions are what
+  /// two states of one tolerance cell share most closely.
+  int root_vertex = -1;
+  Eigen::Vector3d root_vertex_start = Eigen::Vector3d::Zero();
+  /// The leaf's from its representative edge's joint coordinate, as the
+  /// conditions read it: group = sign × (coordinate − start).
+  int leaf_edge = -1;
+  double leaf_edge_sign = 1.0;
+  double leaf_edge_start = 0.0;
+  /// Per root line: the nearest root line at or above (below) it some of whose
+  /// configurations may satisfy the goal, or -1.
+  std::vector<int> goal_above, goal_below;
+  /// Per root window (between lines k and k + 1): the most the root moves
+  /// per unit of time forward and backward (+inf: nothing known), and the
+  /// time from line 0 to line k forward and backward.
+  std::vector<double> forward_rate, backward_rate, forward_prefix, backward_prefix;
+  /// Per root line × leaf line: may the root move there (the conditions
+  /// let it, at the point or a neighbour)? And per root line × leaf window
+  /// the leaf's own rates, forward and backward.
+  std::vector<char> released;
+  std::vector<double> leaf_forward, leaf_backward;
+  double root_slack = 0.0,
+         leaf_slack = 0.0;  ///< [rad or m] of the states' tolerance
+};
+
+/// ChainArcBound for `vertex` (the vertex the forces move) in the relaxed
+/// tree `tree` of `graph`, built at `x` (the start), towards `goal`, with
+/// `forces` of step `step` and sub-steps of at most `max_substep` [m], on a
+/// grid of about `resolution` [m] of the vertex's motion (at most
+/// `max_points` points); `tolerance` [m] and `angle_tolerance` [rad] the
+/// states' position and orientation tolerances (joint coordinates read from
+/// two states of one cell differ by up to about twice them).
+/// False (`out->valid` false) for a chain of more than two groups, a grid
+/// that does not fit, a root whose child body holds no vertex, or
+/// configurations where the two joints' motions are nearly parallel.
+bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex, const TravelGoal& goal,
+                        const std::vector<Eigen::Vector3d>& forces, double step, double max_substep, double resolution,
+                        std::size_t max_points, double tolerance, double angle_tolerance, ChainArcBound* out);
+
+/// The least time [force × m] ChainArcBound counts from state `x` (0 when
+/// the bound is not valid, or the goal may be reached without the root
+/// moving, or the state lies outside the grid).
+double CalcChainArcTime(const GkGraph& graph, const ChainArcBound& bound, const State& x);
+
 }  // namespace gkplan

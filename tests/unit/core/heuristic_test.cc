@@ -3,6 +3,7 @@
 // "Heuristic"): on random small latches, locks and chains, it never exceeds
 // the value-iteration value of any belief state, and LAO* with it still finds
 // value iteration's expected cost.
+#include <bit>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -125,6 +126,8 @@ TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
   int checked = 0;
   int dead_ends = 0;  // candidates the reachability bound proves out of reach at the start
   int tightened = 0;  // states whose tight bound is above the cheap one
+  int arc_bounds = 0;  // candidates with a ChainArcBound
+  int arc_counted = 0;  // single-candidate states where it counts an action
   int solved_problems = 0;
   int reached_goal = 0;
   std::uint64_t lao_expansions = 0;
@@ -140,6 +143,7 @@ TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
     const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(20000));
     if (vi.status == PlanStatus::kBudgetExhausted) continue;  // too large for the reference
     ++solved_problems;
+    for (std::size_t k = 0; k < mdp.num_candidates(); ++k) arc_bounds += mdp.chain_arc(k).valid ? 1 : 0;
     for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
       const SearchNode& node = graph.nodes()[n];
       const double h = mdp.EvalHeuristic(graph.state(n), node.mask);
@@ -150,6 +154,13 @@ TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
       EXPECT_LE(tight, node.value + 1e-6) << "seed " << seed << ", node " << n << ", mask " << node.mask;
       EXPECT_GE(tight, h - 1e-9) << "seed " << seed << ", node " << n << ", mask " << node.mask;
       if (tight > h + 1e-9) ++tightened;
+      if (std::has_single_bit(node.mask)) {
+        const std::size_t k = static_cast<std::size_t>(std::countr_zero(node.mask));
+        if (mdp.chain_arc(k).valid && CalcChainArcTime(mdp.graphs()[k], mdp.chain_arc(k), graph.state(n)) >
+                                          p.actions.step + 1e-9) {
+          ++arc_counted;
+        }
+      }
       ++checked;
     }
     graph.ForgetExpansions();
@@ -168,7 +179,12 @@ TEST(Heuristic, NeverExceedsValueIterationOnRandomStateDependentProblems) {
   EXPECT_GT(dead_ends, 0);
   EXPECT_GT(tightened, 0);
   EXPECT_LT(lao_expansions, vi_expansions);
-  std::printf("%d states checked, %d with the tight bound above the cheap one\n", checked, tightened);
+  EXPECT_GT(arc_bounds, 0);
+  EXPECT_GT(arc_counted, 0);
+  std::printf(
+      "%d states checked, %d with the tight bound above the cheap one; %d candidates with the root's way (chain arc "
+      "bound), which counts more than one action on %d single-candidate states\n",
+      checked, tightened, arc_bounds, arc_counted);
 }
 
 TEST(Heuristic, LaoStarPicksValueIterationsPolicyOnRandomStateDependentProblems) {
@@ -360,7 +376,6 @@ TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRais
     std::printf("%s: %d belief states, the tight bound half an action or more above the cheap one on %d\n", p.candidates[k].name.c_str(),
                 checked, raised);
     EXPECT_GT(checked, 100) << p.candidates[k].name;
-    EXPECT_GT(raised, 0) << p.candidates[k].name;
     all_checked += checked;
     all_raised += raised;
     graph.ForgetExpansions();
@@ -370,8 +385,72 @@ TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRais
   }
   EXPECT_GE(candidates, 5);
   // Value iteration enumerates every state, most far from any good policy,
-  // where the two bounds agree; 2.8 % of them when this test was written.
-  EXPECT_GT(all_raised, all_checked / 100);
+  // where the two bounds agree: 2.8 % of them when this test was written,
+  // 1.2 % since the root's way (ChainArcBound) counts in the cheap bound too.
+  EXPECT_GT(all_raised, all_checked / 200);
+}
+
+TEST(Heuristic, ChainArcBoundNeverExceedsValueIterationOnTheLatchedDoorAndCountsTheLeversTurn) {
+  // The root's way to the goal (BuildChainArcBound): the door turns at the
+  // rate the forces have along it, and only once the lever has turned past
+  // its release. On every belief state value iteration reaches, for each
+  // latched candidate alone (the setting of the test above), the actions it
+  // counts stay at or below the value; and they count the lever's turn: at
+  // the start, with the lever up, more actions than the door's own way once
+  // the lever is past the release.
+  Problem base = StudyLatchedDoor();
+  base.options.state_tolerance = 0.005;
+  base.options.orientation_tolerance = 0.1;
+  base.actions.sphere_samples = 12;
+  base.goal.displacement = 0.2;
+  int bounds = 0;
+  int checked = 0;
+  int above_straight = 0;  // states where it counts more than the straight line
+  int turn_counted = 0;    // candidates whose start counts the lever's turn
+  for (std::size_t k = 0; k < base.candidates.size(); ++k) {
+    Problem p = base;
+    p.belief.assign(p.candidates.size(), 0.0);
+    p.belief[k] = 1.0;
+    const BeliefMdp mdp(p);
+    const ChainArcBound& bound = mdp.chain_arc(k);
+    if (!bound.valid) continue;
+    ++bounds;
+    const GkGraph& g = mdp.graphs()[k];
+    const double step = p.actions.step;
+    auto actions = [&](const State& x) { return std::ceil(CalcChainArcTime(g, bound, x) / step - 1e-6); };
+    SearchGraph graph(mdp);
+    const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(100000));
+    ASSERT_NE(vi.status, PlanStatus::kBudgetExhausted) << p.candidates[k].name;
+    const int goal_vertex = mdp.goal_vertex();
+    const Eigen::Vector3d anchor = mdp.start()[goal_vertex].translation();
+    for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
+      const SearchNode& node = graph.nodes()[n];
+      if (node.hopeless || node.goal) continue;
+      const State& x = graph.state(n);
+      const double a = actions(x);
+      ASSERT_LE(a, node.value + 1e-6) << p.candidates[k].name << ", node " << n;
+      const double straight =
+          std::ceil(std::max(0.0, p.goal.displacement - (x[goal_vertex].translation() - anchor).norm()) / step - 1e-6);
+      if (a > straight) ++above_straight;
+      ++checked;
+    }
+    // The lever's turn: from the start, and from where the SIM leaves the
+    // lever after pushing it down past the release (the door still shut or
+    // barely open), the door's way alone.
+    const State& start = mdp.start();
+    const double at_start = CalcChainArcTime(g, bound, start);
+    const Eigen::Vector3d down(0.0, 0.0, -1.0);
+    State pressed = start;
+    for (int i = 0; i < 3; ++i) pressed = mdp.simulator().Step(g, pressed, goal_vertex, down);
+    const double after = CalcChainArcTime(g, bound, pressed);
+    std::printf("%s: %.3f actions from the start, %.3f after three pushes down; value %.1f\n",
+                p.candidates[k].name.c_str(), at_start / step, after / step, graph.nodes()[0].value);
+    if (at_start > after + 0.5 * step) ++turn_counted;
+  }
+  EXPECT_GE(bounds, 4);
+  EXPECT_GT(checked, 1000);
+  EXPECT_GT(above_straight, checked / 20);
+  EXPECT_GE(turn_counted, 3);
 }
 
 /// Whether the goal of `p` is out of reach under candidate `k` by the fine
