@@ -857,17 +857,6 @@ double WrapAngle(double q) {
   return q <= -kPi ? q + 2.0 * kPi : q;
 }
 
-// The most and least f·v over `forces`.
-void SupportBoth(const std::vector<Eigen::Vector3d>& forces, const Eigen::Vector3d& v, double* most, double* least) {
-  *most = -std::numeric_limits<double>::infinity();
-  *least = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3d& f : forces) {
-    const double d = f.dot(v);
-    *most = std::max(*most, d);
-    *least = std::min(*least, d);
-  }
-}
-
 // Per line of a grid: its rate widened by as much as it changes to the
 // neighbouring lines `stride` apart (within [0, n)), to cover the cell.
 double Widened(const std::vector<double>& rate, std::size_t at, int index, int n, std::size_t stride) {
@@ -999,30 +988,45 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
   std::vector<char> near_goal(points, 0);
   std::vector<Eigen::Vector3d> position(points);
   std::vector<Eigen::Isometry3d> root_motion(static_cast<std::size_t>(nr));
+  std::vector<Eigen::Vector3d> leaf_moved(static_cast<std::size_t>(nl), p0);
+  if (m == 2) {
+    for (int j = 0; j < nl; ++j) {
+      leaf_moved[static_cast<std::size_t>(j)] = GroupMotion(*leaf.group, leaf.joint, leaf.lo + out->leaf.delta * j) * p0;
+    }
+  }
+  // Whether the root may move at root offset qr and leaf offset ql.
+  auto root_free = [&](double qr, double ql) {
+    for (const Moved& mv : moved) {
+      double q = mv.start + mv.sigma * (mv.link == m - 1 ? qr : ql);
+      if (mv.revolute) q = WrapAngle(q);
+      coordinate[static_cast<std::size_t>(mv.edge)] = q;
+    }
+    graph.ActiveModesFromCoordinatesInto(coordinate.data(), &modes);
+    for (const JointMember& member : root.group->members) {
+      if (modes[static_cast<std::size_t>(member.edge)] != member.mode) return false;
+    }
+    return true;
+  };
+  // When no condition reads the root's own members, the root's freedom
+  // depends on the leaf alone.
+  const bool reads_root = std::any_of(moved.begin(), moved.end(), [&](const Moved& mv) { return mv.link == m - 1; });
+  std::vector<char> free_at_leaf(static_cast<std::size_t>(nl), 1);
+  if (!reads.empty() && !reads_root) {
+    for (int j = 0; j < nl; ++j) free_at_leaf[static_cast<std::size_t>(j)] = root_free(0.0, leaf.lo + out->leaf.delta * j);
+  }
   const double margin = grid.error;
   for (int i = 0; i < nr; ++i) {
     const double qr = root.lo + out->root.delta * i;
     root_motion[static_cast<std::size_t>(i)] = GroupMotion(*root.group, root.joint, qr);
     for (int j = 0; j < nl; ++j) {
-      const double ql = m == 2 ? leaf.lo + out->leaf.delta * j : 0.0;
       const std::size_t at = static_cast<std::size_t>(i) * nl + j;
-      const Eigen::Vector3d p = m == 2 ? Eigen::Vector3d(root_motion[static_cast<std::size_t>(i)] *
-                                                         (GroupMotion(*leaf.group, leaf.joint, ql) * p0))
-                                       : Eigen::Vector3d(root_motion[static_cast<std::size_t>(i)] * p0);
+      const Eigen::Vector3d p = root_motion[static_cast<std::size_t>(i)] * leaf_moved[static_cast<std::size_t>(j)];
       position[at] = p;
       const double d = (p - goal.anchor).norm();
       near_goal[at] = goal.displacement ? d >= goal.distance - margin : d <= goal.distance + margin;
       if (reads.empty()) continue;
-      for (const Moved& mv : moved) {
-        const double offset = mv.link == m - 1 ? qr : ql;
-        double q = mv.start + mv.sigma * offset;
-        if (mv.revolute) q = WrapAngle(q);
-        coordinate[static_cast<std::size_t>(mv.edge)] = q;
-      }
-      graph.ActiveModesFromCoordinatesInto(coordinate.data(), &modes);
-      for (const JointMember& member : root.group->members) {
-        if (modes[static_cast<std::size_t>(member.edge)] != member.mode) raw[at] = 0;
-      }
+      raw[at] = reads_root ? root_free(qr, m == 2 ? leaf.lo + out->leaf.delta * j : 0.0)
+                           : free_at_leaf[static_cast<std::size_t>(j)];
     }
   }
   // Dilated by one point each way in both coordinates: a configuration
@@ -1067,30 +1071,41 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
                                   : Eigen::Vector3d(root.joint.axis.cross(p - root.joint.point)));
       const double c = J1.squaredNorm();
       if (!(c > 1e-18)) return false;
-      double most = 0.0;
-      double least = 0.0;
-      SupportBoth(forces, J1 / c, &most, &least);
-      double forward = most;
-      double backward = -least;
-      if (m == 2) {
+      // Per force: the root alone moves by J1·f / |J1|², the leaf alone by
+      // J0·f / |J0|², both together by the rows of (JᵀJ)⁻¹Jᵀ f.
+      double forward = 0.0;
+      double backward = 0.0;
+      if (m == 1) {
+        for (const Eigen::Vector3d& f : forces) {
+          const double r = f.dot(J1) / c;
+          forward = std::max(forward, r);
+          backward = std::max(backward, -r);
+        }
+      } else {
         const Eigen::Vector3d J0 =
             leaf.group->sign *
             (leaf.group->type == JointType::kPrismatic ? leaf_axis : Eigen::Vector3d(leaf_axis.cross(p - leaf_point)));
         const double a = J0.squaredNorm();
         if (!(a > 1e-18)) return false;
-        SupportBoth(forces, J0 / a, &most, &least);
-        lf[at] = std::max(0.0, most);
-        lb[at] = std::max(0.0, -least);
         const double b = J0.dot(J1);
         const double det = a * c - b * b;
         // Nearly parallel motions: SIM's solve is unbounded there.
-        if (!(det > 1e-4 * a * c)) {
-          if (out->released[at]) return false;
-        } else {
-          SupportBoth(forces, (a * J1 - b * J0) / det, &most, &least);
-          forward = std::max(forward, most);
-          backward = std::max(backward, -least);
+        const bool both = det > 1e-4 * a * c;
+        if (!both && out->released[at]) return false;
+        double leaf_forward = 0.0;
+        double leaf_backward = 0.0;
+        for (const Eigen::Vector3d& f : forces) {
+          const double g1 = f.dot(J1);
+          const double g0 = f.dot(J0);
+          const double alone = g1 / c;
+          const double together = both ? (a * g1 - b * g0) / det : 0.0;
+          forward = std::max({forward, alone, together});
+          backward = std::max({backward, -alone, -together});
+          leaf_forward = std::max(leaf_forward, g0 / a);
+          leaf_backward = std::max(leaf_backward, -g0 / a);
         }
+        lf[at] = leaf_forward;
+        lb[at] = leaf_backward;
       }
       rf[at] = std::max(0.0, forward);
       rb[at] = std::max(0.0, backward);
