@@ -146,9 +146,15 @@ class Episode {
   bool CheckFreshPlan();
   const v1::PolicyNode& Node(std::uint32_t id) const { return plan_.policy().nodes(node_index_.at(id)); }
   State NodeState(std::uint32_t id) const;
+  /// Per candidate, the state the policy predicts after node `node`'s action
+  /// under it (the outcome naming it); none for a candidate no outcome names,
+  /// and for every candidate when `node` is null (a probe).
+  std::vector<std::optional<State>> PredictedStates(const v1::PolicyNode* node) const;
   /// The observation in the executive's state: seen vertices, the hand, and
-  /// estimates of the hidden ones (docs/executive.md, "Occlusion").
-  State Ingest(const WorldObservation& z, const State& x_prev, const std::optional<State>& predicted,
+  /// estimates of the hidden ones (docs/executive.md, "The state, and
+  /// occlusion"). `predicted` is PredictedStates of the step's node (empty
+  /// before the first step).
+  State Ingest(const WorldObservation& z, const State& x_prev, const std::vector<std::optional<State>>& predicted,
                std::vector<Seen>* seen, std::vector<VertexObservation>* estimated) const;
   void Stop(StopReason reason, std::string why);
   void StopCannotOpen(const std::vector<double>& b, const std::string& what);
@@ -402,8 +408,21 @@ State Episode::NodeState(std::uint32_t id) const {
   return x;
 }
 
-State Episode::Ingest(const WorldObservation& z, const State& x_prev, const std::optional<State>& predicted,
-                      std::vector<Seen>* seen, std::vector<VertexObservation>* estimated) const {
+std::vector<std::optional<State>> Episode::PredictedStates(const v1::PolicyNode* node) const {
+  std::vector<std::optional<State>> out(graphs_.size());
+  for (int i = 0; i < (node == nullptr ? 0 : node->outcomes_size()); ++i) {
+    const v1::Outcome& o = node->outcomes(i);
+    if (node_index_.count(o.node()) == 0) continue;
+    for (std::uint32_t c : o.candidates()) {
+      if (c < out.size()) out[c] = NodeState(o.node());
+    }
+  }
+  return out;
+}
+
+State Episode::Ingest(const WorldObservation& z, const State& x_prev,
+                      const std::vector<std::optional<State>>& predicted, std::vector<Seen>* seen,
+                      std::vector<VertexObservation>* estimated) const {
   State x = x_prev;
   std::vector<char> is_seen(x.size(), 0);
   if (z.grasped && z.X_WE.matrix().allFinite()) {
@@ -425,28 +444,56 @@ State Episode::Ingest(const WorldObservation& z, const State& x_prev, const std:
     if (!IsFixed(k)) x[k] = v.X_WV;
   }
 
-  const GkGraph& graph = graphs_[MostLikely()];
-  const State& tree_state = predicted ? *predicted : x_prev;
-  const BodyTreeResult tree = graph.BuildBodyTree(tree_state, graph.ActiveModes(tree_state));
-  for (std::size_t k = 0; k < x.size(); ++k) {
-    if (is_seen[k] || IsFixed(static_cast<int>(k))) continue;
+  auto tree_at = [&](int i, const State& state) {
+    const GkGraph& graph = graphs_[i];
+    return graph.BuildBodyTree(state, graph.ActiveModes(state));
+  };
+  // The bodies of every candidate still possible, before the step and in its
+  // predicted state after it: a hidden vertex keeps its pose relative to a
+  // seen one only if they are one body throughout the step, and it is the
+  // truth's bodies that move them, not the most likely candidate's (a grasp
+  // on a lever is one body with the door under `locked`, not under a latch).
+  std::vector<BodyTreeResult> possible;
+  for (std::size_t i = 0; i < graphs_.size() && i < belief_.size(); ++i) {
+    if (!(belief_[i] > 0.0)) continue;
+    possible.push_back(tree_at(static_cast<int>(i), x_prev));
+    if (i < predicted.size() && predicted[i]) possible.push_back(tree_at(static_cast<int>(i), *predicted[i]));
+  }
+  auto one_body_under_all = [&](int a, int b) {
+    return std::all_of(possible.begin(), possible.end(), [&](const BodyTreeResult& t) {
+      return t.error == TreeError::kNone && t.tree.body_of_vertex[a] == t.tree.body_of_vertex[b];
+    });
+  };
+  // Failing that, the most likely candidate's bodies in its predicted state.
+  const int best = MostLikely();
+  const std::optional<State> best_predicted =
+      static_cast<std::size_t>(best) < predicted.size() ? predicted[best] : std::nullopt;
+  const BodyTreeResult best_tree = tree_at(best, best_predicted ? *best_predicted : x_prev);
+  auto one_body_under_best = [&](int a, int b) {
+    return best_tree.error == TreeError::kNone && best_tree.tree.body_of_vertex[a] == best_tree.tree.body_of_vertex[b];
+  };
+  // The seen vertex nearest to hidden vertex k before the step that `mates` accepts, or -1.
+  auto nearest_seen = [&](int k, auto mates) {
     int mate = -1;
-    if (tree.error == TreeError::kNone) {
-      const int body = tree.tree.body_of_vertex[k];
-      double nearest = std::numeric_limits<double>::infinity();
-      for (const Seen& s : *seen) {
-        if (tree.tree.body_of_vertex[s.k] != body) continue;
-        const double d = (x_prev[s.k].translation() - x_prev[k].translation()).norm();
-        if (d < nearest) {
-          nearest = d;
-          mate = s.k;
-        }
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const Seen& s : *seen) {
+      if (!mates(s.k, k)) continue;
+      const double d = (x_prev[s.k].translation() - x_prev[k].translation()).norm();
+      if (d < nearest) {
+        nearest = d;
+        mate = s.k;
       }
     }
+    return mate;
+  };
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    if (is_seen[k] || IsFixed(static_cast<int>(k))) continue;
+    int mate = nearest_seen(static_cast<int>(k), one_body_under_all);
+    if (mate < 0) mate = nearest_seen(static_cast<int>(k), one_body_under_best);
     if (mate >= 0) {
       x[k] = x[mate] * (x_prev[mate].inverse() * x_prev[k]);
-    } else if (predicted) {
-      x[k] = (*predicted)[k];
+    } else if (best_predicted) {
+      x[k] = (*best_predicted)[k];
     }
     estimated->push_back({table_.vertices()[k].id, x[k], false});
   }
@@ -873,7 +920,7 @@ void Episode::Loop() {
   {
     std::vector<Seen> seen;
     std::vector<VertexObservation> estimated;
-    x_ = Ingest(z, table_.start_state(), std::nullopt, &seen, &estimated);
+    x_ = Ingest(z, table_.start_state(), {}, &seen, &estimated);
     X_WE_ = z.X_WE.matrix().allFinite() ? z.X_WE : x_[action_];
   }
   track_.push_back(x_[action_]);
@@ -991,20 +1038,9 @@ void Episode::Loop() {
       break;
     }
 
-    // The most likely candidate's predicted outcome, for the occlusion estimate.
-    const int best = MostLikely();
-    std::optional<State> predicted;
-    for (int i = 0; i < (probing_ ? 0 : node->outcomes_size()); ++i) {
-      const v1::Outcome& o = node->outcomes(i);
-      if (std::find(o.candidates().begin(), o.candidates().end(), static_cast<std::uint32_t>(best)) !=
-              o.candidates().end() &&
-          node_index_.count(o.node()) != 0) {
-        predicted = NodeState(o.node());
-      }
-    }
     const State x_prev = x_;
     std::vector<Seen> seen;
-    State x_next = Ingest(z, x_prev, predicted, &seen, &record.estimated);
+    State x_next = Ingest(z, x_prev, PredictedStates(node), &seen, &record.estimated);
     if (z.X_WE.matrix().allFinite()) X_WE_ = z.X_WE;
     for (const Seen& s : seen) record.observed.push_back({table_.vertices()[s.k].id, s.X_WV, true});
 

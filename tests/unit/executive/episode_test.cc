@@ -225,6 +225,84 @@ TEST(EpisodeTest, AHiddenMarkerIsEstimatedThroughItsRigidBody) {
   EXPECT_GT((world.state()[7].translation() - s.problem.vertices[7].pose.translation()).norm(), 0.1);
 }
 
+/// A slide pulled at `grasp`, two candidates: `together` (prior 0.7) slides
+/// the tag `d` with the grasp and the tag `h` rigid on d; `apart` (0.3) slides
+/// the grasp alone and keeps d, with h on it, on the base. Under both, h is
+/// one body with d; only under `together` is it one body with the grasp, 5 cm
+/// from h against d's 15 cm.
+Problem HiddenTagOnAnUncertainBody() {
+  auto vertex = [](const char* id, double x, double y, bool fixed) {
+    Vertex v;
+    v.id = id;
+    v.pose = Eigen::Translation3d(x, y, 0.0) * Eigen::Isometry3d::Identity();
+    v.fixed = fixed;
+    return v;
+  };
+  auto edge = [](const char* from, const char* to, JointType type) {
+    Joint j;
+    j.type = type;
+    if (type == JointType::kPrismatic) {
+      j.axis = Eigen::Vector3d::UnitX();
+      j.lower = -0.02;  // [m] room for the noise of the first sighting
+      j.upper = 0.5;    // [m]
+    }
+    Edge e;
+    e.id = Format("{}-{}", from, to);
+    e.from = from;
+    e.to = to;
+    e.modes.push_back({{}, j});
+    return e;
+  };
+  Problem p;
+  p.vertices = {vertex("base", 0.0, 0.0, true), vertex("grasp", 0.3, 0.0, false), vertex("h", 0.3, 0.05, false),
+                vertex("d", 0.3, 0.2, false)};
+  p.candidates = {
+      {"together",
+       {edge("base", "d", JointType::kPrismatic), edge("d", "grasp", JointType::kRigid),
+        edge("d", "h", JointType::kRigid)}},
+      {"apart",
+       {edge("base", "grasp", JointType::kPrismatic), edge("base", "d", JointType::kRigid),
+        edge("d", "h", JointType::kRigid)}},
+  };
+  p.belief = {0.7, 0.3};
+  p.goal.vertex = "grasp";
+  p.goal.displacement = 0.1;
+  p.actions.forces = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()};
+  p.actions.step = 0.05;
+  return p;
+}
+
+// Regression (docs/perception.md, "Latched door seed 8 trial 5"): a hidden
+// vertex was estimated through the bodies of the most likely candidate alone,
+// so it rode along with the grasp that only that candidate put on its body;
+// the true candidate left it behind, and the wrong offset stayed for the rest
+// of the episode. It now follows a seen vertex that every candidate still
+// possible puts on its body (d here).
+TEST(EpisodeTest, AHiddenMarkerFollowsOnlyAVertexEveryPossibleCandidateKeepsOnItsBody) {
+  const Problem p = HiddenTagOnAnUncertainBody();
+  KinematicWorldOptions world_options;
+  world_options.seed = 1;
+  world_options.position_noise = kCameraNoise;
+  world_options.occlusions.push_back({{"h"}, 1, 100});
+  KinematicWorld world(p.vertices, p.candidates[1], "grasp", world_options);
+  InProcessPlannerOptions planner_options;
+  planner_options.max_expansions = kMaxExpansions;
+  InProcessPlanner planner(planner_options);
+  const EpisodeResult r = RunEpisode(p, world, planner);
+  ASSERT_TRUE(r.success) << Describe(r);
+  ASSERT_FALSE(r.steps.empty());
+  EXPECT_EQ(r.plans.front().believed, "together");  // the most likely at step 0 puts h with the grasp
+  const Eigen::Vector3d h = p.vertices[2].pose.translation();
+  for (const StepRecord& step : r.steps) {
+    ASSERT_EQ(step.estimated.size(), 1u) << step.index;
+    EXPECT_EQ(step.estimated[0].id, "h");
+    // The truth leaves h where it was; d's sightings and the d-h offset carry
+    // the noise, far less than the 5 cm the grasp moves in a step.
+    EXPECT_LT((step.estimated[0].X_WV.translation() - h).norm(), 10 * kCameraNoise) << Describe(r);
+  }
+  EXPECT_LT((world.state()[2].translation() - h).norm(), 1e-9);  // [m]
+}
+
 TEST(EpisodeTest, AStepBeyondTheArmsReachStopsNamingThePose) {
   const Scenario s = MakeScenario("drawer", 1);
   const Eigen::Vector3d handle = s.problem.vertices[6].pose.translation();  // v7
