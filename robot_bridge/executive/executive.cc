@@ -413,8 +413,9 @@ std::vector<std::optional<State>> Episode::PredictedStates(const v1::PolicyNode*
   for (int i = 0; i < (node == nullptr ? 0 : node->outcomes_size()); ++i) {
     const v1::Outcome& o = node->outcomes(i);
     if (node_index_.count(o.node()) == 0) continue;
+    const State x = NodeState(o.node());
     for (std::uint32_t c : o.candidates()) {
-      if (c < out.size()) out[c] = NodeState(o.node());
+      if (c < out.size()) out[c] = x;
     }
   }
   return out;
@@ -443,6 +444,11 @@ State Episode::Ingest(const WorldObservation& z, const State& x_prev,
     // noisy sightings would disagree and lock the object.
     if (!IsFixed(k)) x[k] = v.X_WV;
   }
+  std::vector<int> hidden;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    if (!is_seen[k] && !IsFixed(static_cast<int>(k))) hidden.push_back(static_cast<int>(k));
+  }
+  if (hidden.empty()) return x;
 
   auto tree_at = [&](int i, const State& state) {
     const GkGraph& graph = graphs_[i];
@@ -460,7 +466,7 @@ State Episode::Ingest(const WorldObservation& z, const State& x_prev,
     if (i < predicted.size() && predicted[i]) possible.push_back(tree_at(static_cast<int>(i), *predicted[i]));
   }
   auto one_body_under_all = [&](int a, int b) {
-    return std::all_of(possible.begin(), possible.end(), [&](const BodyTreeResult& t) {
+    return !possible.empty() && std::all_of(possible.begin(), possible.end(), [&](const BodyTreeResult& t) {
       return t.error == TreeError::kNone && t.tree.body_of_vertex[a] == t.tree.body_of_vertex[b];
     });
   };
@@ -486,10 +492,9 @@ State Episode::Ingest(const WorldObservation& z, const State& x_prev,
     }
     return mate;
   };
-  for (std::size_t k = 0; k < x.size(); ++k) {
-    if (is_seen[k] || IsFixed(static_cast<int>(k))) continue;
-    int mate = nearest_seen(static_cast<int>(k), one_body_under_all);
-    if (mate < 0) mate = nearest_seen(static_cast<int>(k), one_body_under_best);
+  for (int k : hidden) {
+    int mate = nearest_seen(k, one_body_under_all);
+    if (mate < 0) mate = nearest_seen(k, one_body_under_best);
     if (mate >= 0) {
       x[k] = x[mate] * (x_prev[mate].inverse() * x_prev[k]);
     } else if (best_predicted) {
