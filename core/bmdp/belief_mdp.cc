@@ -270,14 +270,7 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
   }
   tight_bound_ = chain_bound_ | hinge_bound_;
   chain_arc_.resize(n);
-  if (problem_.options.sim == SimBackend::kKinematic) {
-    for (std::size_t k = 0; k < n; ++k) {
-      if (!(chain_bound_ & (CandidateMask{1} << k))) continue;
-      BuildChainArcBound(graphs_[k], *relaxed_[k], start_, goal_vertex_, travel_goal_, forces_, problem_.actions.step,
-                         kKinematicSubstep, kArcGridResolution, kArcGridPoints, problem_.options.state_tolerance,
-                         problem_.options.orientation_tolerance, &chain_arc_[k]);
-    }
-  }
+  chain_arc_built_ = std::make_unique<std::once_flag[]>(n);
   sim_peers_.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     for (std::size_t j = 0; j < k; ++j) {
@@ -289,6 +282,18 @@ BeliefMdp::BeliefMdp(const Problem& problem) : problem_(problem), vertices_(prob
       }
     }
   }
+}
+
+const ChainArcBound& BeliefMdp::chain_arc(std::size_t k) const {
+  if (problem_.options.sim != SimBackend::kKinematic || !(chain_bound_ & (CandidateMask{1} << k))) {
+    return chain_arc_[k];  // never built: not valid
+  }
+  std::call_once(chain_arc_built_[k], [&] {
+    BuildChainArcBound(graphs_[k], *relaxed_[k], start_, goal_vertex_, travel_goal_, forces_, problem_.actions.step,
+                       kKinematicSubstep, kArcGridResolution, kArcGridPoints, problem_.options.state_tolerance,
+                       problem_.options.orientation_tolerance, &chain_arc_[k]);
+  });
+  return chain_arc_[k];
 }
 
 bool BeliefMdp::IsGoal(const State& x) const {
@@ -370,10 +375,10 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tig
                                  GroupLimits::kRepresentative);
         euclidean = std::max(euclidean, to_goal * per_action);
       }
-      if (chain_arc_[k].valid) {
+      if (const ChainArcBound& arc = chain_arc(k); arc.valid) {
         // The root's turn at the rate the forces have along it, after the
         // leaf's turn that lets it go.
-        const double time = CalcChainArcTime(graphs_[k], chain_arc_[k], x);
+        const double time = CalcChainArcTime(graphs_[k], arc, x);
         euclidean = std::max(euclidean, std::max(0.0, std::ceil(time / step - 1e-6)) * per_action);
       }
     }

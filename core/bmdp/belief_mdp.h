@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -98,8 +99,10 @@ class BeliefMdp {
   CandidateMask tight_bound() const { return tight_bound_; }
   /// Candidate `k`'s ChainArcBound (valid for the candidates of
   /// chain_bound() under the kinematic SIM whose chain it covers): counted
-  /// by EvalHeuristic at every state, tight or not.
-  const ChainArcBound& chain_arc(std::size_t k) const { return chain_arc_[k]; }
+  /// by EvalHeuristic at every state, tight or not. Built on first use
+  /// (thread-safe), so a problem only validated, simulated or used for a
+  /// belief update does not pay for its grid.
+  const ChainArcBound& chain_arc(std::size_t k) const;
   /// Whether EvalHeuristic's `tight` can raise h for `mask`: it holds a chain
   /// candidate, or it is a single candidate of hinge_bound (the arcs are
   /// counted only for single candidates).
@@ -170,7 +173,8 @@ class BeliefMdp {
   std::vector<std::optional<BodyTree>> relaxed_;
   /// Per candidate of chain_bound_ under the kinematic SIM (a chain of one
   /// or two joint groups): its root's way to the goal (BuildChainArcBound).
-  std::vector<ChainArcBound> chain_arc_;
+  mutable std::vector<ChainArcBound> chain_arc_;
+  mutable std::unique_ptr<std::once_flag[]> chain_arc_built_;
   std::vector<std::vector<SimPeer>> sim_peers_;
   /// Candidates some later candidate is a SimPeer of: their SIM calls are traced.
   CandidateMask sim_leaders_ = 0;
