@@ -903,7 +903,7 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
                         std::size_t max_points, double tolerance, double angle_tolerance, ChainArcBound* out) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  constexpr int kLook = 3;  // the most lines a sub-step may cross
+  constexpr int kLook = 8;  // the most lines a sub-step may cross
   *out = ChainArcBound{};
   if (forces.empty() || !(step > 0.0) || !(max_substep > 0.0)) return false;
   thread_local std::vector<ReachLink> chain;

@@ -348,9 +348,10 @@ TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRais
   base.options.orientation_tolerance = 0.1;
   base.actions.sphere_samples = 12;
   base.goal.displacement = 0.2;
+  ASSERT_TRUE(base.goal.origin.has_value());
   int candidates = 0;
   int all_checked = 0;
-  int all_raised = 0;  // by half an action or more
+  int all_raised = 0;  // over the straight-line bound, by half an action or more
   for (std::size_t k = 0; k < base.candidates.size(); ++k) {
     Problem p = base;
     p.belief.assign(p.candidates.size(), 0.0);
@@ -370,10 +371,14 @@ TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRais
       const double tight = mdp.EvalHeuristic(graph.state(n), node.mask, true);
       ASSERT_LE(tight, node.value + 1e-6) << p.candidates[k].name << ", node " << n;
       ASSERT_GE(tight, h - 1e-9) << p.candidates[k].name << ", node " << n;
-      if (tight > h + 0.5) ++raised;
+      // The displacement still missing, at step × max |f| per action.
+      const double missing =
+          p.goal.displacement - (graph.state(n)[mdp.goal_vertex()].translation() - *p.goal.origin).norm();
+      const double straight = std::ceil(std::max(0.0, missing) / p.actions.step - 1e-6);
+      if (tight > straight + 0.5) ++raised;
       ++checked;
     }
-    std::printf("%s: %d belief states, the tight bound half an action or more above the cheap one on %d\n", p.candidates[k].name.c_str(),
+    std::printf("%s: %d belief states, the tight bound half an action or more above the straight line on %d\n", p.candidates[k].name.c_str(),
                 checked, raised);
     EXPECT_GT(checked, 100) << p.candidates[k].name;
     all_checked += checked;
@@ -385,9 +390,10 @@ TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRais
   }
   EXPECT_GE(candidates, 5);
   // Value iteration enumerates every state, most far from any good policy,
-  // where the two bounds agree: 2.8 % of them when this test was written,
-  // 1.2 % since the root's way (ChainArcBound) counts in the cheap bound too.
-  EXPECT_GT(all_raised, all_checked / 200);
+  // where the bounds agree; since the root's way (ChainArcBound) counts in
+  // the cheap bound too, the tight one raises that on few states (the
+  // random problems' test counts them), the straight line on many.
+  EXPECT_GT(all_raised, all_checked / 20);
 }
 
 TEST(Heuristic, ChainArcBoundNeverExceedsValueIterationOnTheLatchedDoorAndCountsTheLeversTurn) {
@@ -422,7 +428,8 @@ TEST(Heuristic, ChainArcBoundNeverExceedsValueIterationOnTheLatchedDoorAndCounts
     const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(100000));
     ASSERT_NE(vi.status, PlanStatus::kBudgetExhausted) << p.candidates[k].name;
     const int goal_vertex = mdp.goal_vertex();
-    const Eigen::Vector3d anchor = mdp.start()[goal_vertex].translation();
+    ASSERT_TRUE(p.goal.origin.has_value());
+    const Eigen::Vector3d anchor = *p.goal.origin;
     for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
       const SearchNode& node = graph.nodes()[n];
       if (node.hopeless || node.goal) continue;
