@@ -887,7 +887,8 @@ double TimeAlong(double lo, double delta, int windows, const Rate& rate, double 
   const double a = std::min(from, to);
   const double b = std::max(from, to);
   double time = 0.0;
-  for (int k = std::clamp(static_cast<int>(std::floor((a - lo) / delta)), 0, windows - 1); k < windows; ++k) {
+  const double first = std::clamp(std::floor((a - lo) / delta), 0.0, static_cast<double>(windows - 1));
+  for (int k = static_cast<int>(first); k < windows; ++k) {
     const double w0 = std::max(a, lo + k * delta);
     const double w1 = std::min(b, lo + (k + 1) * delta);
     if (w1 > w0) time += (w1 - w0) / rate(k);
@@ -1133,8 +1134,9 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
     line_b[static_cast<std::size_t>(i)] = best_b;
     fastest = std::max({fastest, best_f, best_b});
   }
-  const int look = static_cast<int>(std::ceil(h * fastest / out->root.delta - 1e-12));
-  if (look > kLook) return false;
+  const double crossed = std::ceil(h * fastest / out->root.delta - 1e-12);
+  if (!(crossed <= kLook)) return false;
+  const int look = static_cast<int>(crossed);
   const int nw = nr - 1;
   out->forward_rate.resize(static_cast<std::size_t>(nw));
   out->backward_rate.resize(static_cast<std::size_t>(nw));
@@ -1169,8 +1171,8 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
       leaf_line_b[at] = lb[at] + Widened(lb, at, i, nr, static_cast<std::size_t>(nl)) + Widened(lb, at, j, nl, 1);
       leaf_fastest = std::max({leaf_fastest, leaf_line_f[at], leaf_line_b[at]});
     }
-    const int leaf_look =
-        out->leaf.delta > 0.0 ? static_cast<int>(std::ceil(h * leaf_fastest / out->leaf.delta - 1e-12)) : kLook + 1;
+    const double leaf_crossed = out->leaf.delta > 0.0 ? std::ceil(h * leaf_fastest / out->leaf.delta - 1e-12) : kInf;
+    const int leaf_look = leaf_crossed <= kLook ? static_cast<int>(leaf_crossed) : kLook + 1;
     const int lw = nl - 1;
     out->leaf_forward.assign(static_cast<std::size_t>(nr) * std::max(lw, 0), kInf);
     out->leaf_backward.assign(out->leaf_forward.size(), kInf);
