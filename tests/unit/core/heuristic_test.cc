@@ -333,6 +333,32 @@ Problem StudyLatchedDoor() {
   return convert::FromProto(request.problem());
 }
 
+/// StudyLatchedDoor with 5 mm and 0.1 rad cells, 12 directions and 0.2 m,
+/// so that value iteration can enumerate each candidate alone.
+Problem StudyLatchedDoorForValueIteration() {
+  Problem base = StudyLatchedDoor();
+  base.options.state_tolerance = 0.005;
+  base.options.orientation_tolerance = 0.1;
+  base.actions.sphere_samples = 12;
+  base.goal.displacement = 0.2;
+  return base;
+}
+
+/// `base` with all the belief on candidate `k`.
+Problem Alone(const Problem& base, std::size_t k) {
+  Problem p = base;
+  p.belief.assign(p.candidates.size(), 0.0);
+  p.belief[k] = 1.0;
+  return p;
+}
+
+/// The actions the displacement still missing at `x` takes at one step each
+/// (the straight-line bound with unit forces), from the goal's origin.
+double StraightLineActions(const Problem& p, const State& x, int goal_vertex) {
+  const double missing = p.goal.displacement - (x[goal_vertex].translation() - *p.goal.origin).norm();
+  return std::ceil(std::max(0.0, missing) / p.actions.step - 1e-6);
+}
+
 TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRaisesTheStraightLineBound) {
   // The cheap bound of a chain counts only the displacement still missing;
   // the tight one the way to a configuration of the relaxed chain that has
@@ -343,19 +369,13 @@ TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRais
   // plans spend their expansions), with 5 mm and 0.1 rad cells, 12 directions
   // and 0.2 m, so that value iteration can enumerate them; the slack the
   // bound allows for states shared within a cell is five times the study's.
-  Problem base = StudyLatchedDoor();
-  base.options.state_tolerance = 0.005;
-  base.options.orientation_tolerance = 0.1;
-  base.actions.sphere_samples = 12;
-  base.goal.displacement = 0.2;
+  const Problem base = StudyLatchedDoorForValueIteration();
   ASSERT_TRUE(base.goal.origin.has_value());
   int candidates = 0;
   int all_checked = 0;
   int all_raised = 0;  // over the straight-line bound, by half an action or more
   for (std::size_t k = 0; k < base.candidates.size(); ++k) {
-    Problem p = base;
-    p.belief.assign(p.candidates.size(), 0.0);
-    p.belief[k] = 1.0;
+    const Problem p = Alone(base, k);
     const BeliefMdp mdp(p);
     if (!(mdp.chain_bound() & (CandidateMask{1} << k))) continue;
     ++candidates;
@@ -371,11 +391,7 @@ TEST(Heuristic, TightChainBoundNeverExceedsValueIterationOnTheLatchedDoorAndRais
       const double tight = mdp.EvalHeuristic(graph.state(n), node.mask, true);
       ASSERT_LE(tight, node.value + 1e-6) << p.candidates[k].name << ", node " << n;
       ASSERT_GE(tight, h - 1e-9) << p.candidates[k].name << ", node " << n;
-      // The displacement still missing, at step × max |f| per action.
-      const double missing =
-          p.goal.displacement - (graph.state(n)[mdp.goal_vertex()].translation() - *p.goal.origin).norm();
-      const double straight = std::ceil(std::max(0.0, missing) / p.actions.step - 1e-6);
-      if (tight > straight + 0.5) ++raised;
+      if (tight > StraightLineActions(p, graph.state(n), mdp.goal_vertex()) + 0.5) ++raised;
       ++checked;
     }
     std::printf("%s: %d belief states, the tight bound half an action or more above the straight line on %d\n", p.candidates[k].name.c_str(),
@@ -404,19 +420,14 @@ TEST(Heuristic, ChainArcBoundNeverExceedsValueIterationOnTheLatchedDoorAndCounts
   // counts stay at or below the value; and they count the lever's turn: at
   // the start, with the lever up, more actions than the door's own way once
   // the lever is past the release.
-  Problem base = StudyLatchedDoor();
-  base.options.state_tolerance = 0.005;
-  base.options.orientation_tolerance = 0.1;
-  base.actions.sphere_samples = 12;
-  base.goal.displacement = 0.2;
+  const Problem base = StudyLatchedDoorForValueIteration();
+  ASSERT_TRUE(base.goal.origin.has_value());
   int bounds = 0;
   int checked = 0;
   int above_straight = 0;  // states where it counts more than the straight line
   int turn_counted = 0;    // candidates whose start counts the lever's turn
   for (std::size_t k = 0; k < base.candidates.size(); ++k) {
-    Problem p = base;
-    p.belief.assign(p.candidates.size(), 0.0);
-    p.belief[k] = 1.0;
+    const Problem p = Alone(base, k);
     const BeliefMdp mdp(p);
     const ChainArcBound& bound = mdp.chain_arc(k);
     if (!bound.valid) continue;
@@ -428,17 +439,13 @@ TEST(Heuristic, ChainArcBoundNeverExceedsValueIterationOnTheLatchedDoorAndCounts
     const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(100000));
     ASSERT_NE(vi.status, PlanStatus::kBudgetExhausted) << p.candidates[k].name;
     const int goal_vertex = mdp.goal_vertex();
-    ASSERT_TRUE(p.goal.origin.has_value());
-    const Eigen::Vector3d anchor = *p.goal.origin;
     for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
       const SearchNode& node = graph.nodes()[n];
       if (node.hopeless || node.goal) continue;
       const State& x = graph.state(n);
       const double a = actions(x);
       ASSERT_LE(a, node.value + 1e-6) << p.candidates[k].name << ", node " << n;
-      const double straight =
-          std::ceil(std::max(0.0, p.goal.displacement - (x[goal_vertex].translation() - anchor).norm()) / step - 1e-6);
-      if (a > straight) ++above_straight;
+      if (a > StraightLineActions(p, x, goal_vertex)) ++above_straight;
       ++checked;
     }
     // The lever's turn: from the start, and from where the SIM leaves the
