@@ -897,6 +897,33 @@ double TimeAlong(double lo, double delta, int windows, const Rate& rate, double 
   return time;
 }
 
+// TimeAlong over windows whose times prefix[k] = Σ_{i<k} delta / rate(i)
+// were summed once: the same time in O(1).
+template <typename Rate>
+double TimeAlongPrefix(double lo, double delta, int windows, const Rate& rate, const std::vector<double>& prefix,
+                       double from, double to) {
+  if (!(delta > 0.0) || windows <= 0) return 0.0;
+  const double a = std::min(from, to);
+  const double b = std::max(from, to);
+  const double last = static_cast<double>(windows - 1);
+  const int k0 = static_cast<int>(std::clamp(std::floor((a - lo) / delta), 0.0, last));
+  // The window b ends in (the loop of TimeAlong stops there).
+  const int k1 = static_cast<int>(std::clamp(std::ceil((b - lo) / delta) - 1.0, static_cast<double>(k0), last));
+  auto part = [&](int k) {
+    const double w0 = std::max(a, lo + k * delta);
+    const double w1 = std::min(b, lo + (k + 1) * delta);
+    return w1 > w0 ? (w1 - w0) / rate(k) : 0.0;
+  };
+  if (k1 == k0) return part(k0);
+  return part(k0) + (prefix[static_cast<std::size_t>(k1)] - prefix[static_cast<std::size_t>(k0 + 1)]) + part(k1);
+}
+
+// prefix[k] = Σ_{i<k} delta / rate[i], k = 0..rate.size().
+void SumWindowTimes(const std::vector<double>& rate, double delta, std::vector<double>* prefix) {
+  prefix->assign(rate.size() + 1, 0.0);
+  for (std::size_t k = 0; k < rate.size(); ++k) (*prefix)[k + 1] = (*prefix)[k] + delta / rate[k];
+}
+
 }  // namespace
 
 bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex, const TravelGoal& goal,
@@ -1147,6 +1174,8 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
     out->backward_rate[static_cast<std::size_t>(k)] =
         WindowRate(line_b, std::max(0, k), std::min(nr - 1, k + 1 + look));
   }
+  SumWindowTimes(out->forward_rate, out->root.delta, &out->forward_prefix);
+  SumWindowTimes(out->backward_rate, out->root.delta, &out->backward_prefix);
   out->goal_above.assign(static_cast<std::size_t>(nr), -1);
   out->goal_below.assign(static_cast<std::size_t>(nr), -1);
   for (int i = nr - 1, g = -1; i >= 0; --i) {
@@ -1233,16 +1262,16 @@ double CalcChainArcTime(const GkGraph& graph, const ChainArcBound& bound, const 
   if (up >= 0) {
     const double target = R.lo + R.delta * (up - 0.5) - bound.root_slack;
     if (phi >= target) return 0.0;
-    door = std::min(door, TimeAlong(
-                              R.lo, R.delta, nr - 1,
-                              [&](int k) { return bound.forward_rate[static_cast<std::size_t>(k)]; }, phi, target));
+    door = std::min(door, TimeAlongPrefix(
+                              R.lo, R.delta, nr - 1, [&](int k) { return bound.forward_rate[static_cast<std::size_t>(k)]; },
+                              bound.forward_prefix, phi, target));
   }
   if (down >= 0) {
     const double target = R.lo + R.delta * (down + 0.5) + bound.root_slack;
     if (phi <= target) return 0.0;
-    door = std::min(door, TimeAlong(
-                              R.lo, R.delta, nr - 1,
-                              [&](int k) { return bound.backward_rate[static_cast<std::size_t>(k)]; }, phi, target));
+    door = std::min(door, TimeAlongPrefix(
+                              R.lo, R.delta, nr - 1, [&](int k) { return bound.backward_rate[static_cast<std::size_t>(k)]; },
+                              bound.backward_prefix, phi, target));
   }
   if (!std::isfinite(door) || door <= 0.0) return 0.0;
   if (bound.m < 2 || bound.leaf_forward.empty()) return door;
