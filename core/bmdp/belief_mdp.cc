@@ -410,7 +410,13 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tig
 }
 
 bool BeliefMdp::HasTightBound(CandidateMask mask) const {
-  return (mask & chain_bound_) != 0 || (std::has_single_bit(mask) && (mask & hinge_bound_) != 0);
+  if (std::has_single_bit(mask) && (mask & hinge_bound_) != 0) return true;
+  // A chain whose root's way to the goal is known counts it at every state:
+  // the tight bound adds nothing there.
+  for (CandidateMask chains = mask & chain_bound_; chains != 0; chains &= chains - 1) {
+    if (!chain_arc(static_cast<std::size_t>(std::countr_zero(chains))).valid) return true;
+  }
+  return false;
 }
 
 double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask, bool tight) const {

@@ -103,9 +103,14 @@ class BeliefMdp {
   /// (thread-safe), so a problem only validated, simulated or used for a
   /// belief update does not pay for its grid.
   const ChainArcBound& chain_arc(std::size_t k) const;
-  /// Whether EvalHeuristic's `tight` can raise h for `mask`: it holds a chain
-  /// candidate, or it is a single candidate of hinge_bound (the arcs are
-  /// counted only for single candidates).
+  /// Whether LAO* should ask EvalHeuristic's `tight` bound for `mask` before
+  /// expanding it: it holds a chain candidate without a valid chain_arc, or
+  /// it is a single candidate of hinge_bound (the arcs are counted only for
+  /// single candidates). A chain with a valid chain_arc is not asked about:
+  /// the root's way to the goal, counted at every state, is nearly as tight
+  /// as the tight bound's grid visit and costs a fraction of it (on the
+  /// study's latched door, 590 expansions instead of 528 and 8–11 % less
+  /// CPU; docs/benchmarks.md, "Issue 11, session 11").
   bool HasTightBound(CandidateMask mask) const;
   /// The candidates whose h_θ is not the closed form (state-dependent
   /// mechanisms, chains, forces applied away from the goal vertex) and whose
