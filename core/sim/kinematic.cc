@@ -1103,12 +1103,19 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
       // J0·f / |J0|², both together by the rows of (JᵀJ)⁻¹Jᵀ f.
       double forward = 0.0;
       double backward = 0.0;
+      // Division by a positive number keeps the order, so each rate is the
+      // extreme of its numerator over the forces divided once (the same
+      // value as the extreme of the quotients).
       if (m == 1) {
+        double hi = 0.0;
+        double lo = 0.0;
         for (const Eigen::Vector3d& f : forces) {
-          const double r = f.dot(J1) / c;
-          forward = std::max(forward, r);
-          backward = std::max(backward, -r);
+          const double g1 = f.dot(J1);
+          hi = std::max(hi, g1);
+          lo = std::min(lo, g1);
         }
+        forward = hi / c;
+        backward = std::max(0.0, -lo / c);
       } else {
         const Eigen::Vector3d J0 =
             leaf.group->sign *
@@ -1120,20 +1127,26 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
         // Nearly parallel motions: SIM's solve is unbounded there.
         const bool both = det > 1e-4 * a * c;
         if (!both && out->released[at]) return false;
-        double leaf_forward = 0.0;
-        double leaf_backward = 0.0;
+        double g1_hi = 0.0, g1_lo = 0.0, t_hi = 0.0, t_lo = 0.0, g0_hi = 0.0, g0_lo = 0.0;
         for (const Eigen::Vector3d& f : forces) {
           const double g1 = f.dot(J1);
           const double g0 = f.dot(J0);
-          const double alone = g1 / c;
-          const double together = both ? (a * g1 - b * g0) / det : 0.0;
-          forward = std::max({forward, alone, together});
-          backward = std::max({backward, -alone, -together});
-          leaf_forward = std::max(leaf_forward, g0 / a);
-          leaf_backward = std::max(leaf_backward, -g0 / a);
+          const double t = a * g1 - b * g0;
+          g1_hi = std::max(g1_hi, g1);
+          g1_lo = std::min(g1_lo, g1);
+          t_hi = std::max(t_hi, t);
+          t_lo = std::min(t_lo, t);
+          g0_hi = std::max(g0_hi, g0);
+          g0_lo = std::min(g0_lo, g0);
         }
-        lf[at] = leaf_forward;
-        lb[at] = leaf_backward;
+        forward = g1_hi / c;
+        backward = std::max(0.0, -g1_lo / c);
+        if (both) {
+          forward = std::max(forward, t_hi / det);
+          backward = std::max(backward, -t_lo / det);
+        }
+        lf[at] = g0_hi / a;
+        lb[at] = std::max(0.0, -g0_lo / a);
       }
       rf[at] = std::max(0.0, forward);
       rb[at] = std::max(0.0, backward);
