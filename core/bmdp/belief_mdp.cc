@@ -569,7 +569,8 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
   thread_local std::vector<char> traced;
   thread_local std::vector<std::uint64_t> traces;
   const std::size_t num_edges = graphs_.empty() ? 0 : graphs_[0].edges().size();
-  const bool sharing = (sim_leaders_ & mask) != 0;
+  // A single candidate has no peer to share with: its SIM calls need no trace.
+  const bool sharing = !std::has_single_bit(mask) && (sim_leaders_ & mask) != 0;
   if (sharing) {
     group_of.assign(graphs_.size(), -1);
     traced.assign(graphs_.size(), 0);
