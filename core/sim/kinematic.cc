@@ -13,6 +13,7 @@
 #include <cstring>
 
 #include "core/sim/simulator.h"
+#include "core/util/rotation.h"
 
 namespace gkplan {
 namespace {
@@ -41,7 +42,7 @@ Eigen::Isometry3d GroupMotion(const JointGroup& group, const ChainJoint& joint, 
   if (group.type == JointType::kPrismatic) {
     T.translation() = signed_dq * joint.axis;
   } else {
-    T.linear() = Eigen::AngleAxisd(signed_dq, joint.axis).toRotationMatrix();
+    T.linear() = RotationAbout(joint.axis, signed_dq);
     T.translation() = joint.point - T.linear() * joint.point;
   }
   return T;
