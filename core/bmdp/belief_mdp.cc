@@ -315,7 +315,7 @@ double BeliefMdp::CalcDistanceToGo(const State& x) const {
   const double to_go = goal.kind == Goal::Kind::kDisplacement
                            ? goal.displacement - (p - travel_goal_.anchor).norm()
                            : (p - goal.target.translation()).norm() - goal.position_tolerance;
-  return to_go;
+  return std::max(0.0, to_go);
 }
 
 double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tight) const {

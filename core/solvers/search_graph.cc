@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <unordered_map>
 
 namespace gkplan {
@@ -175,15 +174,15 @@ double SearchGraph::Backup(std::uint32_t n, bool* best_changed) {
   if (node.goal || node.hopeless || !node.expanded) return 0.0;
   double best_q = mdp_.problem().options.dead_end_cost;
   std::int64_t best = -1;
-  double best_to_go = std::numeric_limits<double>::quiet_NaN();  // of `best`, computed on the first tie
+  double best_to_go = -1.0;  // of `best`, computed on the first tie
   for (std::uint32_t a = node.actions_begin; a < node.actions_end; ++a) {
     const double q = QValue(actions_[a]);
     if (q < best_q - kTie) {
       best_q = q;
       best = a;
-      best_to_go = std::numeric_limits<double>::quiet_NaN();
+      best_to_go = -1.0;
     } else if (best >= 0 && q <= best_q + kTie) {
-      if (std::isnan(best_to_go)) best_to_go = ExpectedToGo(actions_[best]);
+      if (best_to_go < 0.0) best_to_go = ExpectedToGo(actions_[best]);
       const double to_go = ExpectedToGo(actions_[a]);
       if (to_go < best_to_go) {
         best_q = q;
