@@ -410,7 +410,13 @@ double BeliefMdp::EvalCandidateHeuristic(const State& x, std::size_t k, bool tig
 }
 
 bool BeliefMdp::HasTightBound(CandidateMask mask) const {
-  return (mask & chain_bound_) != 0 || (std::has_single_bit(mask) && (mask & hinge_bound_) != 0);
+  if (std::has_single_bit(mask) && (mask & hinge_bound_) != 0) return true;
+  // A chain whose root's way to the goal is known counts it at every state:
+  // the tight bound adds nothing there.
+  for (CandidateMask chains = mask & chain_bound_; chains != 0; chains &= chains - 1) {
+    if (!chain_arc(static_cast<std::size_t>(std::countr_zero(chains))).valid) return true;
+  }
+  return false;
 }
 
 double BeliefMdp::EvalHeuristic(const State& x, CandidateMask mask, bool tight) const {
@@ -563,7 +569,8 @@ std::size_t BeliefMdp::CalcSuccessors(const State& x, CandidateMask mask, int ac
   thread_local std::vector<char> traced;
   thread_local std::vector<std::uint64_t> traces;
   const std::size_t num_edges = graphs_.empty() ? 0 : graphs_[0].edges().size();
-  const bool sharing = (sim_leaders_ & mask) != 0;
+  // A single candidate has no peer to share with: its SIM calls need no trace.
+  const bool sharing = !std::has_single_bit(mask) && (sim_leaders_ & mask) != 0;
   if (sharing) {
     group_of.assign(graphs_.size(), -1);
     traced.assign(graphs_.size(), 0);

@@ -13,6 +13,7 @@
 #include <cstring>
 
 #include "core/sim/simulator.h"
+#include "core/util/rotation.h"
 
 namespace gkplan {
 namespace {
@@ -41,7 +42,7 @@ Eigen::Isometry3d GroupMotion(const JointGroup& group, const ChainJoint& joint, 
   if (group.type == JointType::kPrismatic) {
     T.translation() = signed_dq * joint.axis;
   } else {
-    T.linear() = Eigen::AngleAxisd(signed_dq, joint.axis).toRotationMatrix();
+    T.linear() = RotationAbout(joint.axis, signed_dq);
     T.translation() = joint.point - T.linear() * joint.point;
   }
   return T;
@@ -897,6 +898,33 @@ double TimeAlong(double lo, double delta, int windows, const Rate& rate, double 
   return time;
 }
 
+// TimeAlong over windows whose times prefix[k] = Σ_{i<k} delta / rate(i)
+// were summed once: the same time in O(1).
+template <typename Rate>
+double TimeAlongPrefix(double lo, double delta, int windows, const Rate& rate, const std::vector<double>& prefix,
+                       double from, double to) {
+  if (!(delta > 0.0) || windows <= 0) return 0.0;
+  const double a = std::min(from, to);
+  const double b = std::max(from, to);
+  const double last = static_cast<double>(windows - 1);
+  const int k0 = static_cast<int>(std::clamp(std::floor((a - lo) / delta), 0.0, last));
+  // The window b ends in (the loop of TimeAlong stops there).
+  const int k1 = static_cast<int>(std::clamp(std::ceil((b - lo) / delta) - 1.0, static_cast<double>(k0), last));
+  auto part = [&](int k) {
+    const double w0 = std::max(a, lo + k * delta);
+    const double w1 = std::min(b, lo + (k + 1) * delta);
+    return w1 > w0 ? (w1 - w0) / rate(k) : 0.0;
+  };
+  if (k1 == k0) return part(k0);
+  return part(k0) + (prefix[static_cast<std::size_t>(k1)] - prefix[static_cast<std::size_t>(k0 + 1)]) + part(k1);
+}
+
+// prefix[k] = Σ_{i<k} delta / rate[i], k = 0..rate.size().
+void SumWindowTimes(const std::vector<double>& rate, double delta, std::vector<double>* prefix) {
+  prefix->assign(rate.size() + 1, 0.0);
+  for (std::size_t k = 0; k < rate.size(); ++k) (*prefix)[k + 1] = (*prefix)[k] + delta / rate[k];
+}
+
 }  // namespace
 
 bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State& x, int vertex, const TravelGoal& goal,
@@ -1076,12 +1104,19 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
       // J0·f / |J0|², both together by the rows of (JᵀJ)⁻¹Jᵀ f.
       double forward = 0.0;
       double backward = 0.0;
+      // Division by a positive number keeps the order, so each rate is the
+      // extreme of its numerator over the forces divided once (the same
+      // value as the extreme of the quotients).
       if (m == 1) {
+        double hi = 0.0;
+        double lo = 0.0;
         for (const Eigen::Vector3d& f : forces) {
-          const double r = f.dot(J1) / c;
-          forward = std::max(forward, r);
-          backward = std::max(backward, -r);
+          const double g1 = f.dot(J1);
+          hi = std::max(hi, g1);
+          lo = std::min(lo, g1);
         }
+        forward = hi / c;
+        backward = std::max(0.0, -lo / c);
       } else {
         const Eigen::Vector3d J0 =
             leaf.group->sign *
@@ -1093,20 +1128,26 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
         // Nearly parallel motions: SIM's solve is unbounded there.
         const bool both = det > 1e-4 * a * c;
         if (!both && out->released[at]) return false;
-        double leaf_forward = 0.0;
-        double leaf_backward = 0.0;
+        double g1_hi = 0.0, g1_lo = 0.0, t_hi = 0.0, t_lo = 0.0, g0_hi = 0.0, g0_lo = 0.0;
         for (const Eigen::Vector3d& f : forces) {
           const double g1 = f.dot(J1);
           const double g0 = f.dot(J0);
-          const double alone = g1 / c;
-          const double together = both ? (a * g1 - b * g0) / det : 0.0;
-          forward = std::max({forward, alone, together});
-          backward = std::max({backward, -alone, -together});
-          leaf_forward = std::max(leaf_forward, g0 / a);
-          leaf_backward = std::max(leaf_backward, -g0 / a);
+          const double t = a * g1 - b * g0;
+          g1_hi = std::max(g1_hi, g1);
+          g1_lo = std::min(g1_lo, g1);
+          t_hi = std::max(t_hi, t);
+          t_lo = std::min(t_lo, t);
+          g0_hi = std::max(g0_hi, g0);
+          g0_lo = std::min(g0_lo, g0);
         }
-        lf[at] = leaf_forward;
-        lb[at] = leaf_backward;
+        forward = g1_hi / c;
+        backward = std::max(0.0, -g1_lo / c);
+        if (both) {
+          forward = std::max(forward, t_hi / det);
+          backward = std::max(backward, -t_lo / det);
+        }
+        lf[at] = g0_hi / a;
+        lb[at] = std::max(0.0, -g0_lo / a);
       }
       rf[at] = std::max(0.0, forward);
       rb[at] = std::max(0.0, backward);
@@ -1147,6 +1188,8 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
     out->backward_rate[static_cast<std::size_t>(k)] =
         WindowRate(line_b, std::max(0, k), std::min(nr - 1, k + 1 + look));
   }
+  SumWindowTimes(out->forward_rate, out->root.delta, &out->forward_prefix);
+  SumWindowTimes(out->backward_rate, out->root.delta, &out->backward_prefix);
   out->goal_above.assign(static_cast<std::size_t>(nr), -1);
   out->goal_below.assign(static_cast<std::size_t>(nr), -1);
   for (int i = nr - 1, g = -1; i >= 0; --i) {
@@ -1233,16 +1276,16 @@ double CalcChainArcTime(const GkGraph& graph, const ChainArcBound& bound, const 
   if (up >= 0) {
     const double target = R.lo + R.delta * (up - 0.5) - bound.root_slack;
     if (phi >= target) return 0.0;
-    door = std::min(door, TimeAlong(
-                              R.lo, R.delta, nr - 1,
-                              [&](int k) { return bound.forward_rate[static_cast<std::size_t>(k)]; }, phi, target));
+    door = std::min(door, TimeAlongPrefix(
+                              R.lo, R.delta, nr - 1, [&](int k) { return bound.forward_rate[static_cast<std::size_t>(k)]; },
+                              bound.forward_prefix, phi, target));
   }
   if (down >= 0) {
     const double target = R.lo + R.delta * (down + 0.5) + bound.root_slack;
     if (phi <= target) return 0.0;
-    door = std::min(door, TimeAlong(
-                              R.lo, R.delta, nr - 1,
-                              [&](int k) { return bound.backward_rate[static_cast<std::size_t>(k)]; }, phi, target));
+    door = std::min(door, TimeAlongPrefix(
+                              R.lo, R.delta, nr - 1, [&](int k) { return bound.backward_rate[static_cast<std::size_t>(k)]; },
+                              bound.backward_prefix, phi, target));
   }
   if (!std::isfinite(door) || door <= 0.0) return 0.0;
   if (bound.m < 2 || bound.leaf_forward.empty()) return door;
