@@ -898,11 +898,12 @@ double TimeAlong(double lo, double delta, int windows, const Rate& rate, double 
   return time;
 }
 
-// TimeAlong over windows whose times prefix[k] = Σ_{i<k} delta / rate(i)
-// were summed once: the same time in O(1).
-template <typename Rate>
-double TimeAlongPrefix(double lo, double delta, int windows, const Rate& rate, const std::vector<double>& prefix,
+// TimeAlong over the windows of `rate` (window k at rate[k]), whose times
+// prefix[k] = Σ_{i<k} delta / rate[i] were summed once (SumWindowTimes): the
+// same time in O(1).
+double TimeAlongPrefix(double lo, double delta, const std::vector<double>& rate, const std::vector<double>& prefix,
                        double from, double to) {
+  const int windows = static_cast<int>(rate.size());
   if (!(delta > 0.0) || windows <= 0) return 0.0;
   const double a = std::min(from, to);
   const double b = std::max(from, to);
@@ -913,7 +914,7 @@ double TimeAlongPrefix(double lo, double delta, int windows, const Rate& rate, c
   auto part = [&](int k) {
     const double w0 = std::max(a, lo + k * delta);
     const double w1 = std::min(b, lo + (k + 1) * delta);
-    return w1 > w0 ? (w1 - w0) / rate(k) : 0.0;
+    return w1 > w0 ? (w1 - w0) / rate[static_cast<std::size_t>(k)] : 0.0;
   };
   if (k1 == k0) return part(k0);
   return part(k0) + (prefix[static_cast<std::size_t>(k1)] - prefix[static_cast<std::size_t>(k0 + 1)]) + part(k1);
@@ -1276,16 +1277,12 @@ double CalcChainArcTime(const GkGraph& graph, const ChainArcBound& bound, const 
   if (up >= 0) {
     const double target = R.lo + R.delta * (up - 0.5) - bound.root_slack;
     if (phi >= target) return 0.0;
-    door = std::min(door, TimeAlongPrefix(
-                              R.lo, R.delta, nr - 1, [&](int k) { return bound.forward_rate[static_cast<std::size_t>(k)]; },
-                              bound.forward_prefix, phi, target));
+    door = std::min(door, TimeAlongPrefix(R.lo, R.delta, bound.forward_rate, bound.forward_prefix, phi, target));
   }
   if (down >= 0) {
     const double target = R.lo + R.delta * (down + 0.5) + bound.root_slack;
     if (phi <= target) return 0.0;
-    door = std::min(door, TimeAlongPrefix(
-                              R.lo, R.delta, nr - 1, [&](int k) { return bound.backward_rate[static_cast<std::size_t>(k)]; },
-                              bound.backward_prefix, phi, target));
+    door = std::min(door, TimeAlongPrefix(R.lo, R.delta, bound.backward_rate, bound.backward_prefix, phi, target));
   }
   if (!std::isfinite(door) || door <= 0.0) return 0.0;
   if (bound.m < 2 || bound.leaf_forward.empty()) return door;

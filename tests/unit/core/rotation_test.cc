@@ -25,8 +25,8 @@ TEST(RotationAbout, AgreesWithAngleAxisToAFewUlpsOnEitherSideOfTheSeriesRange) {
     const Eigen::Matrix3d R = RotationAbout(axis, angle);
     const Eigen::Matrix3d E = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
     const double err = (R - E).cwiseAbs().maxCoeff();
-    (std::abs(angle) < 0.5 ? worst_small : worst_large) =
-        std::max(std::abs(angle) < 0.5 ? worst_small : worst_large, err);
+    double& worst = std::abs(angle) < 0.5 ? worst_small : worst_large;
+    worst = std::max(worst, err);
     // Still a rotation.
     ASSERT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 4e-15) << angle;
     // Mirrored turns mirror exactly: R(-a) = R(a)ᵀ bit for bit.
