@@ -1239,6 +1239,130 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
   // orientations within about 2 × angle_tolerance.
   out->root_slack = root.group->type == JointType::kPrismatic ? 2.0 * tolerance : 2.0 * tolerance / root_radius;
   out->leaf_slack = m < 2 ? 0.0 : leaf.group->type == JointType::kPrismatic ? 2.0 * tolerance : 2.0 * angle_tolerance;
+  // The leaf's turn after the root's last move, per goal line.
+  out->after_above.assign(static_cast<std::size_t>(nr), 0.0);
+  out->after_below.assign(static_cast<std::size_t>(nr), 0.0);
+  if (m == 2 && !reads.empty() && nl > 1) {
+    // The leaf's distance [grid spacings] on root line i from the points that
+    // let the root move to the goal's: 0 where one point is both, -1 where
+    // the line has no goal point or no released one.
+    std::vector<int> to_released(static_cast<std::size_t>(nl));
+    auto gap = [&](int i) {
+      const std::size_t row = static_cast<std::size_t>(i) * nl;
+      constexpr int kNone = std::numeric_limits<int>::max() / 2;
+      int run = kNone;
+      for (int j = 0; j < nl; ++j) {
+        run = out->released[row + j] ? 0 : run + 1;
+        to_released[static_cast<std::size_t>(j)] = run;
+      }
+      run = kNone;
+      for (int j = nl - 1; j >= 0; --j) {
+        run = out->released[row + j] ? 0 : run + 1;
+        to_released[static_cast<std::size_t>(j)] = std::min(to_released[static_cast<std::size_t>(j)], run);
+      }
+      int best = -1;
+      for (int j = 0; j < nl; ++j) {
+        if (!near_goal[row + j] || to_released[static_cast<std::size_t>(j)] >= kNone / 2) continue;
+        if (best < 0 || to_released[static_cast<std::size_t>(j)] < best)
+          best = to_released[static_cast<std::size_t>(j)];
+      }
+      return best;
+    };
+    // The most the leaf alone moves on root line i, over every leaf point and
+    // direction, widened by its change to the neighbouring points.
+    std::vector<double> leaf_alone(points, kNaN);
+    auto leaf_rate = [&](int i, int j) {
+      const std::size_t at = static_cast<std::size_t>(i) * nl + j;
+      if (std::isnan(leaf_alone[at])) {
+        const Eigen::Isometry3d& T = root_motion[static_cast<std::size_t>(i)];
+        const Eigen::Vector3d leaf_axis = T.linear() * leaf.joint.axis;
+        const Eigen::Vector3d leaf_point = T * leaf.joint.point;
+        const Eigen::Vector3d J0 =
+            leaf.group->sign * (leaf.group->type == JointType::kPrismatic
+                                    ? leaf_axis
+                                    : Eigen::Vector3d(leaf_axis.cross(position[at] - leaf_point)));
+        const double a = J0.squaredNorm();
+        double most = 0.0;
+        for (const Eigen::Vector3d& f : forces) most = std::max(most, std::abs(f.dot(J0)));
+        leaf_alone[at] = a > 1e-18 ? most / a : kInf;
+      }
+      return leaf_alone[at];
+    };
+    auto line_leaf_rate = [&](int i) {
+      double most = 0.0;
+      double change = 0.0;
+      for (int a = std::max(0, i - 1); a <= std::min(nr - 1, i + 1); ++a) {
+        for (int j = 0; j < nl; ++j) {
+          const double r = leaf_rate(a, j);
+          most = std::max(most, r);
+          if (j > 0) change = std::max(change, std::abs(r - leaf_rate(a, j - 1)));
+          if (a > std::max(0, i - 1)) change = std::max(change, std::abs(r - leaf_rate(a - 1, j)));
+        }
+      }
+      return most + change;
+    };
+    std::vector<double> after(static_cast<std::size_t>(nr), 0.0);
+    for (int i = 0; i < nr; ++i) {
+      if (!goal_line[static_cast<std::size_t>(i)]) continue;
+      // A state near line i has its root within half a spacing of it (and
+      // the cell's slack): the least over the lines around.
+      double least = kInf;
+      for (int a = std::max(0, i - 1); a <= std::min(nr - 1, i + 1) && least > 0.0; ++a) {
+        if (!goal_line[static_cast<std::size_t>(a)]) continue;
+        const int g = gap(a);
+        if (g < 2) {
+          least = 0.0;
+          break;
+        }
+        // Off the grid: a released configuration lies within a spacing of a
+        // released point (the dilation), a goal configuration within half a
+        // spacing of a goal point.
+        const double distance = (g - 1.5) * out->leaf.delta - 2.0 * out->leaf_slack;
+        const double rate = line_leaf_rate(a);
+        least = std::min(least, distance > 0.0 && std::isfinite(rate) && rate > 0.0 ? distance / rate : 0.0);
+      }
+      after[static_cast<std::size_t>(i)] = std::isfinite(least) ? least : 0.0;
+    }
+    // From each goal line: the least over the goal lines k at or above it of
+    // the root's time on to k and the leaf's after k (below: likewise), so
+    // that a state pays for going further where the leaf has less to turn.
+    // Between the targets CalcChainArcTime aims at (half a spacing and the
+    // slack short of each line).
+    const double d = out->root.delta;
+    const double lo = out->root.lo;
+    const double up_shift = -0.5 * d - out->root_slack;
+    const double down_shift = 0.5 * d + out->root_slack;
+    double best = kInf;
+    int next = -1;
+    for (int i = nr - 1; i >= 0; --i) {
+      if (goal_line[static_cast<std::size_t>(i)]) {
+        double via = kInf;
+        if (next >= 0 && std::isfinite(best)) {
+          via = TimeAlongPrefix(lo, d, out->forward_rate, out->forward_prefix, lo + d * i + up_shift,
+                                lo + d * next + up_shift) +
+                best;
+        }
+        best = std::min(after[static_cast<std::size_t>(i)], via);
+        next = i;
+      }
+      out->after_above[static_cast<std::size_t>(i)] = std::isfinite(best) ? best : 0.0;
+    }
+    best = kInf;
+    next = -1;
+    for (int i = 0; i < nr; ++i) {
+      if (goal_line[static_cast<std::size_t>(i)]) {
+        double via = kInf;
+        if (next >= 0 && std::isfinite(best)) {
+          via = TimeAlongPrefix(lo, d, out->backward_rate, out->backward_prefix, lo + d * next + down_shift,
+                                lo + d * i + down_shift) +
+                best;
+        }
+        best = std::min(after[static_cast<std::size_t>(i)], via);
+        next = i;
+      }
+      out->after_below[static_cast<std::size_t>(i)] = std::isfinite(best) ? best : 0.0;
+    }
+  }
   out->valid = true;
   return true;
 }
@@ -1277,12 +1401,14 @@ double CalcChainArcTime(const GkGraph& graph, const ChainArcBound& bound, const 
   if (up >= 0) {
     const double target = R.lo + R.delta * (up - 0.5) - bound.root_slack;
     if (phi >= target) return 0.0;
-    door = std::min(door, TimeAlongPrefix(R.lo, R.delta, bound.forward_rate, bound.forward_prefix, phi, target));
+    door = std::min(door, TimeAlongPrefix(R.lo, R.delta, bound.forward_rate, bound.forward_prefix, phi, target) +
+                              bound.after_above[static_cast<std::size_t>(up)]);
   }
   if (down >= 0) {
     const double target = R.lo + R.delta * (down + 0.5) + bound.root_slack;
     if (phi <= target) return 0.0;
-    door = std::min(door, TimeAlongPrefix(R.lo, R.delta, bound.backward_rate, bound.backward_prefix, phi, target));
+    door = std::min(door, TimeAlongPrefix(R.lo, R.delta, bound.backward_rate, bound.backward_prefix, phi, target) +
+                              bound.after_below[static_cast<std::size_t>(down)]);
   }
   if (!std::isfinite(door) || door <= 0.0) return 0.0;
   if (bound.m < 2 || bound.leaf_forward.empty()) return door;

@@ -215,6 +215,9 @@ int CalcChainGoalActions(const GkGraph& graph, const BodyTree& tree, const State
 ///    conditions let it move;
 ///  - before that, while the conditions hold the root, the leaf needs to
 ///    reach a coordinate at which they let it go (the lever's turn), at the
+///    most any force moves the leaf alone;
+///  - after it, where the goal's configurations all hold the root, the leaf
+///    needs to turn from where the root was let go into one of them, at the
 ///    most any force moves the leaf alone.
 /// Rates are taken at the grid's points, widened by as much as they change to
 /// the neighbouring points and over the window before (a sub-step's motion).
@@ -253,6 +256,13 @@ struct ChainArcBound {
   /// the leaf's own rates, forward and backward.
   std::vector<char> released;
   std::vector<double> leaf_forward, leaf_backward;
+  /// Per root line: the least time the leaf needs after the root's last
+  /// move at some goal line at or above (below) it, 0 where a goal
+  /// configuration there lets the root move (the door can arrive in it).
+  /// Where every goal configuration of a line holds the root (the lever
+  /// turned back past the latch), the leaf can reach one only once the root
+  /// has stopped.
+  std::vector<double> after_above, after_below;
   double root_slack = 0.0,
          leaf_slack = 0.0;  ///< [rad or m] of the states' tolerance
 };

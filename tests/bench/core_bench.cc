@@ -308,7 +308,9 @@ Problem StudyProblem(const char* name) {
 /// perception proposes (five latched, five plain, locked), 20 directions,
 /// 0.3 m. `trial2_first` is the study's slowest first plan, `trial0_first`
 /// its first trial, `trial5_replan1` its slowest replan (after a surprise:
-/// the belief narrowed, the handle turned).
+/// the belief narrowed, the handle turned). `seed16_trial5_first` is the
+/// slowest first plan of seeds 11–18 (docs/study.md, "Four more seeds"):
+/// a wrong candidate on which the goal is barely reachable.
 void BM_PlanLatchedDoorStudy(benchmark::State& state, const char* name) { RunPlan(state, StudyProblem(name)); }
 BENCHMARK_CAPTURE(BM_PlanLatchedDoorStudy, trial0_first, "latched-door-0-gkplan-plan-0")
     ->Unit(benchmark::kMillisecond)
@@ -317,6 +319,9 @@ BENCHMARK_CAPTURE(BM_PlanLatchedDoorStudy, trial2_first, "latched-door-2-gkplan-
     ->Unit(benchmark::kMillisecond)
     ->MinTime(0.5);
 BENCHMARK_CAPTURE(BM_PlanLatchedDoorStudy, trial5_replan1, "latched-door-5-gkplan-plan-1")
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
+BENCHMARK_CAPTURE(BM_PlanLatchedDoorStudy, seed16_trial5_first, "latched-door-16-5-gkplan-plan-0")
     ->Unit(benchmark::kMillisecond)
     ->MinTime(0.5);
 

@@ -467,6 +467,72 @@ TEST(Heuristic, ChainArcBoundNeverExceedsValueIterationOnTheLatchedDoorAndCounts
   EXPECT_GE(turn_counted, 3);
 }
 
+TEST(Heuristic, ChainArcBoundCountsTheLeversTurnBackWhereEveryGoalConfigurationHoldsTheDoor) {
+  // Seed 16's trial 5 of the study (its slowest first plan): on the wrong
+  // candidate `latched-rect0-hinge-1`, hinged on a horizontal axis about
+  // 0.2 m from the grasp, the grasp gets 0.304 m from its start only near the
+  // door's limit with the lever turned back past the latch, which then holds
+  // the door: the lever's turn back can only follow the door's last move. The
+  // bound counts it (ChainArcBound::after_above), stays at or below the value
+  // of every belief state value iteration reaches (that candidate alone, 5 mm
+  // and 0.1 rad cells, 12 directions), and raises the door's way alone by an
+  // action on some of them.
+  const std::string file = std::string(GKPLAN_TEST_DATA) + "/study/latched-door-16-5-gkplan-plan-0.request.json";
+  std::ifstream in(file, std::ios::binary);
+  ASSERT_TRUE(in) << file;
+  std::ostringstream text;
+  text << in.rdbuf();
+  v1::PlanRequest request;
+  convert::ParseJson(text.str(), &request, file);
+  Problem base = convert::FromProto(request.problem());
+  base.options.state_tolerance = 0.005;
+  base.options.orientation_tolerance = 0.1;
+  base.actions.sphere_samples = 12;
+  std::size_t k = base.candidates.size();
+  for (std::size_t c = 0; c < base.candidates.size(); ++c) {
+    if (base.candidates[c].name == "latched-rect0-hinge-1") k = c;
+  }
+  ASSERT_LT(k, base.candidates.size());
+  const Problem p = Alone(base, k);
+  const BeliefMdp mdp(p);
+  const ChainArcBound& bound = mdp.chain_arc(k);
+  ASSERT_TRUE(bound.valid);
+  const int first_goal_line = bound.goal_above[0];
+  ASSERT_GE(first_goal_line, 0);
+  EXPECT_GT(bound.after_above[static_cast<std::size_t>(first_goal_line)], 0.0);
+  // The same bound without the turn back.
+  ChainArcBound door_only = bound;
+  std::fill(door_only.after_above.begin(), door_only.after_above.end(), 0.0);
+  std::fill(door_only.after_below.begin(), door_only.after_below.end(), 0.0);
+  const GkGraph& g = mdp.graphs()[k];
+  const double step = p.actions.step;
+  auto actions = [&](const ChainArcBound& b, const State& x) {
+    return std::ceil(CalcChainArcTime(g, b, x) / step - 1e-6);
+  };
+  SearchGraph graph(mdp);
+  const PlanResult vi = SolveValueIteration(graph, Termination().WithMaxExpansions(100000));
+  ASSERT_EQ(vi.status, PlanStatus::kOptimal);
+  int checked = 0;
+  int raised = 0;
+  for (std::uint32_t n = 0; n < graph.nodes().size(); ++n) {
+    const SearchNode& node = graph.nodes()[n];
+    if (node.hopeless || node.goal) continue;
+    const State& x = graph.state(n);
+    const double a = actions(bound, x);
+    ASSERT_LE(a, node.value + 1e-6) << "node " << n;
+    ASSERT_GE(a, actions(door_only, x)) << "node " << n;
+    if (a > actions(door_only, x)) ++raised;
+    ++checked;
+  }
+  std::printf("%d belief states, the lever's turn back raises the door's way by an action on %d\n", checked, raised);
+  EXPECT_GT(checked, 500);
+  EXPECT_GT(raised, checked / 50);
+  graph.ForgetExpansions();
+  const PlanResult lao = SolveLaoStar(graph, Termination());
+  EXPECT_NEAR(lao.expected_cost, vi.expected_cost, 1e-6);
+  EXPECT_EQ(convert::CheckPolicy(p, lao), "");
+}
+
 /// Whether the goal of `p` is out of reach under candidate `k` by the fine
 /// reachability grid alone (1 mm, 200,000 points), as BeliefMdp decided it
 /// before it tried a coarse grid first; false when the bound does not apply.
