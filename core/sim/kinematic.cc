@@ -1087,6 +1087,13 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
   }
   // Per point: the root's rates (forward, backward) and the leaf's alone.
   std::vector<double> rf(points, kNaN), rb(points, kNaN), lf(points, kNaN), lb(points, kNaN);
+  // The leaf's column of J at point p, its axis through leaf_point (W).
+  auto leaf_column = [&](const Eigen::Vector3d& leaf_axis, const Eigen::Vector3d& leaf_point,
+                         const Eigen::Vector3d& p) {
+    return Eigen::Vector3d(leaf.group->sign * (leaf.group->type == JointType::kPrismatic
+                                                   ? leaf_axis
+                                                   : Eigen::Vector3d(leaf_axis.cross(p - leaf_point))));
+  };
   for (int i = 0; i < nr; ++i) {
     if (!needed[static_cast<std::size_t>(i)]) continue;
     const Eigen::Isometry3d& T = root_motion[static_cast<std::size_t>(i)];
@@ -1119,9 +1126,7 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
         forward = hi / c;
         backward = std::max(0.0, -lo / c);
       } else {
-        const Eigen::Vector3d J0 =
-            leaf.group->sign *
-            (leaf.group->type == JointType::kPrismatic ? leaf_axis : Eigen::Vector3d(leaf_axis.cross(p - leaf_point)));
+        const Eigen::Vector3d J0 = leaf_column(leaf_axis, leaf_point, p);
         const double a = J0.squaredNorm();
         if (!(a > 1e-18)) return false;
         const double b = J0.dot(J1);
@@ -1268,19 +1273,13 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
       }
       return best;
     };
-    // The most the leaf alone moves on root line i, over every leaf point and
-    // direction, widened by its change to the neighbouring points.
+    // The most the leaf alone moves at a point, either way (computed once).
     std::vector<double> leaf_alone(points, kNaN);
     auto leaf_rate = [&](int i, int j) {
       const std::size_t at = static_cast<std::size_t>(i) * nl + j;
       if (std::isnan(leaf_alone[at])) {
         const Eigen::Isometry3d& T = root_motion[static_cast<std::size_t>(i)];
-        const Eigen::Vector3d leaf_axis = T.linear() * leaf.joint.axis;
-        const Eigen::Vector3d leaf_point = T * leaf.joint.point;
-        const Eigen::Vector3d J0 =
-            leaf.group->sign * (leaf.group->type == JointType::kPrismatic
-                                    ? leaf_axis
-                                    : Eigen::Vector3d(leaf_axis.cross(position[at] - leaf_point)));
+        const Eigen::Vector3d J0 = leaf_column(T.linear() * leaf.joint.axis, T * leaf.joint.point, position[at]);
         const double a = J0.squaredNorm();
         double most = 0.0;
         for (const Eigen::Vector3d& f : forces) most = std::max(most, std::abs(f.dot(J0)));
@@ -1288,80 +1287,73 @@ bool BuildChainArcBound(const GkGraph& graph, const BodyTree& tree, const State&
       }
       return leaf_alone[at];
     };
-    auto line_leaf_rate = [&](int i) {
+    // The leaf's turn on goal line i alone, with the root held near it: its
+    // distance from the released points to the goal's (off the grid a
+    // released configuration lies within a spacing of a released point, the
+    // dilation, and a goal configuration within half a spacing of a goal
+    // point) at the most the leaf alone moves over the line and its
+    // neighbours, widened by the rate's change to the neighbouring points.
+    auto line_turn = [&](int i) {
+      const int g = gap(i);
+      if (g < 2) return 0.0;
+      const double distance = (g - 1.5) * out->leaf.delta - 2.0 * out->leaf_slack;
+      if (!(distance > 0.0)) return 0.0;
+      const int first = std::max(0, i - 1);
       double most = 0.0;
       double change = 0.0;
-      for (int a = std::max(0, i - 1); a <= std::min(nr - 1, i + 1); ++a) {
+      for (int a = first; a <= std::min(nr - 1, i + 1); ++a) {
         for (int j = 0; j < nl; ++j) {
           const double r = leaf_rate(a, j);
           most = std::max(most, r);
           if (j > 0) change = std::max(change, std::abs(r - leaf_rate(a, j - 1)));
-          if (a > std::max(0, i - 1)) change = std::max(change, std::abs(r - leaf_rate(a - 1, j)));
+          if (a > first) change = std::max(change, std::abs(r - leaf_rate(a - 1, j)));
         }
       }
-      return most + change;
+      const double rate = most + change;
+      return std::isfinite(rate) && rate > 0.0 ? distance / rate : 0.0;
     };
+    std::vector<double> turn(static_cast<std::size_t>(nr), 0.0);
+    for (int i = 0; i < nr; ++i) {
+      if (goal_line[static_cast<std::size_t>(i)]) turn[static_cast<std::size_t>(i)] = line_turn(i);
+    }
+    // A state near goal line i has its root within half a spacing of it (and
+    // the cell's slack): the least over the goal lines around.
     std::vector<double> after(static_cast<std::size_t>(nr), 0.0);
     for (int i = 0; i < nr; ++i) {
       if (!goal_line[static_cast<std::size_t>(i)]) continue;
-      // A state near line i has its root within half a spacing of it (and
-      // the cell's slack): the least over the lines around.
       double least = kInf;
-      for (int a = std::max(0, i - 1); a <= std::min(nr - 1, i + 1) && least > 0.0; ++a) {
-        if (!goal_line[static_cast<std::size_t>(a)]) continue;
-        const int g = gap(a);
-        if (g < 2) {
-          least = 0.0;
-          break;
-        }
-        // Off the grid: a released configuration lies within a spacing of a
-        // released point (the dilation), a goal configuration within half a
-        // spacing of a goal point.
-        const double distance = (g - 1.5) * out->leaf.delta - 2.0 * out->leaf_slack;
-        const double rate = line_leaf_rate(a);
-        least = std::min(least, distance > 0.0 && std::isfinite(rate) && rate > 0.0 ? distance / rate : 0.0);
+      for (int a = std::max(0, i - 1); a <= std::min(nr - 1, i + 1); ++a) {
+        if (goal_line[static_cast<std::size_t>(a)]) least = std::min(least, turn[static_cast<std::size_t>(a)]);
       }
-      after[static_cast<std::size_t>(i)] = std::isfinite(least) ? least : 0.0;
+      after[static_cast<std::size_t>(i)] = least;
     }
     // From each goal line: the least over the goal lines k at or above it of
     // the root's time on to k and the leaf's after k (below: likewise), so
     // that a state pays for going further where the leaf has less to turn.
-    // Between the targets CalcChainArcTime aims at (half a spacing and the
-    // slack short of each line).
+    // The root's time is taken between the targets CalcChainArcTime aims at
+    // (half a spacing and the slack short of each line).
     const double d = out->root.delta;
     const double lo = out->root.lo;
-    const double up_shift = -0.5 * d - out->root_slack;
-    const double down_shift = 0.5 * d + out->root_slack;
-    double best = kInf;
-    int next = -1;
-    for (int i = nr - 1; i >= 0; --i) {
-      if (goal_line[static_cast<std::size_t>(i)]) {
-        double via = kInf;
-        if (next >= 0 && std::isfinite(best)) {
-          via = TimeAlongPrefix(lo, d, out->forward_rate, out->forward_prefix, lo + d * i + up_shift,
-                                lo + d * next + up_shift) +
-                best;
+    auto sweep = [&](bool upward, const std::vector<double>& rate, const std::vector<double>& prefix,
+                     std::vector<double>* least_on) {
+      const double shift = upward ? -0.5 * d - out->root_slack : 0.5 * d + out->root_slack;
+      double best = kInf;
+      int next = -1;
+      for (int n = 0; n < nr; ++n) {
+        const int i = upward ? nr - 1 - n : n;
+        if (goal_line[static_cast<std::size_t>(i)]) {
+          double via = kInf;
+          if (next >= 0 && std::isfinite(best)) {
+            via = TimeAlongPrefix(lo, d, rate, prefix, lo + d * i + shift, lo + d * next + shift) + best;
+          }
+          best = std::min(after[static_cast<std::size_t>(i)], via);
+          next = i;
         }
-        best = std::min(after[static_cast<std::size_t>(i)], via);
-        next = i;
+        (*least_on)[static_cast<std::size_t>(i)] = std::isfinite(best) ? best : 0.0;
       }
-      out->after_above[static_cast<std::size_t>(i)] = std::isfinite(best) ? best : 0.0;
-    }
-    best = kInf;
-    next = -1;
-    for (int i = 0; i < nr; ++i) {
-      if (goal_line[static_cast<std::size_t>(i)]) {
-        double via = kInf;
-        if (next >= 0 && std::isfinite(best)) {
-          via = TimeAlongPrefix(lo, d, out->backward_rate, out->backward_prefix, lo + d * next + down_shift,
-                                lo + d * i + down_shift) +
-                best;
-        }
-        best = std::min(after[static_cast<std::size_t>(i)], via);
-        next = i;
-      }
-      out->after_below[static_cast<std::size_t>(i)] = std::isfinite(best) ? best : 0.0;
-    }
+    };
+    sweep(true, out->forward_rate, out->forward_prefix, &out->after_above);
+    sweep(false, out->backward_rate, out->backward_prefix, &out->after_below);
   }
   out->valid = true;
   return true;

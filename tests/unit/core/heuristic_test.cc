@@ -322,8 +322,10 @@ TEST(Heuristic, HingeArcActionsCountTheRateAlongTheTangentAndNeverExceedTheKinem
 /// `gkplan study --object latched-door --plan-requests`): eleven perceived
 /// candidates, five of them latched hinges and a latched slide, chains
 /// without the closed form.
-Problem StudyLatchedDoor() {
-  const std::string file = std::string(GKPLAN_TEST_DATA) + "/study/latched-door-2-gkplan-plan-0.request.json";
+/// The problem of tests/data/study/`name`.request.json, a Plan request the
+/// study recorded.
+Problem StudyRequestProblem(const std::string& name) {
+  const std::string file = std::string(GKPLAN_TEST_DATA) + "/study/" + name + ".request.json";
   std::ifstream in(file, std::ios::binary);
   EXPECT_TRUE(in) << file;
   std::ostringstream text;
@@ -332,6 +334,8 @@ Problem StudyLatchedDoor() {
   convert::ParseJson(text.str(), &request, file);
   return convert::FromProto(request.problem());
 }
+
+Problem StudyLatchedDoor() { return StudyRequestProblem("latched-door-2-gkplan-plan-0"); }
 
 /// StudyLatchedDoor with 5 mm and 0.1 rad cells, 12 directions and 0.2 m,
 /// so that value iteration can enumerate each candidate alone.
@@ -477,14 +481,8 @@ TEST(Heuristic, ChainArcBoundCountsTheLeversTurnBackWhereEveryGoalConfigurationH
   // of every belief state value iteration reaches (that candidate alone, 5 mm
   // and 0.1 rad cells, 12 directions), and raises the door's way alone by an
   // action on some of them.
-  const std::string file = std::string(GKPLAN_TEST_DATA) + "/study/latched-door-16-5-gkplan-plan-0.request.json";
-  std::ifstream in(file, std::ios::binary);
-  ASSERT_TRUE(in) << file;
-  std::ostringstream text;
-  text << in.rdbuf();
-  v1::PlanRequest request;
-  convert::ParseJson(text.str(), &request, file);
-  Problem base = convert::FromProto(request.problem());
+  Problem base = StudyRequestProblem("latched-door-16-5-gkplan-plan-0");
+  ASSERT_FALSE(base.candidates.empty());
   base.options.state_tolerance = 0.005;
   base.options.orientation_tolerance = 0.1;
   base.actions.sphere_samples = 12;
